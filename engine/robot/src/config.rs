@@ -1,0 +1,236 @@
+//! The robot configuration (RON): the mobile base and its mount, limits that a URDF cannot hold,
+//! the base admittance of the whole-body controller, and the names of the frames the controller uses.
+//!
+//! The shipped file `robots/moca/moca.ron` gives every value with its source. Position, velocity and
+//! effort limits of the arm come from the URDF only (one source of truth); this file adds what URDF
+//! has no place for. Unknown fields are errors, so a typo never silently falls back to a default.
+
+use crate::error::{Location, ModelError};
+use crate::spatial::{Inertia, Se3};
+use nalgebra::{Matrix3, Vector3};
+use serde::Deserialize;
+use std::path::Path;
+
+/// A rigid body's inertial parameters (all in the frame it is attached to).
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct InertialConfig {
+    /// Mass (kg).
+    pub mass_kg: f64,
+    /// Centre of mass (m).
+    pub com_m: [f64; 3],
+    /// Rotational inertia about the centre of mass, (ixx, iyy, izz, ixy, ixz, iyz) (kg m^2).
+    pub inertia_kg_m2: [f64; 6],
+}
+
+/// The holonomic mobile base placed in front of the URDF's root link.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct MobileBaseConfig {
+    /// Name of the chassis link frame (on the yaw joint, at the floor below the base centre).
+    pub link_name: String,
+    /// Names of the x, y, yaw joints (world-frame translation along X, Y; rotation about Z).
+    pub joint_names: (String, String, String),
+    /// Position of the URDF root link (the arm base) in the chassis frame (m).
+    pub mount_xyz_m: [f64; 3],
+    /// Orientation of the URDF root link in the chassis frame, roll-pitch-yaw (rad).
+    pub mount_rpy_rad: [f64; 3],
+    /// Chassis inertial parameters in the chassis frame.
+    pub chassis: InertialConfig,
+    /// Base controller speed limit (m/s).
+    pub max_speed_m_per_s: f64,
+    /// Base controller acceleration limit (m/s^2).
+    pub max_accel_m_per_s2: f64,
+    /// Base controller yaw-rate limit (rad/s).
+    pub max_yaw_rate_rad_per_s: f64,
+    /// Base controller yaw acceleration limit (rad/s^2).
+    pub max_yaw_accel_rad_per_s2: f64,
+    /// The base driver's command watchdog (s): without a new twist it stops.
+    pub command_watchdog_s: f64,
+}
+
+impl MobileBaseConfig {
+    /// `chassis_from_arm_base`.
+    pub fn mount(&self) -> Se3 {
+        Se3::from_xyz_rpy(
+            &Vector3::from(self.mount_xyz_m),
+            &Vector3::from(self.mount_rpy_rad),
+        )
+    }
+
+    /// The chassis inertia in the chassis frame.
+    pub fn chassis_inertia(&self) -> Inertia {
+        let [xx, yy, zz, xy, xz, yz] = self.chassis.inertia_kg_m2;
+        Inertia {
+            mass: self.chassis.mass_kg,
+            com: Vector3::from(self.chassis.com_m),
+            inertia_com: Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz),
+        }
+    }
+}
+
+/// Arm limits that URDF cannot express (position, velocity and effort come from the URDF).
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ArmLimitsConfig {
+    /// Joint acceleration limits, one per arm joint in URDF order (rad/s^2).
+    pub joint_accel_max_rad_per_s2: Vec<f64>,
+    /// Torque rate limit (N m/s), the same for every joint.
+    pub torque_rate_max_nm_per_s: f64,
+    /// End-effector translational speed limit (m/s).
+    pub ee_speed_max_m_per_s: f64,
+    /// End-effector rotational speed limit (rad/s).
+    pub ee_angular_speed_max_rad_per_s: f64,
+    /// End-effector translational acceleration limit (m/s^2).
+    pub ee_accel_max_m_per_s2: f64,
+    /// End-effector rotational acceleration limit (rad/s^2).
+    pub ee_angular_accel_max_rad_per_s2: f64,
+}
+
+/// The virtual admittance of the velocity-controlled base (paper eq. 1), diagonal, (x, y, yaw).
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct BaseAdmittanceConfig {
+    /// Virtual inertia `M_adm` (kg, kg, kg m^2).
+    pub inertia: [f64; 3],
+    /// Virtual damping `D_adm` (N s/m, N s/m, N m s/rad).
+    pub damping: [f64; 3],
+}
+
+/// Names of the frames the controller and the admittance interface use.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct FramesConfig {
+    /// The controlled end-effector frame.
+    pub end_effector: String,
+    /// The force-torque sensor frame.
+    pub ft_sensor: String,
+    /// The arm base frame (the URDF's root link).
+    pub arm_base: String,
+}
+
+/// The whole robot configuration file.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct RobotConfig {
+    /// Gravity in the world frame (m/s^2).
+    pub gravity_m_per_s2: [f64; 3],
+    /// True on the real Panda: the robot adds arm gravity itself, the controller must not.
+    pub robot_compensates_arm_gravity: bool,
+    /// The mobile base; `None` for a fixed-base arm.
+    pub base: Option<MobileBaseConfig>,
+    /// Arm limits beyond the URDF.
+    pub arm_limits: ArmLimitsConfig,
+    /// Base virtual admittance.
+    pub base_admittance: BaseAdmittanceConfig,
+    /// Frame names.
+    pub frames: FramesConfig,
+}
+
+impl RobotConfig {
+    /// Read and check a configuration file.
+    pub fn from_file(path: &Path) -> Result<Self, ModelError> {
+        let label = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|source| ModelError::Io {
+            path: label.clone(),
+            source,
+        })?;
+        Self::from_str_labelled(&text, &label)
+    }
+
+    /// Parse and check configuration text; `file` labels the errors.
+    pub fn from_str_labelled(text: &str, file: &str) -> Result<Self, ModelError> {
+        let cfg: RobotConfig = ron::from_str(text).map_err(|e| ModelError::Config {
+            at: Location {
+                file: file.into(),
+                line: e.span.start.line as u32,
+                col: e.span.start.col as u32,
+            },
+            message: e.code.to_string(),
+        })?;
+        cfg.validate(file)?;
+        Ok(cfg)
+    }
+
+    fn validate(&self, file: &str) -> Result<(), ModelError> {
+        let bad = |field: &str, why: &str| ModelError::Config {
+            at: Location {
+                file: file.into(),
+                line: 1,
+                col: 1,
+            },
+            message: format!("field `{field}`: {why}"),
+        };
+        let positive = |field: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(bad(field, &format!("{v} must be finite and > 0")))
+            }
+        };
+        if !self.gravity_m_per_s2.iter().all(|g| g.is_finite()) {
+            return Err(bad("gravity_m_per_s2", "must be finite"));
+        }
+        if let Some(b) = &self.base {
+            positive("base.chassis.mass_kg", b.chassis.mass_kg)?;
+            positive("base.max_speed_m_per_s", b.max_speed_m_per_s)?;
+            positive("base.max_accel_m_per_s2", b.max_accel_m_per_s2)?;
+            positive("base.max_yaw_rate_rad_per_s", b.max_yaw_rate_rad_per_s)?;
+            positive("base.max_yaw_accel_rad_per_s2", b.max_yaw_accel_rad_per_s2)?;
+            positive("base.command_watchdog_s", b.command_watchdog_s)?;
+            let finite = b
+                .mount_xyz_m
+                .iter()
+                .chain(&b.mount_rpy_rad)
+                .chain(&b.chassis.com_m)
+                .chain(&b.chassis.inertia_kg_m2)
+                .all(|v| v.is_finite());
+            if !finite {
+                return Err(bad("base", "mount and chassis values must be finite"));
+            }
+        }
+        let l = &self.arm_limits;
+        for (i, a) in l.joint_accel_max_rad_per_s2.iter().enumerate() {
+            positive(&format!("arm_limits.joint_accel_max_rad_per_s2[{i}]"), *a)?;
+        }
+        positive(
+            "arm_limits.torque_rate_max_nm_per_s",
+            l.torque_rate_max_nm_per_s,
+        )?;
+        positive("arm_limits.ee_speed_max_m_per_s", l.ee_speed_max_m_per_s)?;
+        positive(
+            "arm_limits.ee_angular_speed_max_rad_per_s",
+            l.ee_angular_speed_max_rad_per_s,
+        )?;
+        positive("arm_limits.ee_accel_max_m_per_s2", l.ee_accel_max_m_per_s2)?;
+        positive(
+            "arm_limits.ee_angular_accel_max_rad_per_s2",
+            l.ee_angular_accel_max_rad_per_s2,
+        )?;
+        for i in 0..3 {
+            positive(
+                &format!("base_admittance.inertia[{i}]"),
+                self.base_admittance.inertia[i],
+            )?;
+            positive(
+                &format!("base_admittance.damping[{i}]"),
+                self.base_admittance.damping[i],
+            )?;
+        }
+        Ok(())
+    }
+
+    /// Load the URDF with this configuration: the base added, gravity set, the named frames checked.
+    pub fn load_model(&self, urdf: &Path) -> Result<crate::Model, ModelError> {
+        let mut model = crate::urdf::load_urdf_file(urdf, self.base.as_ref())?;
+        model.gravity = Vector3::from(self.gravity_m_per_s2);
+        for name in [
+            &self.frames.end_effector,
+            &self.frames.ft_sensor,
+            &self.frames.arm_base,
+        ] {
+            model.frame_id(name)?;
+        }
+        Ok(model)
+    }
+}

@@ -1,0 +1,143 @@
+//! `mocaman inspect`: a model's dynamics at one state, as JSON.
+
+use mocaman_robot::{
+    Data, FrameKind, Model, RobotConfig, aba, crba, forward_kinematics_second_order,
+    frame_jacobian, frame_jdot_qd, generalized_gravity, load_urdf_file, nonlinear_effects, rnea,
+};
+use serde::Deserialize;
+use serde_json::{Value, json};
+use std::io::Read;
+use std::path::Path;
+
+/// The state file: generalised positions, velocities, accelerations and (optional) torques.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct State {
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    qdd: Vec<f64>,
+    #[serde(default)]
+    tau: Option<Vec<f64>>,
+}
+
+fn rows(m: &nalgebra::DMatrix<f64>) -> Value {
+    json!(
+        (0..m.nrows())
+            .map(|r| m.row(r).iter().copied().collect::<Vec<f64>>())
+            .collect::<Vec<_>>()
+    )
+}
+
+/// Run the verb; the JSON text, or a message naming the file and what is wrong.
+pub fn run(
+    urdf: &Path,
+    config: Option<&Path>,
+    state_path: &Path,
+    frame: Option<&str>,
+) -> Result<String, String> {
+    let (model, default_frame) = match config {
+        Some(c) => {
+            let cfg = RobotConfig::from_file(c).map_err(|e| e.to_string())?;
+            let model = cfg.load_model(urdf).map_err(|e| e.to_string())?;
+            (model, Some(cfg.frames.end_effector.clone()))
+        }
+        None => (load_urdf_file(urdf, None).map_err(|e| e.to_string())?, None),
+    };
+    for w in &model.warnings {
+        eprintln!("warning: {}: {w}", urdf.display());
+    }
+    let state = read_state(state_path)?;
+    let nv = model.nv();
+    let label = state_path.display();
+    let tau = state.tau.clone().unwrap_or_else(|| vec![0.0; nv]);
+    for (name, v) in [
+        ("q", &state.q),
+        ("qd", &state.qd),
+        ("qdd", &state.qdd),
+        ("tau", &tau),
+    ] {
+        if v.len() != nv {
+            return Err(format!(
+                "{label}: field `{name}`: expected {nv} values in joint order [{}], got {}",
+                model.joint_names().join(", "),
+                v.len()
+            ));
+        }
+    }
+    let frame_id = match frame.map(str::to_string).or(default_frame) {
+        Some(name) => model.frame_id(&name).map_err(|e| e.to_string())?,
+        None => last_link(&model),
+    };
+    let mut data = Data::new(&model);
+    let (q, qd, qdd) = (&state.q[..], &state.qd[..], &state.qdd[..]);
+    let mass_matrix = rows(crba(&model, &mut data, q));
+    let tau_rnea: Vec<f64> = rnea(&model, &mut data, q, qd, qdd)
+        .iter()
+        .copied()
+        .collect();
+    let gravity: Vec<f64> = generalized_gravity(&model, &mut data, q)
+        .iter()
+        .copied()
+        .collect();
+    let nle: Vec<f64> = nonlinear_effects(&model, &mut data, q, qd)
+        .iter()
+        .copied()
+        .collect();
+    let qdd_aba: Vec<f64> = aba(&model, &mut data, q, qd, &tau)
+        .iter()
+        .copied()
+        .collect();
+    forward_kinematics_second_order(&model, &mut data, q, qd, None);
+    frame_jacobian(&model, &mut data, frame_id);
+    let jdot_qd: Vec<f64> = frame_jdot_qd(&model, &data, frame_id)
+        .iter()
+        .copied()
+        .collect();
+    let placement = data.world_from_frame[frame_id];
+    let jac = &data.frame_jacobian;
+    let jacobian: Vec<Vec<f64>> = (0..6)
+        .map(|r| jac.row(r).iter().copied().collect())
+        .collect();
+    let rotation: Vec<Vec<f64>> = (0..3)
+        .map(|r| placement.rot.row(r).iter().copied().collect())
+        .collect();
+    let out = json!({
+        "joint_names": model.joint_names(),
+        "mass_matrix": mass_matrix,
+        "rnea": tau_rnea,
+        "gravity": gravity,
+        "nonlinear_effects": nle,
+        "aba": qdd_aba,
+        "frame": {
+            "name": model.frames[frame_id].name,
+            "translation": [placement.trans.x, placement.trans.y, placement.trans.z],
+            "rotation": rotation,
+            "jacobian": jacobian,
+            "jdot_qd": jdot_qd,
+        },
+    });
+    serde_json::to_string_pretty(&out).map_err(|e| e.to_string())
+}
+
+fn read_state(path: &Path) -> Result<State, String> {
+    let label = path.display().to_string();
+    let text = if label == "-" {
+        let mut s = String::new();
+        std::io::stdin()
+            .read_to_string(&mut s)
+            .map_err(|e| format!("standard input: {e}"))?;
+        s
+    } else {
+        std::fs::read_to_string(path).map_err(|e| format!("{label}: cannot read: {e}"))?
+    };
+    serde_json::from_str(&text).map_err(|e| format!("{label}:{}:{}: {e}", e.line(), e.column()))
+}
+
+/// The last link frame in model order: for a serial chain, its tip.
+fn last_link(model: &Model) -> usize {
+    model
+        .frames
+        .iter()
+        .rposition(|f| f.kind == FrameKind::Link)
+        .unwrap_or(0)
+}
