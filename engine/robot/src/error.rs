@@ -99,6 +99,29 @@ pub enum UrdfProblem {
     Parser(String),
 }
 
+/// A problem in a URDF element, located.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{at}: {element}: {problem}")]
+pub struct UrdfError {
+    /// Position of the element.
+    pub at: Location,
+    /// The element, e.g. `joint 'panda_joint3'`.
+    pub element: String,
+    /// What is wrong.
+    pub problem: UrdfProblem,
+}
+
+impl ModelError {
+    /// A located URDF problem.
+    pub fn urdf(at: Location, element: impl Into<String>, problem: UrdfProblem) -> Self {
+        ModelError::Urdf(Box::new(UrdfError {
+            at,
+            element: element.into(),
+            problem,
+        }))
+    }
+}
+
 /// Errors building a [`crate::Model`] or reading a robot configuration.
 #[derive(Debug, thiserror::Error)]
 pub enum ModelError {
@@ -112,15 +135,8 @@ pub enum ModelError {
         source: std::io::Error,
     },
     /// A problem in a URDF, with where it is and which element.
-    #[error("{at}: {element}: {problem}")]
-    Urdf {
-        /// Position of the element.
-        at: Location,
-        /// The element, e.g. `joint 'panda_joint3'`.
-        element: String,
-        /// What is wrong.
-        problem: UrdfProblem,
-    },
+    #[error("{0}")]
+    Urdf(Box<UrdfError>),
     /// A problem in a robot configuration (RON).
     #[error("{at}: {message}")]
     Config {

@@ -23,7 +23,7 @@ pub use aba::aba;
 pub use config::RobotConfig;
 pub use crba::crba;
 pub use data::Data;
-pub use error::{Location, ModelError, UrdfProblem};
+pub use error::{Location, ModelError, UrdfError, UrdfProblem};
 pub use forward_kinematics::{
     forward_kinematics, forward_kinematics_second_order, update_frame_placement,
     update_frame_placements,

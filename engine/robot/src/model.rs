@@ -247,7 +247,7 @@ impl Model {
             let j = &self.joints[i];
             let s = j.motion_subspace();
             let inertia_about_axis = s.dot_force(&composite[i].mul_motion(&s));
-            if !(inertia_about_axis > 1e-12) {
+            if inertia_about_axis.is_nan() || inertia_about_axis <= 1e-12 {
                 return Err(ModelError::MasslessSubtree {
                     joint: j.name.clone(),
                 });

@@ -48,10 +48,12 @@ pub fn model_from_urdf_str(
     base: Option<&MobileBaseConfig>,
 ) -> Result<Model, ModelError> {
     let positions = precheck(text, file)?;
-    let robot = urdf_rs::read_from_string(text).map_err(|e| ModelError::Urdf {
-        at: positions.robot.clone(),
-        element: "robot".into(),
-        problem: UrdfProblem::Parser(e.to_string()),
+    let robot = urdf_rs::read_from_string(text).map_err(|e| {
+        ModelError::urdf(
+            positions.robot.clone(),
+            "robot",
+            UrdfProblem::Parser(e.to_string()),
+        )
     })?;
     build(&robot, &positions, base)
 }
@@ -65,18 +67,18 @@ struct Positions {
 
 impl Positions {
     fn link_err(&self, name: &str, problem: UrdfProblem) -> ModelError {
-        ModelError::Urdf {
-            at: self.links.get(name).cloned().unwrap_or(self.robot.clone()),
-            element: format!("link '{name}'"),
+        ModelError::urdf(
+            self.links.get(name).cloned().unwrap_or(self.robot.clone()),
+            format!("link '{name}'"),
             problem,
-        }
+        )
     }
     fn joint_err(&self, name: &str, problem: UrdfProblem) -> ModelError {
-        ModelError::Urdf {
-            at: self.joints.get(name).cloned().unwrap_or(self.robot.clone()),
-            element: format!("joint '{name}'"),
+        ModelError::urdf(
+            self.joints.get(name).cloned().unwrap_or(self.robot.clone()),
+            format!("joint '{name}'"),
             problem,
-        }
+        )
     }
 }
 
@@ -102,34 +104,32 @@ fn describe(node: roxmltree::Node, owner: &str) -> String {
 fn precheck(text: &str, file: &str) -> Result<Positions, ModelError> {
     let doc = roxmltree::Document::parse(text).map_err(|e| {
         let p = e.pos();
-        ModelError::Urdf {
-            at: Location {
+        ModelError::urdf(
+            Location {
                 file: file.to_string(),
                 line: p.row,
                 col: p.col,
             },
-            element: "document".into(),
-            problem: UrdfProblem::Xml(e.to_string()),
-        }
+            "document",
+            UrdfProblem::Xml(e.to_string()),
+        )
     })?;
     let root = doc.root_element();
     let robot = location(&doc, file, root);
     if root.tag_name().name() != "robot" {
-        return Err(ModelError::Urdf {
-            at: robot,
-            element: "document".into(),
-            problem: UrdfProblem::NotARobot(root.tag_name().name().to_string()),
-        });
+        return Err(ModelError::urdf(
+            robot,
+            "document",
+            UrdfProblem::NotARobot(root.tag_name().name().to_string()),
+        ));
     }
     let mut pos = Positions {
         robot,
         links: HashMap::new(),
         joints: HashMap::new(),
     };
-    let err = |node: roxmltree::Node, element: String, problem: UrdfProblem| ModelError::Urdf {
-        at: location(&doc, file, node),
-        element,
-        problem,
+    let err = |node: roxmltree::Node, element: String, problem: UrdfProblem| {
+        ModelError::urdf(location(&doc, file, node), element, problem)
     };
     for node in root.children().filter(|n| n.is_element()) {
         let tag = node.tag_name().name();
@@ -251,11 +251,11 @@ fn precheck(text: &str, file: &str) -> Result<Positions, ModelError> {
         check_numbers(node, &owner, &err)?;
     }
     if pos.links.is_empty() {
-        return Err(ModelError::Urdf {
-            at: pos.robot.clone(),
-            element: "robot".into(),
-            problem: UrdfProblem::MissingElement("link".into()),
-        });
+        return Err(ModelError::urdf(
+            pos.robot.clone(),
+            "robot",
+            UrdfProblem::MissingElement("link".into()),
+        ));
     }
     Ok(pos)
 }
@@ -414,11 +414,11 @@ fn build(
         .collect();
     if roots.is_empty() {
         let names: Vec<&str> = robot.links.iter().map(|l| l.name.as_str()).collect();
-        return Err(ModelError::Urdf {
-            at: pos.robot.clone(),
-            element: "robot".into(),
-            problem: UrdfProblem::Cycle(names.join(" -> ")),
-        });
+        return Err(ModelError::urdf(
+            pos.robot.clone(),
+            "robot",
+            UrdfProblem::Cycle(names.join(" -> ")),
+        ));
     }
     let root = roots[0];
     if let Some(&other) = roots.get(1) {
