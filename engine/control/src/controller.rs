@@ -1,0 +1,871 @@
+//! The whole-body impedance controller: built once, then `step` every tick (1 kHz), allocation-free.
+//! The equations are in `docs/controller.md`.
+
+use crate::config::{ControllerConfig, PriorityPreset};
+use crate::qp::{
+    QpOutcome, ROW_BASE_ACC, ROW_BASE_SOC, ROW_EE_SOC, ROW_JOINT, ROW_TASK, ROW_TAU, ROW_YAW,
+    TaskQp, VAR_EE_SLACK, VAR_JOINT_SLACK,
+};
+use crate::weighted::{Mat6N, MatN, NA, NB, NV, VecN, weighted_inverse};
+use mocaman_robot::{
+    Data, JointKind, Model, RobotConfig, Se3, crba, forward_kinematics_second_order,
+    frame_jacobian, frame_jdot_qd, generalized_gravity, nonlinear_effects,
+};
+use mocaman_safety::MotionPermission;
+use nalgebra::{Matrix2, Matrix3, Matrix6, Vector2, Vector3, Vector6};
+
+/// The largest task penalty (see the QP).
+const RHO_MAX: f64 = 1e6;
+
+/// A named priority preset.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Preset {
+    /// Autonomous motion.
+    Autonomous,
+    /// Conjoined, arm priority.
+    ArmPriority,
+    /// Conjoined, base priority.
+    BasePriority,
+}
+
+/// The desired EE motion, world-aligned at the EE origin.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Reference {
+    /// Desired pose `world_from_ee_desired`.
+    pub world_from_ee: Se3,
+    /// Desired twist `[v; w]` (m/s, rad/s).
+    pub twist: [f64; 6],
+    /// Desired acceleration `[dv; dw]` (m/s^2, rad/s^2).
+    pub accel: [f64; 6],
+}
+
+/// What the task wants from the controller this tick (written by the tree, filtered by the supervisor).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Goal {
+    /// Desired EE motion.
+    pub reference: Reference,
+    /// The preset giving W and K.
+    pub preset: Preset,
+    /// Arbitrary weights overriding the preset's (10, > 0).
+    pub weights: Option<[f64; NV]>,
+    /// Stiffness overriding the preset's: (N/m x3, N m/rad x3).
+    pub stiffness: Option<[f64; 6]>,
+}
+
+/// The controller's inputs for one tick.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ControlInput {
+    /// Measured q: base (x, y, yaw) in the world, arm joints (m, rad).
+    pub q: [f64; NV],
+    /// Measured qd: base world-frame velocity (odometry), arm joint velocities.
+    pub qd: [f64; NV],
+    /// Measured external wrench at the EE, world-aligned `[f; m]` (N, N m): enters the base
+    /// admittance as `Gamma_v_ext = J_v^T F` (paper eq. 1). Zero when unknown.
+    pub external_wrench: [f64; 6],
+    /// The goal.
+    pub goal: Goal,
+    /// The supervisor's permission.
+    pub permission: MotionPermission,
+}
+
+/// Which limits bound the command this tick.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ActiveLimits {
+    /// An arm torque or torque-rate bound.
+    pub torque: bool,
+    /// An arm joint position, velocity or acceleration bound.
+    pub joint: bool,
+    /// A base acceleration or yaw bound.
+    pub base_accel: bool,
+    /// The base speed.
+    pub base_speed: bool,
+    /// The EE speed cap.
+    pub ee_speed: bool,
+    /// The task could not be met exactly (the slack is non-zero).
+    pub task_relaxed: bool,
+}
+
+impl ActiveLimits {
+    /// Any limit active.
+    pub fn any(&self) -> bool {
+        self.torque
+            || self.joint
+            || self.base_accel
+            || self.base_speed
+            || self.ee_speed
+            || self.task_relaxed
+    }
+}
+
+/// Why the fallback command was sent.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FallbackReason {
+    /// The supervisor said stop.
+    Stopped,
+    /// q, qd, the wrench or the goal had a non-finite value.
+    NonFiniteInput,
+    /// The Jacobian is singular (no task inertia).
+    SingularTask,
+    /// The QP solver failed or the limits were infeasible.
+    SolverFailed,
+    /// The computed command was not finite.
+    NonFiniteOutput,
+}
+
+/// How the command was computed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StepStatus {
+    /// The closed-form law satisfied every limit: the QP's optimum, without calling the solver.
+    ClosedForm,
+    /// The QP bounded the command.
+    Qp {
+        /// Solver iterations.
+        iterations: u32,
+    },
+    /// The safe fallback: arm damping only (rate-limited), zero base twist.
+    Fallback(FallbackReason),
+}
+
+/// The controller's output for one tick.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Command {
+    /// Arm joint torques to send (N m); without arm gravity when the robot adds it itself.
+    pub arm_torque_nm: [f64; NA],
+    /// Base twist in the base frame: (vx m/s, vy m/s, wz rad/s).
+    pub base_twist: [f64; 3],
+    /// How it was computed.
+    pub status: StepStatus,
+    /// Which limits were active.
+    pub active: ActiveLimits,
+    /// The law's generalised acceleration (for logs).
+    pub qdd: [f64; NV],
+}
+
+/// The limits the controller enforces, from the model and the robot configuration.
+#[derive(Clone, Debug)]
+struct Limits {
+    tau_max: [f64; NA],
+    tau_step: f64,
+    qd_max: [f64; NA],
+    qdd_max: [f64; NA],
+    q_min: [f64; NA],
+    q_max: [f64; NA],
+    base_speed: f64,
+    base_accel: f64,
+    yaw_rate: f64,
+    yaw_accel: f64,
+    m_adm: [f64; 3],
+    d_adm: [f64; 3],
+}
+
+/// A linear ramp of a vector towards a target over a fixed duration.
+#[derive(Clone, Copy, Debug)]
+struct Ramp<const N: usize> {
+    from: [f64; N],
+    to: [f64; N],
+    elapsed_s: f64,
+}
+
+impl<const N: usize> Ramp<N> {
+    fn at(v: [f64; N]) -> Self {
+        Self {
+            from: v,
+            to: v,
+            elapsed_s: f64::INFINITY,
+        }
+    }
+    fn value(&self, duration_s: f64) -> [f64; N] {
+        let s = (self.elapsed_s / duration_s).clamp(0.0, 1.0);
+        let mut out = [0.0; N];
+        for i in 0..N {
+            out[i] = self.from[i] + (self.to[i] - self.from[i]) * s;
+        }
+        out
+    }
+    fn step(&mut self, target: [f64; N], dt_s: f64, duration_s: f64) -> [f64; N] {
+        if target != self.to {
+            self.from = self.value(duration_s);
+            self.to = target;
+            self.elapsed_s = 0.0;
+        } else {
+            self.elapsed_s += dt_s;
+        }
+        self.value(duration_s)
+    }
+}
+
+/// The controller: description (model, limits, settings), workspace and state.
+pub struct WholeBodyController {
+    model: Model,
+    data: Data,
+    ee: usize,
+    config: ControllerConfig,
+    limits: Limits,
+    robot_adds_gravity: bool,
+    dt_s: f64,
+    qp: TaskQp,
+    // State.
+    stiffness: Ramp<6>,
+    log_weights: Ramp<NV>,
+    base_velocity: Vector3<f64>,
+    prev_tau: [f64; NA],
+    hold_pose: Option<Se3>,
+    force_qp: bool,
+}
+
+fn log3(r: &Matrix3<f64>) -> Vector3<f64> {
+    let cos = ((r.trace() - 1.0) / 2.0).clamp(-1.0, 1.0);
+    let angle = cos.acos();
+    let v = Vector3::new(
+        r[(2, 1)] - r[(1, 2)],
+        r[(0, 2)] - r[(2, 0)],
+        r[(1, 0)] - r[(0, 1)],
+    );
+    if angle < 1e-9 {
+        v / 2.0
+    } else if angle > std::f64::consts::PI - 1e-6 {
+        // Near pi: the axis from the symmetric part.
+        let b = (r + r.transpose()) / 2.0 - Matrix3::identity() * cos;
+        let col = (0..3)
+            .max_by(|&i, &j| b[(i, i)].total_cmp(&b[(j, j)]))
+            .unwrap_or(0);
+        let axis = b.column(col).normalize();
+        let axis = if axis.dot(&v) < 0.0 { -axis } else { axis };
+        axis * angle
+    } else {
+        v * (angle / (2.0 * angle.sin()))
+    }
+}
+
+fn preset_of(c: &ControllerConfig, p: Preset) -> &PriorityPreset {
+    match p {
+        Preset::Autonomous => &c.presets.autonomous,
+        Preset::ArmPriority => &c.presets.arm_priority,
+        Preset::BasePriority => &c.presets.base_priority,
+    }
+}
+
+fn finite(v: &[f64]) -> bool {
+    v.iter().all(|x| x.is_finite())
+}
+
+impl WholeBodyController {
+    /// Build the controller for `model` (MOCA: base x, y, yaw then 7 arm joints), the robot
+    /// configuration it was loaded with, the controller settings and the tick `dt_s`.
+    pub fn new(
+        model: Model,
+        robot: &RobotConfig,
+        config: ControllerConfig,
+        dt_s: f64,
+    ) -> Result<Self, String> {
+        config.validate()?;
+        if model.nv() != NV {
+            return Err(format!(
+                "the whole-body controller needs 3 base + 7 arm joints, the model has {}",
+                model.nv()
+            ));
+        }
+        let kinds: Vec<JointKind> = model.joints[1..=NB].iter().map(|j| j.kind).collect();
+        if kinds
+            != [
+                JointKind::Prismatic,
+                JointKind::Prismatic,
+                JointKind::Revolute,
+            ]
+            || robot.base.is_none()
+        {
+            return Err(
+                "the first three joints must be the configured mobile base (x, y, yaw)".into(),
+            );
+        }
+        if !(dt_s.is_finite() && dt_s > 0.0) {
+            return Err(format!("dt {dt_s} s must be finite and > 0"));
+        }
+        let ee = model
+            .frame_id(&robot.frames.end_effector)
+            .map_err(|e| e.to_string())?;
+        let al = &robot.arm_limits;
+        if al.joint_accel_max_rad_per_s2.len() != NA {
+            return Err(format!(
+                "arm_limits.joint_accel_max_rad_per_s2 needs {NA} values"
+            ));
+        }
+        let mut limits = Limits {
+            tau_max: [0.0; NA],
+            tau_step: al.torque_rate_max_nm_per_s * dt_s,
+            qd_max: [0.0; NA],
+            qdd_max: [0.0; NA],
+            q_min: [0.0; NA],
+            q_max: [0.0; NA],
+            base_speed: 0.0,
+            base_accel: 0.0,
+            yaw_rate: 0.0,
+            yaw_accel: 0.0,
+            m_adm: robot.base_admittance.inertia,
+            d_adm: robot.base_admittance.damping,
+        };
+        for i in 0..NA {
+            let j = &model.joints[NB + 1 + i];
+            if !(j.limits.effort.is_finite()
+                && j.limits.velocity.is_finite()
+                && j.limits.lower.is_finite()
+                && j.limits.upper.is_finite())
+            {
+                return Err(format!(
+                    "joint '{}' needs finite position, velocity and effort limits",
+                    j.name
+                ));
+            }
+            limits.tau_max[i] = j.limits.effort;
+            limits.qd_max[i] = j.limits.velocity;
+            limits.q_min[i] = j.limits.lower;
+            limits.q_max[i] = j.limits.upper;
+            limits.qdd_max[i] = al.joint_accel_max_rad_per_s2[i];
+        }
+        if let Some(b) = &robot.base {
+            limits.base_speed = b.max_speed_m_per_s;
+            limits.base_accel = b.max_accel_m_per_s2;
+            limits.yaw_rate = b.max_yaw_rate_rad_per_s;
+            limits.yaw_accel = b.max_yaw_accel_rad_per_s2;
+        }
+        let qp = TaskQp::new().ok_or("clarabel refused the QP structure")?;
+        let data = Data::new(&model);
+        let p = &config.presets.autonomous;
+        let k0 = [
+            p.stiffness_n_per_m[0],
+            p.stiffness_n_per_m[1],
+            p.stiffness_n_per_m[2],
+            p.stiffness_nm_per_rad[0],
+            p.stiffness_nm_per_rad[1],
+            p.stiffness_nm_per_rad[2],
+        ];
+        let w0 = p.weights.map(f64::ln);
+        Ok(Self {
+            model,
+            data,
+            ee,
+            limits,
+            robot_adds_gravity: robot.robot_compensates_arm_gravity,
+            dt_s,
+            qp,
+            stiffness: Ramp::at(k0),
+            log_weights: Ramp::at(w0),
+            base_velocity: Vector3::zeros(),
+            prev_tau: [0.0; NA],
+            hold_pose: None,
+            config,
+            force_qp: false,
+        })
+    }
+
+    /// The model.
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    /// The EE frame index.
+    pub fn ee_frame(&self) -> usize {
+        self.ee
+    }
+
+    /// The tick (s).
+    pub fn dt_s(&self) -> f64 {
+        self.dt_s
+    }
+
+    /// Skip the closed-form fast path and always call the solver (for tests and benchmarks).
+    pub fn set_force_qp(&mut self, on: bool) {
+        self.force_qp = on;
+    }
+
+    /// Reset the state to a still robot: base velocity zero, previous torque `tau` (what the robot is
+    /// commanded now), stiffness and weights at the autonomous preset.
+    pub fn reset(&mut self, prev_tau: [f64; NA]) {
+        self.base_velocity = Vector3::zeros();
+        self.prev_tau = prev_tau;
+        self.hold_pose = None;
+        let p = &self.config.presets.autonomous;
+        self.stiffness = Ramp::at([
+            p.stiffness_n_per_m[0],
+            p.stiffness_n_per_m[1],
+            p.stiffness_n_per_m[2],
+            p.stiffness_nm_per_rad[0],
+            p.stiffness_nm_per_rad[1],
+            p.stiffness_nm_per_rad[2],
+        ]);
+        self.log_weights = Ramp::at(p.weights.map(f64::ln));
+    }
+
+    /// The QP solver's status after its last solve (for diagnostics).
+    pub fn last_qp_status(&self) -> clarabel::solver::SolverStatus {
+        self.qp.status()
+    }
+
+    /// Set the torque the robot is commanded now (the torque-rate limit starts from it).
+    pub fn set_previous_torque(&mut self, tau: [f64; NA]) {
+        self.prev_tau = tau;
+    }
+
+    /// Reset the motion state (base velocity, previous torque, hold) but keep the ramped gains.
+    pub fn reset_keep_gains(&mut self) {
+        self.base_velocity = Vector3::zeros();
+        self.prev_tau = [0.0; NA];
+        self.hold_pose = None;
+    }
+
+    /// The stiffness in effect (after the ramp): (N/m x3, N m/rad x3).
+    pub fn stiffness(&self) -> [f64; 6] {
+        self.stiffness.value(self.config.ramp_s)
+    }
+
+    /// Merged bounds of the commanded arm torque (N m) this tick: torque limit and rate limit.
+    fn torque_bounds(&self, g_r: &[f64; NA]) -> ([f64; NA], [f64; NA]) {
+        let (mut lo, mut hi) = ([0.0; NA], [0.0; NA]);
+        let gf = if self.robot_adds_gravity { 1.0 } else { 0.0 };
+        for i in 0..NA {
+            // Total torque tau_cmd + gf g within +-tau_max; tau_cmd within prev +- step.
+            let t_lo = -self.limits.tau_max[i] - gf * g_r[i];
+            let t_hi = self.limits.tau_max[i] - gf * g_r[i];
+            let r_lo = self.prev_tau[i] - self.limits.tau_step;
+            let r_hi = self.prev_tau[i] + self.limits.tau_step;
+            let (l, h) = (t_lo.max(r_lo), t_hi.min(r_hi));
+            if l <= h {
+                lo[i] = l;
+                hi[i] = h;
+            } else {
+                // The previous torque is outside the torque limit: move towards it at the rate limit.
+                let v = if r_lo > t_hi { r_lo } else { r_hi };
+                lo[i] = v;
+                hi[i] = v;
+            }
+        }
+        (lo, hi)
+    }
+
+    /// Bounds of the arm accelerations: braking before position limits, velocity and acceleration.
+    fn joint_bounds(&self, q: &[f64; NV], qd: &[f64; NV]) -> ([f64; NA], [f64; NA]) {
+        let (mut lo, mut hi) = ([0.0; NA], [0.0; NA]);
+        let dt = self.dt_s;
+        let l = &self.limits;
+        for i in 0..NA {
+            let (qi, vi) = (q[NB + i], qd[NB + i]);
+            let brake = self.config.braking_fraction * l.qdd_max[i];
+            let envelope = |distance: f64| -> f64 {
+                if distance >= 0.0 {
+                    (2.0 * brake * distance).sqrt().min(distance / dt)
+                } else {
+                    -(self.config.limit_return_gain_per_s * -distance).min(l.qd_max[i])
+                }
+            };
+            let v_hi = envelope(l.q_max[i] - qi).min(l.qd_max[i]);
+            let v_lo = (-envelope(qi - l.q_min[i])).max(-l.qd_max[i]);
+            let (mut a_lo, mut a_hi) = ((v_lo - vi) / dt, (v_hi - vi) / dt);
+            if a_lo > a_hi {
+                let mid = 0.5 * (a_lo + a_hi);
+                a_lo = mid;
+                a_hi = mid;
+            }
+            // The acceleration limit yields to position and velocity safety when they conflict.
+            let (c_lo, c_hi) = (a_lo.max(-l.qdd_max[i]), a_hi.min(l.qdd_max[i]));
+            if c_lo <= c_hi {
+                lo[i] = c_lo;
+                hi[i] = c_hi;
+            } else {
+                lo[i] = a_lo;
+                hi[i] = a_hi;
+            }
+        }
+        (lo, hi)
+    }
+
+    /// The fallback command: arm damping only, rate- and torque-limited; zero base twist.
+    fn fallback(
+        &mut self,
+        reason: FallbackReason,
+        qd: &[f64; NV],
+        g_r: Option<&[f64; NA]>,
+    ) -> Command {
+        let zeros = [0.0; NA];
+        let g = g_r.unwrap_or(&zeros);
+        let (lo, hi) = self.torque_bounds(g);
+        let mut tau = [0.0; NA];
+        let qd_ok = finite(qd);
+        for i in 0..NA {
+            let damping = if qd_ok {
+                -self.config.fallback_damping_nms_per_rad[i] * qd[NB + i]
+            } else {
+                0.0
+            };
+            let gravity = if self.robot_adds_gravity || g_r.is_none() {
+                0.0
+            } else {
+                g[i]
+            };
+            tau[i] = (damping + gravity).clamp(lo[i], hi[i]);
+        }
+        self.prev_tau = tau;
+        self.base_velocity = Vector3::zeros();
+        Command {
+            arm_torque_nm: tau,
+            base_twist: [0.0; 3],
+            status: StepStatus::Fallback(reason),
+            active: ActiveLimits::default(),
+            qdd: [0.0; NV],
+        }
+    }
+
+    /// One control tick.
+    pub fn step(&mut self, input: &ControlInput) -> Command {
+        let (q, qd) = (&input.q, &input.qd);
+        let goal = &input.goal;
+        let r = &goal.reference;
+        let inputs_finite = finite(q)
+            && finite(qd)
+            && finite(&input.external_wrench)
+            && finite(&r.twist)
+            && finite(&r.accel)
+            && finite(r.world_from_ee.rot.as_slice())
+            && finite(r.world_from_ee.trans.as_slice())
+            && goal
+                .weights
+                .is_none_or(|w| w.iter().all(|x| x.is_finite() && *x > 0.0))
+            && goal
+                .stiffness
+                .is_none_or(|k| k.iter().all(|x| x.is_finite() && *x >= 0.0));
+        if !inputs_finite {
+            return self.fallback(FallbackReason::NonFiniteInput, qd, None);
+        }
+        // Dynamics.
+        let (model, data) = (&self.model, &mut self.data);
+        forward_kinematics_second_order(model, data, q, qd, None);
+        frame_jacobian(model, data, self.ee);
+        let jdot_qd = frame_jdot_qd(model, data, self.ee);
+        let pose = data.world_from_frame[self.ee];
+        let j = Mat6N::from_fn(|r, c| data.frame_jacobian[(r, c)]);
+        crba(model, data, q);
+        let m_full = MatN::from_fn(|r, c| data.mass_matrix[(r, c)]);
+        nonlinear_effects(model, data, q, qd);
+        let mut c_r = [0.0; NA];
+        for i in 0..NA {
+            c_r[i] = data.tau[NB + i];
+        }
+        generalized_gravity(model, data, q);
+        let mut g_r = [0.0; NA];
+        for i in 0..NA {
+            g_r[i] = data.tau[NB + i];
+        }
+        if input.permission == MotionPermission::Stop {
+            self.hold_pose = None;
+            return self.fallback(FallbackReason::Stopped, qd, Some(&g_r));
+        }
+        let mut m = MatN::zeros();
+        for i in 0..NB {
+            m[(i, i)] = self.limits.m_adm[i];
+        }
+        for r in 0..NA {
+            for c in 0..NA {
+                m[(NB + r, NB + c)] = m_full[(NB + r, NB + c)];
+            }
+        }
+        // Goal, filtered by the permission: Hold keeps the pose at the moment the hold began.
+        let holding = input.permission == MotionPermission::Hold;
+        if holding {
+            self.hold_pose.get_or_insert(pose);
+        } else {
+            self.hold_pose = None;
+        }
+        let (target_pose, twist_d, accel_d) = match self.hold_pose {
+            Some(p) => (p, Vector6::zeros(), Vector6::zeros()),
+            None => (
+                r.world_from_ee,
+                Vector6::from_column_slice(&r.twist),
+                Vector6::from_column_slice(&r.accel),
+            ),
+        };
+        let preset = preset_of(&self.config, goal.preset);
+        let k_target = goal.stiffness.unwrap_or([
+            preset.stiffness_n_per_m[0],
+            preset.stiffness_n_per_m[1],
+            preset.stiffness_n_per_m[2],
+            preset.stiffness_nm_per_rad[0],
+            preset.stiffness_nm_per_rad[1],
+            preset.stiffness_nm_per_rad[2],
+        ]);
+        let mut w_target = goal.weights.unwrap_or(preset.weights).map(f64::ln);
+        if holding {
+            for w in w_target.iter_mut().take(NB) {
+                *w += 1e4f64.ln();
+            }
+        }
+        let k = self.stiffness.step(k_target, self.dt_s, self.config.ramp_s);
+        let w = VecN::from_iterator(
+            self.log_weights
+                .step(w_target, self.dt_s, self.config.ramp_s)
+                .map(f64::exp),
+        );
+        let Some(wi) = weighted_inverse(&m, &j, &w) else {
+            return self.fallback(FallbackReason::SingularTask, qd, Some(&g_r));
+        };
+        // Task: b = xdd_d - Jdot qd - Lambda^-1 (K e + D e_v).
+        let e_p = pose.trans - target_pose.trans;
+        let e_o = log3(&(pose.rot * target_pose.rot.transpose()));
+        let e = Vector6::new(e_p.x, e_p.y, e_p.z, e_o.x, e_o.y, e_o.z);
+        let qdv = VecN::from_column_slice(qd);
+        let e_v = j * qdv - twist_d;
+        let mut kd = Matrix6::zeros();
+        let mut dd = Matrix6::zeros();
+        for i in 0..6 {
+            kd[(i, i)] = k[i];
+            dd[(i, i)] =
+                2.0 * self.config.damping_ratio * (k[i] * wi.lambda[(i, i)].max(0.0)).sqrt();
+        }
+        let b = accel_d - jdot_qd - wi.lambda_inv * (kd * e + dd * e_v);
+        // Soft null space.
+        let mut gamma_n = VecN::zeros();
+        for i in 0..NV {
+            gamma_n[i] = self.config.null_space_stiffness[i] * (self.config.posture[i] - q[i])
+                - self.config.null_space_damping[i] * qd[i];
+        }
+        let x_cf = wi.closed_form(&j, &b, &gamma_n);
+        // Base drift of the admittance: M_adm^-1 (J_v^T F_ext - D_adm v).
+        let f_ext = Vector6::from_column_slice(&input.external_wrench);
+        let mut d = VecN::zeros();
+        for i in 0..NB {
+            let gamma_ext = j.column(i).dot(&f_ext);
+            d[i] =
+                (gamma_ext - self.limits.d_adm[i] * self.base_velocity[i]) / self.limits.m_adm[i];
+        }
+        let (tau_lo, tau_hi) = self.torque_bounds(&g_r);
+        let (j_lo, j_hi) = self.joint_bounds(q, qd);
+        let yaw = q[2];
+        let rot = Matrix2::new(yaw.cos(), -yaw.sin(), yaw.sin(), yaw.cos());
+        let m_r = m.fixed_view::<NA, NA>(NB, NB).into_owned();
+        let gf = if self.robot_adds_gravity { 1.0 } else { 0.0 };
+        let mut qd0 = qdv;
+        for i in 0..NB {
+            qd0[i] = self.base_velocity[i];
+        }
+        let dt = self.dt_s;
+        let j_lin = j.fixed_rows::<3>(0).into_owned();
+        let yaw_lo = ((-self.limits.yaw_rate - self.base_velocity[2]) / dt)
+            .max(-self.limits.yaw_accel)
+            - d[2];
+        let yaw_hi =
+            ((self.limits.yaw_rate - self.base_velocity[2]) / dt).min(self.limits.yaw_accel) - d[2];
+        // Check a candidate acceleration against every limit; returns the active set.
+        let evaluate = |x: &VecN, tol: f64| -> ActiveLimits {
+            let mut a = ActiveLimits::default();
+            let x_r = x.fixed_rows::<NA>(NB);
+            let tau = m_r * x_r;
+            for i in 0..NA {
+                let t = tau[i] + c_r[i] - gf * g_r[i];
+                if t > tau_hi[i] - tol || t < tau_lo[i] + tol {
+                    a.torque = true;
+                }
+                if x_r[i] > j_hi[i] - tol || x_r[i] < j_lo[i] + tol {
+                    a.joint = true;
+                }
+            }
+            let a_xy = rot.transpose() * Vector2::new(x[0] + d[0], x[1] + d[1]);
+            if a_xy.amax() > self.limits.base_accel - tol
+                || x[2] > yaw_hi - tol
+                || x[2] < yaw_lo + tol
+            {
+                a.base_accel = true;
+            }
+            let v_xy = Vector2::new(
+                self.base_velocity[0] + dt * (x[0] + d[0]),
+                self.base_velocity[1] + dt * (x[1] + d[1]),
+            );
+            if v_xy.norm() > self.limits.base_speed - tol {
+                a.base_speed = true;
+            }
+            let v_ee = j_lin * (qd0 + (x + d) * dt);
+            if v_ee.norm() > self.config.ee_speed_cap_m_per_s - tol {
+                a.ee_speed = true;
+            }
+            a
+        };
+        let closed_form_active = evaluate(&x_cf, 0.0);
+        let (x, status, active) = if !closed_form_active.any() && !self.force_qp {
+            (x_cf, StepStatus::ClosedForm, ActiveLimits::default())
+        } else {
+            // Fill the QP.
+            let s = w.map(f64::sqrt);
+            let metric = MatN::from_fn(|r, c| s[r] * m[(r, c)] * s[c]);
+            let x0 = wi.m_inv * gamma_n;
+            let nu = wi.lambda_w * (b - j * x0);
+            // Exact penalty: rho above the task multipliers. Capped: near a singularity Lambda_W, and so
+            // nu, grow without bound and a huge rho makes the solver misread the problem as unbounded;
+            // there the task is relaxed rather than met at any cost.
+            let rho = (10.0 * nu.amax().max(1.0) + 10.0).min(RHO_MAX);
+            let qp = &mut self.qp;
+            qp.set_metric(&metric);
+            let ax0 = metric * x0;
+            for i in 0..NV {
+                qp.q[i] = -ax0[i];
+            }
+            for i in NV..VAR_JOINT_SLACK {
+                qp.q[i] = rho;
+            }
+            for i in VAR_JOINT_SLACK..qp.q.len() {
+                qp.q[i] = 10.0 * rho;
+            }
+            for r in 0..6 {
+                for c in 0..NV {
+                    qp.set_a(ROW_TASK + r, c, j[(r, c)]);
+                    if r < 3 {
+                        qp.set_a(ROW_EE_SOC + 1 + r, c, -dt * j_lin[(r, c)]);
+                    }
+                }
+                qp.b[ROW_TASK + r] = b[r];
+            }
+            for i in 0..NA {
+                for c in 0..NA {
+                    qp.set_a(ROW_TAU + i, NB + c, m_r[(i, c)]);
+                    qp.set_a(ROW_TAU + NA + i, NB + c, -m_r[(i, c)]);
+                }
+                // tau_cmd = M_r x + c_r - gf g within [lo, hi].
+                let off = c_r[i] - gf * g_r[i];
+                qp.b[ROW_TAU + i] = tau_hi[i] - off;
+                qp.b[ROW_TAU + NA + i] = -(tau_lo[i] - off);
+                qp.b[ROW_JOINT + i] = j_hi[i];
+                qp.b[ROW_JOINT + NA + i] = -j_lo[i];
+            }
+            let rt = rot.transpose();
+            let rd = rt * Vector2::new(d[0], d[1]);
+            for r2 in 0..2 {
+                for c in 0..2 {
+                    qp.set_a(ROW_BASE_ACC + r2, c, rt[(r2, c)]);
+                    qp.set_a(ROW_BASE_ACC + 2 + r2, c, -rt[(r2, c)]);
+                }
+                qp.b[ROW_BASE_ACC + r2] = self.limits.base_accel - rd[r2];
+                qp.b[ROW_BASE_ACC + 2 + r2] = self.limits.base_accel + rd[r2];
+                qp.set_a(ROW_BASE_SOC + 1 + r2, r2, -dt);
+                qp.b[ROW_BASE_SOC + 1 + r2] = self.base_velocity[r2] + dt * d[r2];
+            }
+            qp.b[ROW_YAW] = yaw_hi;
+            qp.b[ROW_YAW + 1] = -yaw_lo;
+            qp.b[ROW_BASE_SOC] = self.limits.base_speed;
+            qp.b[ROW_EE_SOC] = self.config.ee_speed_cap_m_per_s;
+            let v_ee0 = j_lin * (qd0 + d * dt);
+            for r3 in 0..3 {
+                qp.b[ROW_EE_SOC + 1 + r3] = v_ee0[r3];
+            }
+            match qp.solve() {
+                QpOutcome::Solved => {
+                    let sol = qp.solution();
+                    let x = VecN::from_column_slice(&sol[..NV]);
+                    let slack: f64 = sol[NV..VAR_JOINT_SLACK].iter().map(|v| v.abs()).sum();
+                    let joint_slack: f64 = sol[VAR_JOINT_SLACK..VAR_EE_SLACK]
+                        .iter()
+                        .map(|v| v.abs())
+                        .sum();
+                    let mut active = evaluate(&x, 1e-6);
+                    active.task_relaxed = slack > 1e-6 * (1.0 + b.amax());
+                    active.joint |= joint_slack > 1e-6;
+                    active.ee_speed |= sol[VAR_EE_SLACK].abs() > 1e-6;
+                    (
+                        x,
+                        StepStatus::Qp {
+                            iterations: qp.iterations(),
+                        },
+                        active,
+                    )
+                }
+                QpOutcome::Failed(_) => {
+                    return self.fallback(FallbackReason::SolverFailed, qd, Some(&g_r));
+                }
+            }
+        };
+        // Outputs, clamped to the limits (a net under the solver's tolerance).
+        let x_r = x.fixed_rows::<NA>(NB);
+        let tau_r = m_r * x_r;
+        let mut tau = [0.0; NA];
+        for i in 0..NA {
+            tau[i] = (tau_r[i] + c_r[i] - gf * g_r[i]).clamp(tau_lo[i], tau_hi[i]);
+        }
+        let mut v_next =
+            self.base_velocity + Vector3::new(x[0] + d[0], x[1] + d[1], x[2] + d[2]) * dt;
+        // Base: acceleration in the body frame, speed, yaw rate.
+        let dv_body = rot.transpose()
+            * Vector2::new(
+                v_next.x - self.base_velocity.x,
+                v_next.y - self.base_velocity.y,
+            );
+        let amax = self.limits.base_accel * dt;
+        let dv_body = Vector2::new(dv_body.x.clamp(-amax, amax), dv_body.y.clamp(-amax, amax));
+        let v_xy = Vector2::new(self.base_velocity.x, self.base_velocity.y) + rot * dv_body;
+        let n = v_xy.norm();
+        let v_xy = if n > self.limits.base_speed {
+            v_xy * (self.limits.base_speed / n)
+        } else {
+            v_xy
+        };
+        v_next.x = v_xy.x;
+        v_next.y = v_xy.y;
+        let ymax = self.limits.yaw_accel * dt;
+        v_next.z = (self.base_velocity.z + (v_next.z - self.base_velocity.z).clamp(-ymax, ymax))
+            .clamp(-self.limits.yaw_rate, self.limits.yaw_rate);
+        if holding {
+            v_next = Vector3::zeros();
+        }
+        let body = rot.transpose() * Vector2::new(v_next.x, v_next.y);
+        let twist = [body.x, body.y, v_next.z];
+        if !(finite(&tau) && finite(&twist)) {
+            return self.fallback(FallbackReason::NonFiniteOutput, qd, Some(&g_r));
+        }
+        self.prev_tau = tau;
+        self.base_velocity = v_next;
+        let mut qdd = [0.0; NV];
+        qdd.copy_from_slice(x.as_slice());
+        Command {
+            arm_torque_nm: tau,
+            base_twist: twist,
+            status,
+            active,
+            qdd,
+        }
+    }
+
+    /// The closed-form law alone for the same inputs, without limits or state changes: the torque
+    /// `tau = M qdd + c` it would command (N m, all 10 rows, base rows `M_adm qdd_v`) and `qdd`. For
+    /// tests of the QP against the law.
+    pub fn closed_form_torque(&mut self, input: &ControlInput) -> Option<([f64; NA], [f64; NV])> {
+        let saved = (
+            self.stiffness,
+            self.log_weights,
+            self.base_velocity,
+            self.prev_tau,
+            self.hold_pose,
+            self.force_qp,
+        );
+        self.force_qp = false;
+        // Relax every limit by using a copy of the limits that cannot bind.
+        let limits = self.limits.clone();
+        let cap = self.config.ee_speed_cap_m_per_s;
+        self.limits.tau_max = [1e12; NA];
+        self.limits.tau_step = 1e12;
+        self.limits.qd_max = [1e12; NA];
+        self.limits.qdd_max = [1e12; NA];
+        self.limits.q_min = [-1e12; NA];
+        self.limits.q_max = [1e12; NA];
+        self.limits.base_speed = 1e12;
+        self.limits.base_accel = 1e12;
+        self.limits.yaw_rate = 1e12;
+        self.limits.yaw_accel = 1e12;
+        self.config.ee_speed_cap_m_per_s = 1e12;
+        let c = self.step(input);
+        self.limits = limits;
+        self.config.ee_speed_cap_m_per_s = cap;
+        (
+            self.stiffness,
+            self.log_weights,
+            self.base_velocity,
+            self.prev_tau,
+            self.hold_pose,
+            self.force_qp,
+        ) = saved;
+        (c.status == StepStatus::ClosedForm).then_some((c.arm_torque_nm, c.qdd))
+    }
+}
