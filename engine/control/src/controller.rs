@@ -15,7 +15,7 @@ use mocaman_safety::MotionPermission;
 use nalgebra::{Matrix2, Matrix3, Matrix6, Vector2, Vector3, Vector6};
 
 /// The largest task penalty (see the QP).
-const RHO_MAX: f64 = 1e6;
+const RHO_MAX: f64 = 1e7;
 
 /// A named priority preset.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -378,13 +378,13 @@ impl WholeBodyController {
         self.force_qp = on;
     }
 
-    /// Reset the state to a still robot: base velocity zero, previous torque `tau` (what the robot is
-    /// commanded now), stiffness and weights at the autonomous preset.
-    pub fn reset(&mut self, prev_tau: [f64; NA]) {
+    /// Reset the state to a still robot: base velocity zero, previous torque `prev_tau` (what the
+    /// robot is commanded now), stiffness and weights at `preset` without a ramp.
+    pub fn reset_with_preset(&mut self, preset: Preset, prev_tau: [f64; NA]) {
         self.base_velocity = Vector3::zeros();
         self.prev_tau = prev_tau;
         self.hold_pose = None;
-        let p = &self.config.presets.autonomous;
+        let p = preset_of(&self.config, preset);
         self.stiffness = Ramp::at([
             p.stiffness_n_per_m[0],
             p.stiffness_n_per_m[1],
@@ -627,16 +627,20 @@ impl WholeBodyController {
                 - self.config.null_space_damping[i] * qd[i];
         }
         let x_cf = wi.closed_form(&j, &b, &gamma_n);
-        // Base drift of the admittance: M_adm^-1 (J_v^T F_ext - D_adm v).
+        // The drift of the realised acceleration beyond x: the measured external wrench on every joint
+        // and the base's virtual damping, d = M^-1 (J^T F_ext - [D_adm v; 0]). Limits bound x + d.
         let f_ext = Vector6::from_column_slice(&input.external_wrench);
-        let mut d = VecN::zeros();
+        let mut gamma_d = j.transpose() * f_ext;
         for i in 0..NB {
-            let gamma_ext = j.column(i).dot(&f_ext);
-            d[i] =
-                (gamma_ext - self.limits.d_adm[i] * self.base_velocity[i]) / self.limits.m_adm[i];
+            gamma_d[i] -= self.limits.d_adm[i] * self.base_velocity[i];
         }
+        let d = wi.m_inv * gamma_d;
         let (tau_lo, tau_hi) = self.torque_bounds(&g_r);
-        let (j_lo, j_hi) = self.joint_bounds(q, qd);
+        let (mut j_lo, mut j_hi) = self.joint_bounds(q, qd);
+        for i in 0..NA {
+            j_lo[i] -= d[NB + i];
+            j_hi[i] -= d[NB + i];
+        }
         let yaw = q[2];
         let rot = Matrix2::new(yaw.cos(), -yaw.sin(), yaw.sin(), yaw.cos());
         let m_r = m.fixed_view::<NA, NA>(NB, NB).into_owned();
@@ -698,7 +702,8 @@ impl WholeBodyController {
             // Exact penalty: rho above the task multipliers. Capped: near a singularity Lambda_W, and so
             // nu, grow without bound and a huge rho makes the solver misread the problem as unbounded;
             // there the task is relaxed rather than met at any cost.
-            let rho = (10.0 * nu.amax().max(1.0) + 10.0).min(RHO_MAX);
+            // The factor 1000: the multiplier with limits active can far exceed the unconstrained one.
+            let rho = (1e3 * (nu.amax() + 1.0) + 1e3).min(RHO_MAX);
             let qp = &mut self.qp;
             qp.set_metric(&metric);
             let ax0 = metric * x0;

@@ -103,7 +103,8 @@ impl Pattern {
 
 /// The QP's data, written by the controller each tick.
 pub struct TaskQp {
-    solver: DefaultSolver<f64>,
+    solver: Option<DefaultSolver<f64>>,
+    cones: [SupportedConeT<f64>; 4],
     p: Pattern,
     a: Pattern,
     /// Linear cost (22).
@@ -130,9 +131,9 @@ fn settings() -> DefaultSettings<f64> {
         .input_sparse_dropzeros(false)
         .iterative_refinement_enable(false)
         .max_iter(100)
-        // Equilibration is computed once from the first data and reused by updates: the structure is
-        // built with placeholder values, so it would scale the real data wrongly.
-        .equilibrate_enable(false)
+        // Equilibration is computed once, from the data the solver is built with, and reused by every
+        // update: the solver is therefore built from the first real tick's data (see `solve`).
+        .equilibrate_enable(true)
         .build()
         .unwrap_or_default()
 }
@@ -219,8 +220,16 @@ impl TaskQp {
             SupportedConeT::SecondOrderConeT(3),
             SupportedConeT::SecondOrderConeT(4),
         ];
-        let solver = DefaultSolver::new(&p.matrix, &q, &a.matrix, &b, &cones, settings()).ok()?;
-        Some(Self { solver, p, a, q, b })
+        // The structure is checked now; the solver that is kept is built from the first real data.
+        DefaultSolver::new(&p.matrix, &q, &a.matrix, &b, &cones, settings()).ok()?;
+        Some(Self {
+            solver: None,
+            cones,
+            p,
+            a,
+            q,
+            b,
+        })
     }
 
     /// Write the metric `A` (upper triangle of the 10 x 10 block).
@@ -239,18 +248,37 @@ impl TaskQp {
     }
 
     /// Solve with the data written since the last solve.
+    /// The first call builds the solver from this data (its equilibration then fits real values, a
+    /// one-time allocation at the first solve); later calls update the values in place.
     pub fn solve(&mut self) -> QpOutcome {
-        let updated = self
-            .solver
-            .update_P(&self.p.matrix.nzval)
-            .and_then(|_| self.solver.update_A(&self.a.matrix.nzval))
-            .and_then(|_| self.solver.update_q(&self.q))
-            .and_then(|_| self.solver.update_b(&self.b));
-        if updated.is_err() {
-            return QpOutcome::Failed(SolverStatus::Unsolved);
-        }
-        self.solver.solve();
-        match self.solver.solution.status {
+        let solver = match self.solver.as_mut() {
+            Some(solver) => {
+                let updated = solver
+                    .update_P(&self.p.matrix.nzval)
+                    .and_then(|_| solver.update_A(&self.a.matrix.nzval))
+                    .and_then(|_| solver.update_q(&self.q))
+                    .and_then(|_| solver.update_b(&self.b));
+                if updated.is_err() {
+                    return QpOutcome::Failed(SolverStatus::Unsolved);
+                }
+                solver
+            }
+            None => {
+                let Ok(solver) = DefaultSolver::new(
+                    &self.p.matrix,
+                    &self.q,
+                    &self.a.matrix,
+                    &self.b,
+                    &self.cones,
+                    settings(),
+                ) else {
+                    return QpOutcome::Failed(SolverStatus::Unsolved);
+                };
+                self.solver.insert(solver)
+            }
+        };
+        solver.solve();
+        match solver.solution.status {
             SolverStatus::Solved | SolverStatus::AlmostSolved => QpOutcome::Solved,
             s => QpOutcome::Failed(s),
         }
@@ -258,21 +286,33 @@ impl TaskQp {
 
     /// The last solution (30).
     pub fn solution(&self) -> &[f64] {
-        &self.solver.solution.x
+        self.solver
+            .as_ref()
+            .map(|s| s.solution.x.as_slice())
+            .unwrap_or(&[])
     }
 
     /// The last solution's cone slacks (67), to tell which limits are active.
     pub fn slacks(&self) -> &[f64] {
-        &self.solver.solution.s
+        self.solver
+            .as_ref()
+            .map(|s| s.solution.s.as_slice())
+            .unwrap_or(&[])
     }
 
     /// The solver's status after the last solve.
     pub fn status(&self) -> SolverStatus {
-        self.solver.solution.status
+        self.solver
+            .as_ref()
+            .map(|s| s.solution.status)
+            .unwrap_or(SolverStatus::Unsolved)
     }
 
     /// Iterations of the last solve.
     pub fn iterations(&self) -> u32 {
-        self.solver.solution.iterations
+        self.solver
+            .as_ref()
+            .map(|s| s.solution.iterations)
+            .unwrap_or(0)
     }
 }

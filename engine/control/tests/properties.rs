@@ -146,13 +146,12 @@ proptest! {
         pose.trans.z += dx[2];
         let preset = [Preset::Autonomous, Preset::ArmPriority, Preset::BasePriority][preset];
         let inp = input(q, qd, goal_at(pose, preset));
-        // The ramp starts at the autonomous preset: let it finish first.
-        for _ in 0..300 { let _ = c.step(&inp); c.reset_keep_gains(); }
+        // Gains at the preset (no ramp in progress).
+        c.reset_with_preset(preset, [0.0; 7]);
         let (tau_cf, qdd_cf) = c.closed_form_torque(&inp).unwrap();
         // Only states where the closed form binds no limit (the fast path's own check says so).
         let mut c2 = controller();
-        for _ in 0..300 { let _ = c2.step(&inp); c2.reset_keep_gains(); }
-        c2.set_previous_torque(tau_cf);
+        c2.reset_with_preset(preset, tau_cf);
         let fast = c2.step(&inp);
         prop_assume!(fast.status == StepStatus::ClosedForm, "a limit binds the closed form here");
         for i in 0..7 {
