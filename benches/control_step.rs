@@ -1,0 +1,123 @@
+//! Benchmark: one full control step of the whole-body controller on the 10-DoF MOCA model (model
+//! update, dynamics, weighted law, null space, limits, QP when needed), over realistic tick sequences.
+//!
+//! Sequences (each 4000 ticks, an ideal plant integrating the commanded accelerations):
+//! - `no_limit`: a 0.1 m quintic EE motion over 2 s (autonomous preset): no limit binds, the closed
+//!   form is the QP's optimum and the solver is skipped;
+//! - `qp_no_limit`: the same ticks with the solver forced (the QP's own cost with nothing active);
+//! - `active_limits`: a 0.3 m step of the goal (arm priority): torque rate and joint limits bind.
+//!
+//! Output: one JSON line per sequence with median and p99.9 (ns) and the share of ticks by status.
+
+use mocaman_control::{
+    ControlInput, ControllerConfig, Goal, Preset, Reference, StepStatus, WholeBodyController,
+};
+use mocaman_robot::{Data, RobotConfig};
+use mocaman_safety::MotionPermission;
+use std::path::PathBuf;
+use std::time::Instant;
+
+const READY: [f64; 10] = [
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    -std::f64::consts::FRAC_PI_4,
+    0.0,
+    -3.0 * std::f64::consts::FRAC_PI_4,
+    0.0,
+    std::f64::consts::FRAC_PI_2,
+    std::f64::consts::FRAC_PI_4,
+];
+
+fn run(name: &str, step_goal: bool, force_qp: bool) -> Result<(), String> {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let cfg =
+        RobotConfig::from_file(&root.join("robots/moca/moca.ron")).map_err(|e| e.to_string())?;
+    let model = cfg
+        .load_model(&root.join("robots/moca/moca.urdf"))
+        .map_err(|e| e.to_string())?;
+    let settings = ControllerConfig::from_file(&root.join("robots/moca/controller.ron"))?;
+    let mut data = Data::new(&model);
+    let ee = model
+        .frame_id(&cfg.frames.end_effector)
+        .map_err(|e| e.to_string())?;
+    mocaman_robot::forward_kinematics(&model, &mut data, &READY);
+    let start = mocaman_robot::update_frame_placement(&model, &mut data, ee);
+    let mut c = WholeBodyController::new(model, &cfg, settings, 1e-3)?;
+    c.set_force_qp(force_qp);
+    let (mut q, mut qd) = (READY, [0.0; 10]);
+    let mut times = Vec::with_capacity(4000);
+    let (mut closed, mut qp, mut fallback) = (0, 0, 0);
+    for k in 0..4000 {
+        let t = (k as f64 * 1e-3 / 2.0).min(1.0);
+        let mut goal = Goal {
+            reference: Reference {
+                world_from_ee: start,
+                twist: [0.0; 6],
+                accel: [0.0; 6],
+            },
+            preset: if step_goal {
+                Preset::ArmPriority
+            } else {
+                Preset::Autonomous
+            },
+            weights: None,
+            stiffness: None,
+        };
+        if step_goal {
+            goal.reference.world_from_ee.trans.x += 0.3;
+        } else {
+            let s = 10.0 * t.powi(3) - 15.0 * t.powi(4) + 6.0 * t.powi(5);
+            let sd = (30.0 * t.powi(2) - 60.0 * t.powi(3) + 30.0 * t.powi(4)) / 2.0;
+            goal.reference.world_from_ee.trans.x += 0.1 * s;
+            goal.reference.twist[0] = if t < 1.0 { 0.1 * sd } else { 0.0 };
+        }
+        let input = ControlInput {
+            q,
+            qd,
+            external_wrench: [0.0; 6],
+            goal,
+            permission: MotionPermission::Free,
+        };
+        let t0 = Instant::now();
+        let cmd = c.step(std::hint::black_box(&input));
+        times.push(t0.elapsed().as_nanos() as f64);
+        match cmd.status {
+            StepStatus::ClosedForm => closed += 1,
+            StepStatus::Qp { .. } => qp += 1,
+            StepStatus::Fallback(_) => fallback += 1,
+        }
+        // Ideal plant: the base follows its twist, the arm its planned acceleration.
+        let (s, co) = q[2].sin_cos();
+        let tw = cmd.base_twist;
+        let v = [co * tw[0] - s * tw[1], s * tw[0] + co * tw[1], tw[2]];
+        qd[..3].copy_from_slice(&v);
+        for i in 3..10 {
+            qd[i] += 1e-3 * cmd.qdd[i];
+        }
+        for i in 0..10 {
+            q[i] += 1e-3 * qd[i];
+        }
+    }
+    times.sort_by(f64::total_cmp);
+    let median = times[times.len() / 2];
+    let p999 = times[(times.len() * 999 / 1000).min(times.len() - 1)];
+    println!(
+        "{{\"sequence\": \"{name}\", \"ticks\": {}, \"median_ns\": {median:.0}, \"p99_9_ns\": {p999:.0}, \"closed_form\": {closed}, \"qp\": {qp}, \"fallback\": {fallback}}}",
+        times.len()
+    );
+    Ok(())
+}
+
+fn main() {
+    for (name, step_goal, force) in [
+        ("no_limit", false, false),
+        ("qp_no_limit", false, true),
+        ("active_limits", true, false),
+    ] {
+        if let Err(e) = run(name, step_goal, force) {
+            eprintln!("{name}: {e}");
+        }
+    }
+}
