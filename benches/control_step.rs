@@ -9,6 +9,8 @@
 //!
 //! Output: one JSON line per sequence with median and p99.9 (ns) and the share of ticks by status.
 
+#![allow(clippy::needless_range_loop)] // index loops over joint vectors
+
 use mocaman_control::{
     ControlInput, ControllerConfig, Goal, Preset, Reference, StepStatus, WholeBodyController,
 };
