@@ -32,7 +32,60 @@ const READY: [f64; 10] = [
     std::f64::consts::FRAC_PI_4,
 ];
 
+/// Rows of our QP converted for a QP-only solver: equalities `A_eq z = b_eq` and `C z <= u`; the two
+/// second-order cones `|y| <= r` become `|y_i| <= r / sqrt(k)` (k components), linear in z.
+fn export_tick(out: &mut String, q: &[f64; 10], qd: &[f64; 10], c: &WholeBodyController) {
+    use mocaman_control::qp::{N_ROWS, N_VARS, ROW_BASE_SOC, ROW_EE_SOC, ROW_SLACK};
+    use std::fmt::Write;
+    let (p, g, a, b) = c.qp_dense();
+    let row = |r: usize| &a[r * N_VARS..(r + 1) * N_VARS];
+    let mut c_rows: Vec<(Vec<f64>, f64)> = (ROW_SLACK..ROW_BASE_SOC)
+        .map(|r| (row(r).to_vec(), b[r]))
+        .collect();
+    for (start, k) in [(ROW_BASE_SOC, 2usize), (ROW_EE_SOC, 3usize)] {
+        let s = (k as f64).sqrt();
+        let (a0, b0) = (row(start), b[start]);
+        for i in 1..=k {
+            let (ai, bi) = (row(start + i), b[start + i]);
+            // b_i - a_i z <= (b0 - a0 z)/s  and  -(b_i - a_i z) <= (b0 - a0 z)/s.
+            c_rows.push((
+                (0..N_VARS).map(|j| -ai[j] + a0[j] / s).collect(),
+                b0 / s - bi,
+            ));
+            c_rows.push((
+                (0..N_VARS).map(|j| ai[j] + a0[j] / s).collect(),
+                b0 / s + bi,
+            ));
+        }
+    }
+    let _ = N_ROWS;
+    let join = |v: &[f64]| {
+        v.iter()
+            .map(|x| format!("{x:.17e}"))
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
+    let _ = writeln!(out, "tick {} {}", join(q), join(qd));
+    let _ = writeln!(out, "H {}", join(&p));
+    let _ = writeln!(out, "g {}", join(&g));
+    let _ = writeln!(out, "A {}", join(&a[..6 * N_VARS]));
+    let _ = writeln!(out, "b {}", join(&b[..6]));
+    let cm: Vec<f64> = c_rows.iter().flat_map(|(r, _)| r.iter().copied()).collect();
+    let cu: Vec<f64> = c_rows.iter().map(|(_, u)| *u).collect();
+    let _ = writeln!(out, "C {} {}", c_rows.len(), join(&cm));
+    let _ = writeln!(out, "u {}", join(&cu));
+}
+
 fn run(name: &str, step_goal: bool, force_qp: bool) -> Result<(), String> {
+    run_with(name, step_goal, force_qp, None)
+}
+
+fn run_with(
+    name: &str,
+    step_goal: bool,
+    force_qp: bool,
+    mut dump: Option<&mut String>,
+) -> Result<(), String> {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let cfg =
         RobotConfig::from_file(&root.join("robots/moca/moca.ron")).map_err(|e| e.to_string())?;
@@ -85,6 +138,9 @@ fn run(name: &str, step_goal: bool, force_qp: bool) -> Result<(), String> {
         let t0 = Instant::now();
         let cmd = c.step(std::hint::black_box(&input));
         times.push(t0.elapsed().as_nanos() as f64);
+        if let Some(out) = dump.as_deref_mut() {
+            export_tick(out, &q, &qd, &c);
+        }
         match cmd.status {
             StepStatus::ClosedForm => closed += 1,
             StepStatus::Qp { .. } => qp += 1,
@@ -113,6 +169,20 @@ fn run(name: &str, step_goal: bool, force_qp: bool) -> Result<(), String> {
 }
 
 fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    if let Some(i) = args.iter().position(|a| a == "--dump") {
+        // Export the active-limits sequence's QPs (solver forced on every tick) for the C++ reference.
+        let mut out = String::new();
+        if let Err(e) = run_with("active_limits_forced", true, true, Some(&mut out)) {
+            eprintln!("{e}");
+        }
+        if let Some(path) = args.get(i + 1) {
+            if let Err(e) = std::fs::write(path, out) {
+                eprintln!("{path}: {e}");
+            }
+        }
+        return;
+    }
     for (name, step_goal, force) in [
         ("no_limit", false, false),
         ("qp_no_limit", false, true),

@@ -12,6 +12,8 @@
 #include <pinocchio/multibody.hpp>
 #include <pinocchio/parsers/urdf.hpp>
 
+#include "moca_model.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -45,23 +47,7 @@ int main(int argc, char** argv) {
   for (int i = 0; i < 16; ++i) a[i] = std::atof(argv[2 + i]);
   const long calls = argc > 18 ? std::atol(argv[18]) : 200000;
 
-  pin::Model base;
-  const pin::SE3 I = pin::SE3::Identity();
-  auto jx = base.addJoint(0, pin::JointModelPX(), I, "base_x");
-  auto jy = base.addJoint(jx, pin::JointModelPY(), I, "base_y");
-  auto jyaw = base.addJoint(jy, pin::JointModelRZ(), I, "base_yaw");
-  Eigen::Matrix3d inertia;
-  inertia << a[10], a[13], a[14], a[13], a[11], a[15], a[14], a[15], a[12];
-  base.appendBodyToJoint(jyaw, pin::Inertia(a[6], Eigen::Vector3d(a[7], a[8], a[9]), inertia), I);
-  auto fid = base.addFrame(pin::Frame("moca_base", jyaw, I, pin::BODY));
-  pin::Model arm;
-  pin::urdf::buildModel(argv[1], arm);
-  const Eigen::Matrix3d rot = (Eigen::AngleAxisd(a[5], Eigen::Vector3d::UnitZ()) *
-                               Eigen::AngleAxisd(a[4], Eigen::Vector3d::UnitY()) *
-                               Eigen::AngleAxisd(a[3], Eigen::Vector3d::UnitX())).toRotationMatrix();
-  pin::SE3 mount(rot, Eigen::Vector3d(a[0], a[1], a[2]));
-  pin::Model model;
-  pin::appendModel(base, arm, fid, mount, model);
+  const pin::Model model = moca_model(argv[1], a);
   pin::Data data(model);
   const auto ee = model.getFrameId("moca_ee");
   const int nv = model.nv;

@@ -37,13 +37,13 @@ def prefix():
     return p
 
 
-def build_cpp(out_dir):
+def build_cpp(out_dir, source="bundle.cpp", exe_name="pinocchio_bundle"):
     p = prefix()
-    exe = os.path.join(out_dir, "pinocchio_bundle")
+    exe = os.path.join(out_dir, exe_name)
     defines = ["PINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION", "PINOCCHIO_WITH_URDFDOM",
                "BOOST_MPL_LIMIT_LIST_SIZE=30", "BOOST_MPL_LIMIT_VECTOR_SIZE=30",
                "BOOST_MPL_CFG_NO_PREPROCESSED_HEADERS", "NDEBUG"]
-    cmd = ["g++", "-std=c++17", "-O3", os.path.join(HERE, "bundle.cpp"), "-o", exe,
+    cmd = ["g++", "-std=c++17", "-O3", os.path.join(HERE, source), "-o", exe,
            "-I", os.path.join(p, "include"), "-I", os.path.join(p, "include", "eigen3"),
            "-I", os.path.join(p, "include", "urdfdom"), "-I", os.path.join(p, "include", "urdfdom_headers"),
            *[f"-D{d}" for d in defines],

@@ -396,6 +396,11 @@ impl WholeBodyController {
         self.log_weights = Ramp::at(p.weights.map(f64::ln));
     }
 
+    /// The QP data of the last QP tick, dense (see [`TaskQp::dense`]), for exporting to another solver.
+    pub fn qp_dense(&self) -> (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>) {
+        self.qp.dense()
+    }
+
     /// The QP solver's status after its last solve (for diagnostics).
     pub fn last_qp_status(&self) -> clarabel::solver::SolverStatus {
         self.qp.status()

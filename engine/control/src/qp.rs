@@ -300,6 +300,28 @@ impl TaskQp {
             .unwrap_or(&[])
     }
 
+    /// The problem data as dense row-major matrices, for exporting it to another solver (allocates):
+    /// `(P (full, symmetric), q, A, b)` with `A z + s = b`, `s` in the cones of the module doc.
+    pub fn dense(&self) -> (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>) {
+        let dense_of = |pat: &Pattern, cols: usize| {
+            let m = &pat.matrix;
+            let mut out = vec![0.0; pat.rows * cols];
+            for c in 0..cols {
+                for k in m.colptr[c]..m.colptr[c + 1] {
+                    out[m.rowval[k] * cols + c] = m.nzval[k];
+                }
+            }
+            out
+        };
+        let mut p = dense_of(&self.p, N_VARS);
+        for r in 0..N_VARS {
+            for c in 0..r {
+                p[r * N_VARS + c] = p[c * N_VARS + r];
+            }
+        }
+        (p, self.q.clone(), dense_of(&self.a, N_VARS), self.b.clone())
+    }
+
     /// The solver's status after the last solve.
     pub fn status(&self) -> SolverStatus {
         self.solver
