@@ -35,7 +35,7 @@ const READY: [f64; 10] = [
 /// Rows of our QP converted for a QP-only solver: equalities `A_eq z = b_eq` and `C z <= u`; the two
 /// second-order cones `|y| <= r` become `|y_i| <= r / sqrt(k)` (k components), linear in z.
 fn export_tick(out: &mut String, q: &[f64; 10], qd: &[f64; 10], c: &WholeBodyController) {
-    use mocaman_control::qp::{N_ROWS, N_VARS, ROW_BASE_SOC, ROW_EE_SOC, ROW_SLACK};
+    use mocaman_control::qp::{N_VARS, ROW_BASE_SOC, ROW_EE_SOC, ROW_SLACK};
     use std::fmt::Write;
     let (p, g, a, b) = c.qp_dense();
     let row = |r: usize| &a[r * N_VARS..(r + 1) * N_VARS];
@@ -58,7 +58,6 @@ fn export_tick(out: &mut String, q: &[f64; 10], qd: &[f64; 10], c: &WholeBodyCon
             ));
         }
     }
-    let _ = N_ROWS;
     let join = |v: &[f64]| {
         v.iter()
             .map(|x| format!("{x:.17e}"))
@@ -176,10 +175,10 @@ fn main() {
         if let Err(e) = run_with("active_limits_forced", true, true, Some(&mut out)) {
             eprintln!("{e}");
         }
-        if let Some(path) = args.get(i + 1) {
-            if let Err(e) = std::fs::write(path, out) {
-                eprintln!("{path}: {e}");
-            }
+        if let Some(path) = args.get(i + 1)
+            && let Err(e) = std::fs::write(path, out)
+        {
+            eprintln!("{path}: {e}");
         }
         return;
     }
