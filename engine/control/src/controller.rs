@@ -7,12 +7,13 @@ use crate::qp::{
     TaskQp, VAR_EE_SLACK, VAR_JOINT_SLACK,
 };
 use crate::weighted::{Mat6N, MatN, NA, NB, NV, VecN, weighted_inverse};
+use mocaman_robot::spatial::log3;
 use mocaman_robot::{
     Data, JointKind, Model, RobotConfig, Se3, crba, forward_kinematics_second_order,
     frame_jacobian, frame_jdot_qd, generalized_gravity, nonlinear_effects,
 };
 use mocaman_safety::MotionPermission;
-use nalgebra::{Matrix2, Matrix3, Matrix6, Vector2, Vector3, Vector6};
+use nalgebra::{Matrix2, Matrix6, Vector2, Vector3, Vector6};
 
 /// The largest task penalty (see the QP).
 const RHO_MAX: f64 = 1e7;
@@ -204,37 +205,29 @@ pub struct WholeBodyController {
     robot_adds_gravity: bool,
     dt_s: f64,
     qp: TaskQp,
-    // State.
-    stiffness: Ramp<6>,
-    log_weights: Ramp<NV>,
-    base_velocity: Vector3<f64>,
-    prev_tau: [f64; NA],
-    hold_pose: Option<Se3>,
+    state: MotionState,
     force_qp: bool,
 }
 
-fn log3(r: &Matrix3<f64>) -> Vector3<f64> {
-    let cos = ((r.trace() - 1.0) / 2.0).clamp(-1.0, 1.0);
-    let angle = cos.acos();
-    let v = Vector3::new(
-        r[(2, 1)] - r[(1, 2)],
-        r[(0, 2)] - r[(2, 0)],
-        r[(1, 0)] - r[(0, 1)],
-    );
-    if angle < 1e-9 {
-        v / 2.0
-    } else if angle > std::f64::consts::PI - 1e-6 {
-        // Near pi: the axis from the symmetric part.
-        let b = (r + r.transpose()) / 2.0 - Matrix3::identity() * cos;
-        let col = (0..3)
-            .max_by(|&i, &j| b[(i, i)].total_cmp(&b[(j, j)]))
-            .unwrap_or(0);
-        let axis = b.column(col).normalize();
-        let axis = if axis.dot(&v) < 0.0 { -axis } else { axis };
-        axis * angle
-    } else {
-        v * (angle / (2.0 * angle.sin()))
-    }
+/// What the controller carries from tick to tick.
+#[derive(Clone, Copy, Debug)]
+struct MotionState {
+    /// Cartesian stiffness, ramped.
+    stiffness: Ramp<6>,
+    /// ln of W's diagonal, ramped.
+    log_weights: Ramp<NV>,
+    /// The base's commanded velocity, world frame (the admittance's state).
+    base_velocity: Vector3<f64>,
+    /// The torque commanded on the previous tick (the torque-rate limit starts from it).
+    prev_tau: [f64; NA],
+    /// The pose held since a `Hold` began.
+    hold_pose: Option<Se3>,
+}
+
+/// A preset's stiffness as (N/m x3, N m/rad x3).
+fn stiffness_of(p: &PriorityPreset) -> [f64; 6] {
+    let (t, r) = (p.stiffness_n_per_m, p.stiffness_nm_per_rad);
+    [t[0], t[1], t[2], r[0], r[1], r[2]]
 }
 
 fn preset_of(c: &ControllerConfig, p: Preset) -> &PriorityPreset {
@@ -331,14 +324,7 @@ impl WholeBodyController {
         let qp = TaskQp::new().ok_or("clarabel refused the QP structure")?;
         let data = Data::new(&model);
         let p = &config.presets.autonomous;
-        let k0 = [
-            p.stiffness_n_per_m[0],
-            p.stiffness_n_per_m[1],
-            p.stiffness_n_per_m[2],
-            p.stiffness_nm_per_rad[0],
-            p.stiffness_nm_per_rad[1],
-            p.stiffness_nm_per_rad[2],
-        ];
+        let k0 = stiffness_of(p);
         let w0 = p.weights.map(f64::ln);
         Ok(Self {
             model,
@@ -348,11 +334,13 @@ impl WholeBodyController {
             robot_adds_gravity: robot.robot_compensates_arm_gravity,
             dt_s,
             qp,
-            stiffness: Ramp::at(k0),
-            log_weights: Ramp::at(w0),
-            base_velocity: Vector3::zeros(),
-            prev_tau: [0.0; NA],
-            hold_pose: None,
+            state: MotionState {
+                stiffness: Ramp::at(k0),
+                log_weights: Ramp::at(w0),
+                base_velocity: Vector3::zeros(),
+                prev_tau: [0.0; NA],
+                hold_pose: None,
+            },
             config,
             force_qp: false,
         })
@@ -381,19 +369,12 @@ impl WholeBodyController {
     /// Reset the state to a still robot: base velocity zero, previous torque `prev_tau` (what the
     /// robot is commanded now), stiffness and weights at `preset` without a ramp.
     pub fn reset_with_preset(&mut self, preset: Preset, prev_tau: [f64; NA]) {
-        self.base_velocity = Vector3::zeros();
-        self.prev_tau = prev_tau;
-        self.hold_pose = None;
+        self.state.base_velocity = Vector3::zeros();
+        self.state.prev_tau = prev_tau;
+        self.state.hold_pose = None;
         let p = preset_of(&self.config, preset);
-        self.stiffness = Ramp::at([
-            p.stiffness_n_per_m[0],
-            p.stiffness_n_per_m[1],
-            p.stiffness_n_per_m[2],
-            p.stiffness_nm_per_rad[0],
-            p.stiffness_nm_per_rad[1],
-            p.stiffness_nm_per_rad[2],
-        ]);
-        self.log_weights = Ramp::at(p.weights.map(f64::ln));
+        self.state.stiffness = Ramp::at(stiffness_of(p));
+        self.state.log_weights = Ramp::at(p.weights.map(f64::ln));
     }
 
     /// The QP data of the last QP tick, dense (see [`TaskQp::dense`]), for exporting to another solver.
@@ -408,19 +389,19 @@ impl WholeBodyController {
 
     /// Set the torque the robot is commanded now (the torque-rate limit starts from it).
     pub fn set_previous_torque(&mut self, tau: [f64; NA]) {
-        self.prev_tau = tau;
+        self.state.prev_tau = tau;
     }
 
     /// Reset the motion state (base velocity, previous torque, hold) but keep the ramped gains.
     pub fn reset_keep_gains(&mut self) {
-        self.base_velocity = Vector3::zeros();
-        self.prev_tau = [0.0; NA];
-        self.hold_pose = None;
+        self.state.base_velocity = Vector3::zeros();
+        self.state.prev_tau = [0.0; NA];
+        self.state.hold_pose = None;
     }
 
     /// The stiffness in effect (after the ramp): (N/m x3, N m/rad x3).
     pub fn stiffness(&self) -> [f64; 6] {
-        self.stiffness.value(self.config.ramp_s)
+        self.state.stiffness.value(self.config.ramp_s)
     }
 
     /// Merged bounds of the commanded arm torque (N m) this tick: torque limit and rate limit.
@@ -431,8 +412,8 @@ impl WholeBodyController {
             // Total torque tau_cmd + gf g within +-tau_max; tau_cmd within prev +- step.
             let t_lo = -self.limits.tau_max[i] - gf * g_r[i];
             let t_hi = self.limits.tau_max[i] - gf * g_r[i];
-            let r_lo = self.prev_tau[i] - self.limits.tau_step;
-            let r_hi = self.prev_tau[i] + self.limits.tau_step;
+            let r_lo = self.state.prev_tau[i] - self.limits.tau_step;
+            let r_hi = self.state.prev_tau[i] + self.limits.tau_step;
             let (l, h) = (t_lo.max(r_lo), t_hi.min(r_hi));
             if l <= h {
                 lo[i] = l;
@@ -508,8 +489,8 @@ impl WholeBodyController {
             };
             tau[i] = (damping + gravity).clamp(lo[i], hi[i]);
         }
-        self.prev_tau = tau;
-        self.base_velocity = Vector3::zeros();
+        self.state.prev_tau = tau;
+        self.state.base_velocity = Vector3::zeros();
         Command {
             arm_torque_nm: tau,
             base_twist: [0.0; 3],
@@ -560,7 +541,7 @@ impl WholeBodyController {
             g_r[i] = data.tau[NB + i];
         }
         if input.permission == MotionPermission::Stop {
-            self.hold_pose = None;
+            self.state.hold_pose = None;
             return self.fallback(FallbackReason::Stopped, qd, Some(&g_r));
         }
         let mut m = MatN::zeros();
@@ -575,11 +556,11 @@ impl WholeBodyController {
         // Goal, filtered by the permission: Hold keeps the pose at the moment the hold began.
         let holding = input.permission == MotionPermission::Hold;
         if holding {
-            self.hold_pose.get_or_insert(pose);
+            self.state.hold_pose.get_or_insert(pose);
         } else {
-            self.hold_pose = None;
+            self.state.hold_pose = None;
         }
-        let (target_pose, twist_d, accel_d) = match self.hold_pose {
+        let (target_pose, twist_d, accel_d) = match self.state.hold_pose {
             Some(p) => (p, Vector6::zeros(), Vector6::zeros()),
             None => (
                 r.world_from_ee,
@@ -588,23 +569,20 @@ impl WholeBodyController {
             ),
         };
         let preset = preset_of(&self.config, goal.preset);
-        let k_target = goal.stiffness.unwrap_or([
-            preset.stiffness_n_per_m[0],
-            preset.stiffness_n_per_m[1],
-            preset.stiffness_n_per_m[2],
-            preset.stiffness_nm_per_rad[0],
-            preset.stiffness_nm_per_rad[1],
-            preset.stiffness_nm_per_rad[2],
-        ]);
+        let k_target = goal.stiffness.unwrap_or(stiffness_of(preset));
         let mut w_target = goal.weights.unwrap_or(preset.weights).map(f64::ln);
         if holding {
             for w in w_target.iter_mut().take(NB) {
                 *w += 1e4f64.ln();
             }
         }
-        let k = self.stiffness.step(k_target, self.dt_s, self.config.ramp_s);
+        let k = self
+            .state
+            .stiffness
+            .step(k_target, self.dt_s, self.config.ramp_s);
         let w = VecN::from_iterator(
-            self.log_weights
+            self.state
+                .log_weights
                 .step(w_target, self.dt_s, self.config.ramp_s)
                 .map(f64::exp),
         );
@@ -637,7 +615,7 @@ impl WholeBodyController {
         let f_ext = Vector6::from_column_slice(&input.external_wrench);
         let mut gamma_d = j.transpose() * f_ext;
         for i in 0..NB {
-            gamma_d[i] -= self.limits.d_adm[i] * self.base_velocity[i];
+            gamma_d[i] -= self.limits.d_adm[i] * self.state.base_velocity[i];
         }
         let d = wi.m_inv * gamma_d;
         let (tau_lo, tau_hi) = self.torque_bounds(&g_r);
@@ -652,15 +630,16 @@ impl WholeBodyController {
         let gf = if self.robot_adds_gravity { 1.0 } else { 0.0 };
         let mut qd0 = qdv;
         for i in 0..NB {
-            qd0[i] = self.base_velocity[i];
+            qd0[i] = self.state.base_velocity[i];
         }
         let dt = self.dt_s;
         let j_lin = j.fixed_rows::<3>(0).into_owned();
-        let yaw_lo = ((-self.limits.yaw_rate - self.base_velocity[2]) / dt)
+        let yaw_lo = ((-self.limits.yaw_rate - self.state.base_velocity[2]) / dt)
             .max(-self.limits.yaw_accel)
             - d[2];
-        let yaw_hi =
-            ((self.limits.yaw_rate - self.base_velocity[2]) / dt).min(self.limits.yaw_accel) - d[2];
+        let yaw_hi = ((self.limits.yaw_rate - self.state.base_velocity[2]) / dt)
+            .min(self.limits.yaw_accel)
+            - d[2];
         // Check a candidate acceleration against every limit; returns the active set.
         let evaluate = |x: &VecN, tol: f64| -> ActiveLimits {
             let mut a = ActiveLimits::default();
@@ -683,8 +662,8 @@ impl WholeBodyController {
                 a.base_accel = true;
             }
             let v_xy = Vector2::new(
-                self.base_velocity[0] + dt * (x[0] + d[0]),
-                self.base_velocity[1] + dt * (x[1] + d[1]),
+                self.state.base_velocity[0] + dt * (x[0] + d[0]),
+                self.state.base_velocity[1] + dt * (x[1] + d[1]),
             );
             if v_xy.norm() > self.limits.base_speed - tol {
                 a.base_speed = true;
@@ -752,7 +731,7 @@ impl WholeBodyController {
                 qp.b[ROW_BASE_ACC + r2] = self.limits.base_accel - rd[r2];
                 qp.b[ROW_BASE_ACC + 2 + r2] = self.limits.base_accel + rd[r2];
                 qp.set_a(ROW_BASE_SOC + 1 + r2, r2, -dt);
-                qp.b[ROW_BASE_SOC + 1 + r2] = self.base_velocity[r2] + dt * d[r2];
+                qp.b[ROW_BASE_SOC + 1 + r2] = self.state.base_velocity[r2] + dt * d[r2];
             }
             qp.b[ROW_YAW] = yaw_hi;
             qp.b[ROW_YAW + 1] = -yaw_lo;
@@ -796,16 +775,17 @@ impl WholeBodyController {
             tau[i] = (tau_r[i] + c_r[i] - gf * g_r[i]).clamp(tau_lo[i], tau_hi[i]);
         }
         let mut v_next =
-            self.base_velocity + Vector3::new(x[0] + d[0], x[1] + d[1], x[2] + d[2]) * dt;
+            self.state.base_velocity + Vector3::new(x[0] + d[0], x[1] + d[1], x[2] + d[2]) * dt;
         // Base: acceleration in the body frame, speed, yaw rate.
         let dv_body = rot.transpose()
             * Vector2::new(
-                v_next.x - self.base_velocity.x,
-                v_next.y - self.base_velocity.y,
+                v_next.x - self.state.base_velocity.x,
+                v_next.y - self.state.base_velocity.y,
             );
         let amax = self.limits.base_accel * dt;
         let dv_body = Vector2::new(dv_body.x.clamp(-amax, amax), dv_body.y.clamp(-amax, amax));
-        let v_xy = Vector2::new(self.base_velocity.x, self.base_velocity.y) + rot * dv_body;
+        let v_xy =
+            Vector2::new(self.state.base_velocity.x, self.state.base_velocity.y) + rot * dv_body;
         let n = v_xy.norm();
         let v_xy = if n > self.limits.base_speed {
             v_xy * (self.limits.base_speed / n)
@@ -815,8 +795,9 @@ impl WholeBodyController {
         v_next.x = v_xy.x;
         v_next.y = v_xy.y;
         let ymax = self.limits.yaw_accel * dt;
-        v_next.z = (self.base_velocity.z + (v_next.z - self.base_velocity.z).clamp(-ymax, ymax))
-            .clamp(-self.limits.yaw_rate, self.limits.yaw_rate);
+        v_next.z = (self.state.base_velocity.z
+            + (v_next.z - self.state.base_velocity.z).clamp(-ymax, ymax))
+        .clamp(-self.limits.yaw_rate, self.limits.yaw_rate);
         if holding {
             v_next = Vector3::zeros();
         }
@@ -825,8 +806,8 @@ impl WholeBodyController {
         if !(finite(&tau) && finite(&twist)) {
             return self.fallback(FallbackReason::NonFiniteOutput, qd, Some(&g_r));
         }
-        self.prev_tau = tau;
-        self.base_velocity = v_next;
+        self.state.prev_tau = tau;
+        self.state.base_velocity = v_next;
         let mut qdd = [0.0; NV];
         qdd.copy_from_slice(x.as_slice());
         Command {
@@ -842,14 +823,7 @@ impl WholeBodyController {
     /// `tau = M qdd + c` it would command (N m, all 10 rows, base rows `M_adm qdd_v`) and `qdd`. For
     /// tests of the QP against the law.
     pub fn closed_form_torque(&mut self, input: &ControlInput) -> Option<([f64; NA], [f64; NV])> {
-        let saved = (
-            self.stiffness,
-            self.log_weights,
-            self.base_velocity,
-            self.prev_tau,
-            self.hold_pose,
-            self.force_qp,
-        );
+        let (saved, force_qp) = (self.state, self.force_qp);
         self.force_qp = false;
         // Relax every limit by using a copy of the limits that cannot bind.
         let limits = self.limits.clone();
@@ -868,14 +842,7 @@ impl WholeBodyController {
         let c = self.step(input);
         self.limits = limits;
         self.config.ee_speed_cap_m_per_s = cap;
-        (
-            self.stiffness,
-            self.log_weights,
-            self.base_velocity,
-            self.prev_tau,
-            self.hold_pose,
-            self.force_qp,
-        ) = saved;
+        (self.state, self.force_qp) = (saved, force_qp);
         (c.status == StepStatus::ClosedForm).then_some((c.arm_torque_nm, c.qdd))
     }
 }

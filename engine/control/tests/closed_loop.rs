@@ -8,22 +8,8 @@ mod common;
 use common::*;
 use mocaman_control::*;
 use mocaman_robot::Se3;
-use nalgebra::{Matrix3, Vector3};
-
-fn log3(r: &Matrix3<f64>) -> Vector3<f64> {
-    let cos = ((r.trace() - 1.0) / 2.0).clamp(-1.0, 1.0);
-    let angle = cos.acos();
-    let v = Vector3::new(
-        r[(2, 1)] - r[(1, 2)],
-        r[(0, 2)] - r[(2, 0)],
-        r[(1, 0)] - r[(0, 1)],
-    );
-    if angle < 1e-12 {
-        v / 2.0
-    } else {
-        v * (angle / (2.0 * angle.sin()))
-    }
-}
+use mocaman_robot::spatial::log3;
+use nalgebra::Vector3;
 
 /// Run `seconds` of closed loop towards `goal` with an external EE wrench `f_ext`; the final state.
 fn run(

@@ -44,6 +44,31 @@ pub fn rot_about_axis(axis: &Vector3<f64>, angle_rad: f64) -> Matrix3<f64> {
     Matrix3::identity() + k * s + k * k * (1.0 - c)
 }
 
+/// The SO(3) logarithm: the rotation vector `axis * angle` (rad) of a rotation matrix, angle in
+/// [0, pi]. Near pi the axis comes from the symmetric part (the skew part vanishes there).
+pub fn log3(r: &Matrix3<f64>) -> Vector3<f64> {
+    let cos = ((r.trace() - 1.0) / 2.0).clamp(-1.0, 1.0);
+    let angle = cos.acos();
+    let v = Vector3::new(
+        r[(2, 1)] - r[(1, 2)],
+        r[(0, 2)] - r[(2, 0)],
+        r[(1, 0)] - r[(0, 1)],
+    );
+    if angle < 1e-9 {
+        v / 2.0
+    } else if angle > std::f64::consts::PI - 1e-6 {
+        let b = (r + r.transpose()) / 2.0 - Matrix3::identity() * cos;
+        let col = (0..3)
+            .max_by(|&i, &j| b[(i, i)].total_cmp(&b[(j, j)]))
+            .unwrap_or(0);
+        let axis = b.column(col).normalize();
+        let axis = if axis.dot(&v) < 0.0 { -axis } else { axis };
+        axis * angle
+    } else {
+        v * (angle / (2.0 * angle.sin()))
+    }
+}
+
 /// A rigid transform `a_from_b`: `p_a = rot * p_b + trans`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Se3 {
@@ -356,6 +381,22 @@ mod tests {
 
     fn sample_se3() -> Se3 {
         Se3::from_xyz_rpy(&Vector3::new(0.3, -0.2, 0.5), &Vector3::new(0.4, -1.1, 2.0))
+    }
+
+    #[test]
+    fn log3_inverts_the_rotation_about_an_axis() {
+        for angle in [
+            0.0,
+            1e-12,
+            0.3,
+            2.0,
+            std::f64::consts::PI - 1e-9,
+            std::f64::consts::PI,
+        ] {
+            let axis = Vector3::new(0.3, -0.5, 0.8).normalize();
+            let w = log3(&rot_about_axis(&axis, angle));
+            assert!((w - axis * angle).norm() < 1e-7, "angle {angle}: {w}");
+        }
     }
 
     #[test]

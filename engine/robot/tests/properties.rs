@@ -3,12 +3,13 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)] // tests: a failed unwrap is a failed test
 
+use mocaman_robot::spatial::log3;
 use mocaman_robot::{
     Data, Model, RobotConfig, aba, crba, forward_kinematics, forward_kinematics_second_order,
     frame_jacobian, frame_jdot_qd, generalized_gravity, integrate, load_urdf_file, rnea,
     update_frame_placement,
 };
-use nalgebra::{DMatrix, DVector, Matrix3, Vector3, Vector6};
+use nalgebra::{DMatrix, DVector, Vector3, Vector6};
 use proptest::prelude::*;
 use std::path::PathBuf;
 use std::sync::OnceLock;
@@ -109,22 +110,6 @@ fn columns_of_m_from_rnea(model: &Model, q: &[f64]) -> Result<(), TestCaseError>
         prop_assert!(close(&col, &m.column(i).into_owned(), 1e-12), "column {i}");
     }
     Ok(())
-}
-
-/// log of a rotation matrix (axis * angle), for small finite-difference rotations.
-fn log3(r: &Matrix3<f64>) -> Vector3<f64> {
-    let cos = ((r.trace() - 1.0) / 2.0).clamp(-1.0, 1.0);
-    let angle = cos.acos();
-    let v = Vector3::new(
-        r[(2, 1)] - r[(1, 2)],
-        r[(0, 2)] - r[(2, 0)],
-        r[(1, 0)] - r[(0, 1)],
-    );
-    if angle < 1e-12 {
-        v / 2.0
-    } else {
-        v * (angle / (2.0 * angle.sin()))
-    }
 }
 
 fn finite_differences(
