@@ -7,7 +7,8 @@
 //! - `qp_no_limit`: the same ticks with the solver forced (the QP's own cost with nothing active);
 //! - `active_limits`: a 0.3 m step of the goal (arm priority): torque rate and joint limits bind.
 //!
-//! Output: one JSON line per sequence with median and p99.9 (ns) and the share of ticks by status.
+//! Output: one JSON line per sequence with median and p99.9 (ns) over all ticks and over the ticks
+//! with an active limit alone, and the count of ticks by status.
 
 #![allow(clippy::needless_range_loop)] // index loops over joint vectors
 
@@ -102,6 +103,7 @@ fn run_with(
     c.set_force_qp(force_qp);
     let (mut q, mut qd) = (READY, [0.0; 10]);
     let mut times = Vec::with_capacity(4000);
+    let mut limited = Vec::with_capacity(4000);
     let (mut closed, mut qp, mut fallback) = (0, 0, 0);
     for k in 0..4000 {
         let t = (k as f64 * 1e-3 / 2.0).min(1.0);
@@ -136,7 +138,11 @@ fn run_with(
         };
         let t0 = Instant::now();
         let cmd = c.step(std::hint::black_box(&input));
-        times.push(t0.elapsed().as_nanos() as f64);
+        let dt_ns = t0.elapsed().as_nanos() as f64;
+        times.push(dt_ns);
+        if cmd.active.any() {
+            limited.push(dt_ns);
+        }
         if let Some(out) = dump.as_deref_mut() {
             export_tick(out, &q, &qd, &c);
         }
@@ -157,12 +163,19 @@ fn run_with(
             q[i] += 1e-3 * qd[i];
         }
     }
-    times.sort_by(f64::total_cmp);
-    let median = times[times.len() / 2];
-    let p999 = times[(times.len() * 999 / 1000).min(times.len() - 1)];
+    let stats = |v: &mut Vec<f64>| -> (f64, f64) {
+        if v.is_empty() {
+            return (0.0, 0.0);
+        }
+        v.sort_by(f64::total_cmp);
+        (v[v.len() / 2], v[(v.len() * 999 / 1000).min(v.len() - 1)])
+    };
+    let (median, p999) = stats(&mut times);
+    let (lim_median, lim_p999) = stats(&mut limited);
     println!(
-        "{{\"sequence\": \"{name}\", \"ticks\": {}, \"median_ns\": {median:.0}, \"p99_9_ns\": {p999:.0}, \"closed_form\": {closed}, \"qp\": {qp}, \"fallback\": {fallback}}}",
-        times.len()
+        "{{\"sequence\": \"{name}\", \"ticks\": {}, \"median_ns\": {median:.0}, \"p99_9_ns\": {p999:.0}, \"closed_form\": {closed}, \"qp\": {qp}, \"fallback\": {fallback}, \"limited_ticks\": {}, \"limited_median_ns\": {lim_median:.0}, \"limited_p99_9_ns\": {lim_p999:.0}}}",
+        times.len(),
+        limited.len()
     );
     Ok(())
 }
