@@ -35,7 +35,13 @@ const READY: [f64; 10] = [
 
 /// Rows of our QP converted for a QP-only solver: equalities `A_eq z = b_eq` and `C z <= u`; the two
 /// second-order cones `|y| <= r` become `|y_i| <= r / sqrt(k)` (k components), linear in z.
-fn export_tick(out: &mut String, q: &[f64; 10], qd: &[f64; 10], c: &WholeBodyController) {
+fn export_tick(
+    out: &mut String,
+    q: &[f64; 10],
+    qd: &[f64; 10],
+    c: &WholeBodyController,
+    active: &mocaman_control::ActiveLimits,
+) {
     use mocaman_control::qp::{N_VARS, ROW_BASE_SOC, ROW_EE_SOC, ROW_SLACK};
     use std::fmt::Write;
     let (p, g, a, b) = c.qp_dense();
@@ -74,6 +80,9 @@ fn export_tick(out: &mut String, q: &[f64; 10], qd: &[f64; 10], c: &WholeBodyCon
     let cu: Vec<f64> = c_rows.iter().map(|(_, u)| *u).collect();
     let _ = writeln!(out, "C {} {}", c_rows.len(), join(&cm));
     let _ = writeln!(out, "u {}", join(&cu));
+    // Our solution, and whether a cone binds (the polytope differs from the cone only then).
+    let cone = u8::from(active.base_speed || active.ee_speed);
+    let _ = writeln!(out, "x {cone} {}", join(c.qp_solution()));
 }
 
 fn run(name: &str, step_goal: bool, force_qp: bool) -> Result<(), String> {
@@ -144,7 +153,7 @@ fn run_with(
             limited.push(dt_ns);
         }
         if let Some(out) = dump.as_deref_mut() {
-            export_tick(out, &q, &qd, &c);
+            export_tick(out, &q, &qd, &c, &cmd.active);
         }
         match cmd.status {
             StepStatus::ClosedForm => closed += 1,

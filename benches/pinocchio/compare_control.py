@@ -6,7 +6,8 @@ a proxsuite dense warm-started solve of the same QP, exported tick by tick from 
 The tick sequence is `active_limits` (a 0.3 m goal step under arm priority: torque-rate and joint
 limits bind at the start, then the closed form holds). Ours uses its fast path where no limit binds;
 the reference solves the QP on every tick. Also printed: ours with the solver forced on every tick.
-Rounds alternate the programs; the ratio is taken per round. Needs PyPI pin, proxsuite, cmeel-eigen,
+Rounds alternate the programs; the ratio is taken per round. The first round also cross-checks the
+solvers: where no cone binds, both solve the same QP, and their accelerations x are compared. Needs PyPI pin, proxsuite, cmeel-eigen,
 cmeel-simde, cmeel-urdfdom-headers (scripts/requirements-peers.txt), and runs with the venv's python.
 """
 
@@ -61,6 +62,10 @@ def main():
               f"reference median {b['median_ns']:.0f} ns p99.9 {b['p99_9_ns']:.0f} "
               f"({b['iterations_per_solve']:.1f} iterations, {b['failures']} failures) | "
               f"ratio {ratios[-1]:.3f}, forced {forced_ratios[-1]:.3f}")
+        if r == 0:
+            print(f"cross-check: on {b['compared']} ticks where both solved and no cone binds, proxsuite's x "
+                  f"against clarabel's (relative): median {b['median_rel_diff_x']:.1e}, p99 "
+                  f"{b['p99_rel_diff_x']:.1e}, max {b['max_rel_diff_x']:.1e}; {b['over_1e-6']} ticks over 1e-6")
     print(f"summary: ratio mocaman/reference median {statistics.median(ratios):.3f} "
           f"(min {min(ratios):.3f}, max {max(ratios):.3f}); solver forced on every tick: "
           f"{statistics.median(forced_ratios):.3f}")

@@ -24,7 +24,8 @@ namespace pin = pinocchio;
 using namespace proxsuite::proxqp;
 
 struct Tick {
-  Eigen::VectorXd q, qd, g, b, u, l;
+  Eigen::VectorXd q, qd, g, b, u, l, x_ours;
+  bool cone_active = false;
   Eigen::MatrixXd H, A, C;
 };
 
@@ -77,6 +78,12 @@ int main(int argc, char** argv) {
       in >> rows;
       auto v = numbers(in);
       ticks.back().C = Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(v.data(), rows, n);
+    } else if (tag == "x") {
+      int cone;
+      in >> cone;
+      auto v = numbers(in);
+      ticks.back().cone_active = cone != 0;
+      ticks.back().x_ours = Eigen::Map<Eigen::VectorXd>(v.data(), v.size());
     } else if (tag == "u") {
       auto v = numbers(in);
       ticks.back().u = Eigen::Map<Eigen::VectorXd>(v.data(), v.size());
@@ -96,7 +103,9 @@ int main(int argc, char** argv) {
   const Eigen::VectorXd zero = Eigen::VectorXd::Zero(nv);
   std::vector<double> times;
   double checksum = 0.0;
-  long iterations = 0, failures = 0;
+  long iterations = 0, failures = 0, compared = 0;
+  double max_diff = 0.0;
+  std::vector<double> diffs;
   for (int r = 0; r < rounds; ++r) {
     bool first = true;
     for (const Tick& t : ticks) {
@@ -135,14 +144,30 @@ int main(int argc, char** argv) {
       qp.solve();
       times.push_back(std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - t0).count());
       iterations += qp.results.info.iter;
-      if (qp.results.info.status != QPSolverOutput::PROXQP_SOLVED) ++failures;
+      if (qp.results.info.status != QPSolverOutput::PROXQP_SOLVED) {
+        ++failures;
+      } else if (r == 0 && !t.cone_active && t.x_ours.size() >= 10) {
+        // The cross-check: where no cone binds, both solvers solve the same QP; compare the
+        // accelerations x, relative to their size.
+        const double scale = std::max(1.0, t.x_ours.head(10).cwiseAbs().maxCoeff());
+        const double d = (qp.results.x.head(10) - t.x_ours.head(10)).cwiseAbs().maxCoeff() / scale;
+        max_diff = std::max(max_diff, d);
+        diffs.push_back(d);
+        ++compared;
+      }
       checksum += qp.results.x[3] + Jbar(3, 0) + L(0, 0) + drift.linear()[0] + data.g[3];
     }
   }
   std::sort(times.begin(), times.end());
+  std::sort(diffs.begin(), diffs.end());
+  const double diff_median = diffs.empty() ? 0.0 : diffs[diffs.size() / 2];
+  const double diff_p99 = diffs.empty() ? 0.0 : diffs[diffs.size() * 99 / 100];
+  const long over = long(diffs.end() - std::upper_bound(diffs.begin(), diffs.end(), 1e-6));
   std::printf("{\"impl\": \"pinocchio+proxsuite\", \"ticks\": %zu, \"median_ns\": %.0f, \"p99_9_ns\": %.0f, "
-              "\"iterations_per_solve\": %.2f, \"failures\": %ld, \"checksum\": %.6e}\n",
+              "\"iterations_per_solve\": %.2f, \"failures\": %ld, \"compared\": %ld, \"max_rel_diff_x\": %.3e, \"median_rel_diff_x\": %.3e, "
+              "\"p99_rel_diff_x\": %.3e, \"over_1e-6\": %ld, "
+              "\"checksum\": %.6e}\n",
               times.size(), times[times.size() / 2], times[std::min(times.size() - 1, times.size() * 999 / 1000)],
-              double(iterations) / double(times.size()), failures, checksum);
+              double(iterations) / double(times.size()), failures, compared, max_diff, diff_median, diff_p99, over, checksum);
   return 0;
 }

@@ -382,6 +382,11 @@ impl WholeBodyController {
         self.qp.dense()
     }
 
+    /// The last QP solution `z` (30: x, task slacks, joint slacks, EE slack), for cross-checks.
+    pub fn qp_solution(&self) -> &[f64] {
+        self.qp.solution()
+    }
+
     /// The QP solver's status after its last solve (for diagnostics).
     pub fn last_qp_status(&self) -> clarabel::solver::SolverStatus {
         self.qp.status()
