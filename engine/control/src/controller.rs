@@ -356,11 +356,6 @@ impl WholeBodyController {
         self.ee
     }
 
-    /// The tick (s).
-    pub fn dt_s(&self) -> f64 {
-        self.dt_s
-    }
-
     /// Skip the closed-form fast path and always call the solver (for tests and benchmarks).
     pub fn set_force_qp(&mut self, on: bool) {
         self.force_qp = on;
@@ -387,21 +382,9 @@ impl WholeBodyController {
         self.qp.solution()
     }
 
-    /// The QP solver's status after its last solve (for diagnostics).
-    pub fn last_qp_status(&self) -> clarabel::solver::SolverStatus {
-        self.qp.status()
-    }
-
     /// Set the torque the robot is commanded now (the torque-rate limit starts from it).
     pub fn set_previous_torque(&mut self, tau: [f64; NA]) {
         self.state.prev_tau = tau;
-    }
-
-    /// Reset the motion state (base velocity, previous torque, hold) but keep the ramped gains.
-    pub fn reset_keep_gains(&mut self) {
-        self.state.base_velocity = Vector3::zeros();
-        self.state.prev_tau = [0.0; NA];
-        self.state.hold_pose = None;
     }
 
     /// The stiffness in effect (after the ramp): (N/m x3, N m/rad x3).

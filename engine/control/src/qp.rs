@@ -292,14 +292,6 @@ impl TaskQp {
             .unwrap_or(&[])
     }
 
-    /// The last solution's cone slacks (67), to tell which limits are active.
-    pub fn slacks(&self) -> &[f64] {
-        self.solver
-            .as_ref()
-            .map(|s| s.solution.s.as_slice())
-            .unwrap_or(&[])
-    }
-
     /// The problem data as dense row-major matrices, for exporting it to another solver (allocates):
     /// `(P (full, symmetric), q, A, b)` with `A z + s = b`, `s` in the cones of the module doc.
     pub fn dense(&self) -> (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>) {
@@ -320,14 +312,6 @@ impl TaskQp {
             }
         }
         (p, self.q.clone(), dense_of(&self.a, N_VARS), self.b.clone())
-    }
-
-    /// The solver's status after the last solve.
-    pub fn status(&self) -> SolverStatus {
-        self.solver
-            .as_ref()
-            .map(|s| s.solution.status)
-            .unwrap_or(SolverStatus::Unsolved)
     }
 
     /// Iterations of the last solve.
