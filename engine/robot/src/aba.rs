@@ -3,6 +3,7 @@
 //! Featherstone 2008, Table 7.1, with gravity entered as a base acceleration `a_0 = -g`.
 
 use crate::data::Data;
+use crate::forward_kinematics::place_joint;
 use crate::model::Model;
 use crate::spatial::{Force, Motion};
 use nalgebra::{DVector, Vector3, Vector6};
@@ -25,9 +26,7 @@ pub fn aba<'a>(
     // Pass 1: kinematics, bias terms, rigid-body inertias.
     for i in 1..n {
         let j = &model.joints[i];
-        let li = j.parent_from_joint.mul(&j.joint_transform(q[i - 1]));
-        data.parent_from_joint[i] = li;
-        data.world_from_joint[i] = data.world_from_joint[j.parent].mul(&li);
+        let li = place_joint(model, data, i, q[i - 1]);
         let vj = j.motion_subspace().scale(qd[i - 1]);
         let v = li.act_inv_motion(&data.v[j.parent]).add(&vj);
         data.v[i] = v;

@@ -4,6 +4,7 @@
 //! `M[j, i] = S_j^T (X_j_i I^c_i S_i)` for every ancestor j of i.
 
 use crate::data::Data;
+use crate::forward_kinematics::place_joint;
 use crate::model::Model;
 use nalgebra::DMatrix;
 
@@ -12,10 +13,7 @@ use nalgebra::DMatrix;
 pub fn crba<'a>(model: &Model, data: &'a mut Data, q: &[f64]) -> &'a DMatrix<f64> {
     let n = model.joints.len();
     for i in 1..n {
-        let j = &model.joints[i];
-        let li = j.parent_from_joint.mul(&j.joint_transform(q[i - 1]));
-        data.parent_from_joint[i] = li;
-        data.world_from_joint[i] = data.world_from_joint[j.parent].mul(&li);
+        place_joint(model, data, i, q[i - 1]);
         data.ycrb[i] = model.bodies[i];
     }
     for i in (1..n).rev() {

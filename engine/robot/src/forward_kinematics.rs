@@ -6,15 +6,24 @@ use crate::data::Data;
 use crate::model::Model;
 use crate::spatial::Motion;
 
+/// Place joint `i` (>= 1) at coordinate `qi`: writes `data.parent_from_joint[i]` and
+/// `data.world_from_joint[i]` (the parent must be placed already) and returns `parent_from_joint`.
+/// The first step of every algorithm's forward pass.
+#[inline]
+pub(crate) fn place_joint(model: &Model, data: &mut Data, i: usize, qi: f64) -> crate::Se3 {
+    let j = &model.joints[i];
+    let li = j.parent_from_joint.mul(&j.joint_transform(qi));
+    data.parent_from_joint[i] = li;
+    data.world_from_joint[i] = data.world_from_joint[j.parent].mul(&li);
+    li
+}
+
 /// Joint placements for configuration `q` (nv, rad or m).
 ///
 /// Writes `data.parent_from_joint` and `data.world_from_joint`.
 pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) {
     for i in 1..model.joints.len() {
-        let j = &model.joints[i];
-        let li = j.parent_from_joint.mul(&j.joint_transform(q[i - 1]));
-        data.parent_from_joint[i] = li;
-        data.world_from_joint[i] = data.world_from_joint[j.parent].mul(&li);
+        place_joint(model, data, i, q[i - 1]);
     }
 }
 
@@ -34,9 +43,7 @@ pub fn forward_kinematics_second_order(
     data.a[0] = Motion::zero();
     for i in 1..model.joints.len() {
         let j = &model.joints[i];
-        let li = j.parent_from_joint.mul(&j.joint_transform(q[i - 1]));
-        data.parent_from_joint[i] = li;
-        data.world_from_joint[i] = data.world_from_joint[j.parent].mul(&li);
+        let li = place_joint(model, data, i, q[i - 1]);
         let s = j.motion_subspace();
         let vj = s.scale(qd[i - 1]);
         let v = li.act_inv_motion(&data.v[j.parent]).add(&vj);

@@ -4,6 +4,7 @@
 //! Featherstone 2008, Table 5.1, with gravity entered as a base acceleration `a_0 = -g`.
 
 use crate::data::Data;
+use crate::forward_kinematics::place_joint;
 use crate::model::Model;
 use crate::spatial::Motion;
 use nalgebra::DVector;
@@ -58,9 +59,7 @@ fn pass(
     };
     for i in 1..n {
         let j = &model.joints[i];
-        let li = j.parent_from_joint.mul(&j.joint_transform(q[i - 1]));
-        data.parent_from_joint[i] = li;
-        data.world_from_joint[i] = data.world_from_joint[j.parent].mul(&li);
+        let li = place_joint(model, data, i, q[i - 1]);
         let s = j.motion_subspace();
         let mut a = li.act_inv_motion(&data.a_gf[j.parent]);
         let v = match qd {
