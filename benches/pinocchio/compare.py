@@ -53,16 +53,16 @@ def build_cpp(out_dir, source="bundle.cpp", exe_name="pinocchio_bundle"):
     return exe
 
 
-def build_rust():
-    res = subprocess.run(["cargo", "bench", "--bench", "dynamics_bundle", "--no-run",
-                          "--message-format=json"], cwd=ROOT, check=True, capture_output=True,
-                         text=True)
+def build_rust(bench="dynamics_bundle"):
+    """Build `cargo bench --bench BENCH` without running it; its executable's path."""
+    res = subprocess.run(["cargo", "bench", "--bench", bench, "--no-run", "--message-format=json"],
+                         cwd=ROOT, check=True, capture_output=True, text=True)
     for line in res.stdout.splitlines():
         msg = json.loads(line)
         if msg.get("reason") == "compiler-artifact" and msg.get("executable") and \
-                msg["target"]["name"] == "dynamics_bundle":
+                msg["target"]["name"] == bench:
             return msg["executable"]
-    raise SystemExit("bench executable not found")
+    raise SystemExit(f"bench executable {bench} not found")
 
 
 def base_args():

@@ -24,17 +24,6 @@ sys.path.insert(0, HERE)
 import compare  # noqa: E402  (build helpers and the RON readers)
 
 
-def rust_bench_exe():
-    res = subprocess.run(["cargo", "bench", "--bench", "control_step", "--no-run", "--message-format=json"],
-                         cwd=ROOT, check=True, capture_output=True, text=True)
-    for line in res.stdout.splitlines():
-        msg = json.loads(line)
-        if msg.get("reason") == "compiler-artifact" and msg.get("executable") and \
-                msg["target"]["name"] == "control_step":
-            return msg["executable"]
-    raise SystemExit("control_step executable not found")
-
-
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--rounds", type=int, default=7)
@@ -42,7 +31,7 @@ def main():
     out_dir = os.path.join(ROOT, "target", "pinocchio-bench")
     os.makedirs(out_dir, exist_ok=True)
     cpp = compare.build_cpp(out_dir, "control_step.cpp", "pinocchio_control_step")
-    rust = rust_bench_exe()
+    rust = compare.build_rust("control_step")
     dump = os.path.join(out_dir, "control_qp_dump.txt")
     subprocess.run([rust, "--dump", dump], check=True, capture_output=True, cwd=ROOT)
     urdf = os.path.join(ROOT, "robots", "moca", "moca.urdf")
