@@ -9,6 +9,7 @@
 pub mod config;
 pub mod controller;
 pub mod qp;
+pub mod trajectory;
 pub mod weighted;
 
 pub use config::{ControllerConfig, Presets, PriorityPreset};
@@ -16,4 +17,5 @@ pub use controller::{
     ActiveLimits, Command, ControlInput, FallbackReason, Goal, Preset, Reference, StepStatus,
     WholeBodyController,
 };
+pub use trajectory::{QuinticLimits, QuinticPose};
 pub use weighted::{NA, NB, NV, WeightedInverse, weighted_inverse};
