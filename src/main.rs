@@ -1,6 +1,7 @@
 //! The `mocaman` command line. Thin: each verb parses its arguments, calls the library, prints.
 
 mod inspect;
+mod tree_cmds;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -37,6 +38,39 @@ enum Command {
         #[arg(long)]
         frame: Option<String>,
     },
+    /// Check task files: parse, resolve every node, parameter, key and subtree, and report every
+    /// error (file:line:col, the source line, a suggestion). Exit status 1 when any file has errors.
+    Check {
+        /// Task files (RON).
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+    },
+    /// Print the reference of every node: composites and decorators with their rules, and every
+    /// leaf with its parameters (units, ranges, defaults), ports, outcomes, resources and halt bound.
+    Nodes,
+    /// Run a tree with scripted leaves and print the tick-by-tick trace.
+    ///
+    /// The script (RON): `Script(period_s: 0.1, ticks: 20, until_complete: false,
+    /// leaves: {"tap": [Running, Success]}, default: Some([Success]))`. Each leaf returns its list one
+    /// status per tick, then repeats the last; leaves not listed use `default`.
+    Tick {
+        /// The task file.
+        file: PathBuf,
+        /// The script.
+        #[arg(long)]
+        script: PathBuf,
+        /// Print JSON (every node's status per tick, and halts) instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Export a tree to Graphviz DOT (`dot -Tsvg`) or BehaviorTree.CPP v4 XML (Groot2).
+    Export {
+        /// The task file.
+        file: PathBuf,
+        /// `dot` or `btcpp`.
+        #[arg(long, default_value = "dot")]
+        to: String,
+    },
 }
 
 fn main() -> ExitCode {
@@ -48,6 +82,16 @@ fn main() -> ExitCode {
             state,
             frame,
         } => inspect::run(&urdf, config.as_deref(), &state, frame.as_deref()),
+        Command::Check { files } => match tree_cmds::check(&files) {
+            Ok(t) => Ok(t),
+            Err(e) => {
+                eprintln!("{e}");
+                return ExitCode::from(1);
+            }
+        },
+        Command::Nodes => Ok(tree_cmds::nodes()),
+        Command::Tick { file, script, json } => tree_cmds::tick(&file, &script, json),
+        Command::Export { file, to } => tree_cmds::export(&file, &to),
     };
     match result {
         Ok(text) => {

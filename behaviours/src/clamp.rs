@@ -1,0 +1,68 @@
+//! Clamp: wait for the magnetic clamp's switch, tare the FT sensor, enter conjoined mode.
+
+use crate::goal::ModeRequest;
+use crate::resource::{MODE, PRIORITY};
+use crate::{Behaviour, Ctx, priority_of};
+use mocaman_safety::{Mode, Priority};
+use mocaman_tree::manifest::{Default, Outcomes, ParamSpec, ParamType};
+use mocaman_tree::{Blackboard, LeafSpec, LeafStatus, Manifest};
+
+/// Manifest.
+pub const MANIFEST: Manifest = Manifest {
+    name: "Clamp",
+    summary: "Waits for the worker to clamp the interface to the forearm (the switch closes), then asks for the FT sensor to be tared and for conjoined mode with `priority`; succeeds when the supervisor has entered conjoined mode. The supervisor decides (debounce, force below the clamp capacity).",
+    params: &[ParamSpec {
+        name: "priority",
+        ty: ParamType::Enum(&["arm", "base"]),
+        default: Default::Enum("arm"),
+        doc: "the priority conjoined mode starts with",
+    }],
+    ports: &[],
+    outcomes: Outcomes {
+        running: true,
+        success: true,
+        failure: true,
+    },
+    failure_reasons: &["supervisor fault"],
+    resources: &[MODE, PRIORITY],
+    halt_ticks: 0,
+};
+
+/// The behaviour.
+pub struct Clamp {
+    priority: Priority,
+    requested: bool,
+}
+
+impl Clamp {
+    /// From the loaded leaf.
+    pub fn new(leaf: &LeafSpec) -> Result<Self, String> {
+        Ok(Self {
+            priority: priority_of(leaf.choice("priority").unwrap_or("arm")),
+            requested: false,
+        })
+    }
+}
+
+impl Behaviour for Clamp {
+    fn start(&mut self, _cx: &mut Ctx, _bb: &Blackboard, _now_ns: u64) {
+        self.requested = false;
+    }
+    fn tick(&mut self, cx: &mut Ctx, _bb: &mut Blackboard, _now_ns: u64) -> LeafStatus {
+        if let Mode::Fault(_) = cx.snapshot.mode {
+            return LeafStatus::Failure("supervisor fault");
+        }
+        if cx.snapshot.mode.is_conjoined() && self.requested {
+            return LeafStatus::Success;
+        }
+        if cx.snapshot.clamp_closed {
+            if !self.requested {
+                cx.goal.tare_ft = true;
+                self.requested = true;
+            }
+            cx.goal.mode = ModeRequest::Conjoined;
+            cx.goal.priority = self.priority;
+        }
+        LeafStatus::Running
+    }
+}

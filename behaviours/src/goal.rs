@@ -1,0 +1,160 @@
+//! What the leaves read (the [`Snapshot`]) and write (the [`TaskGoal`]).
+//!
+//! The goal is sticky: a leaf overwrites only the resources its manifest names, and the runtime
+//! evaluates it at the control rate (trajectories and ramps are functions of time, so a 100 Hz tree
+//! gives a smooth 1 kHz reference).
+
+use mocaman_control::QuinticPose;
+use mocaman_human::Gesture;
+use mocaman_robot::Se3;
+use mocaman_safety::{EndReason, Mode, Priority, Request};
+
+/// The world as the leaves see it at a tick.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Snapshot {
+    /// Measured EE pose `world_from_ee`.
+    pub world_from_ee: Se3,
+    /// The gesture recognised since the previous tick, if any (an edge event).
+    pub gesture: Option<Gesture>,
+    /// The clamp switch (the supervisor's debounced reading; true = closed).
+    pub clamp_closed: bool,
+    /// The supervisor's mode after the latest control step.
+    pub mode: Mode,
+    /// Why conjoined mode last ended, if it has.
+    pub conjoined_end: Option<EndReason>,
+    /// SoftHand closure, 0 (open) to 1 (closed).
+    pub hand_closure: f64,
+}
+
+impl Snapshot {
+    /// A robot at rest at `world_from_ee`, autonomous, clamp open, hand open.
+    pub fn at_rest(world_from_ee: Se3) -> Self {
+        Self {
+            world_from_ee,
+            gesture: None,
+            clamp_closed: false,
+            mode: Mode::Autonomous,
+            conjoined_end: None,
+            hand_closure: 0.0,
+        }
+    }
+}
+
+/// Which mode the task asks the supervisor for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ModeRequest {
+    /// Stay still.
+    Hold,
+    /// Autonomous motion; `uses_human_pose` makes the supervisor watch the motion capture.
+    Autonomous {
+        /// The motion follows the human's pose (the approach).
+        uses_human_pose: bool,
+    },
+    /// Conjoined, with the goal's priority.
+    Conjoined,
+}
+
+/// The EE motion the task wants.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum MotionGoal {
+    /// Hold this pose.
+    Hold(Se3),
+    /// Follow this trajectory.
+    Trajectory(QuinticPose),
+    /// Follow the admittance interface (conjoined).
+    Follow,
+}
+
+/// A linear ramp of a value over time.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Ramp {
+    /// Value at the start.
+    pub from: f64,
+    /// Value at the end.
+    pub to: f64,
+    /// Start (ns).
+    pub start_ns: u64,
+    /// Duration (ns).
+    pub duration_ns: u64,
+}
+
+impl Ramp {
+    /// A constant.
+    pub fn constant(v: f64) -> Self {
+        Self {
+            from: v,
+            to: v,
+            start_ns: 0,
+            duration_ns: 0,
+        }
+    }
+    /// The value at `now_ns`.
+    pub fn at(&self, now_ns: u64) -> f64 {
+        if self.duration_ns == 0 || now_ns >= self.start_ns.saturating_add(self.duration_ns) {
+            return self.to;
+        }
+        let s = now_ns.saturating_sub(self.start_ns) as f64 / self.duration_ns as f64;
+        self.from + (self.to - self.from) * s
+    }
+    /// Whether the ramp has ended at `now_ns`.
+    pub fn done(&self, now_ns: u64) -> bool {
+        now_ns >= self.start_ns.saturating_add(self.duration_ns)
+    }
+}
+
+/// The hand command.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum HandCommand {
+    /// Open.
+    Open,
+    /// Close.
+    Close,
+}
+
+/// What the tree asks of the robot (the supervisor filters it, the controller executes it).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TaskGoal {
+    /// Mode request (resource `mode`).
+    pub mode: ModeRequest,
+    /// Priority in conjoined mode (resource `priority`).
+    pub priority: Priority,
+    /// EE motion (resource `reference`).
+    pub motion: MotionGoal,
+    /// Cartesian stiffness along the world z axis (N/m) (resource `stiffness`).
+    pub stiffness_z_n_per_m: Ramp,
+    /// The hand (resource `hand`).
+    pub hand: HandCommand,
+    /// Tare the FT sensor before conjoined mode starts (a one-shot the runtime clears).
+    pub tare_ft: bool,
+}
+
+impl TaskGoal {
+    /// Hold at `world_from_ee`, hand open, K_z at `stiffness_z_n_per_m`.
+    pub fn initial(world_from_ee: Se3, stiffness_z_n_per_m: f64) -> Self {
+        Self {
+            mode: ModeRequest::Hold,
+            priority: Priority::Arm,
+            motion: MotionGoal::Hold(world_from_ee),
+            stiffness_z_n_per_m: Ramp::constant(stiffness_z_n_per_m),
+            hand: HandCommand::Open,
+            tare_ft: false,
+        }
+    }
+    /// The supervisor request this goal makes.
+    pub fn request(&self) -> Request {
+        match self.mode {
+            ModeRequest::Hold => Request::Hold,
+            ModeRequest::Autonomous { uses_human_pose } => Request::Autonomous { uses_human_pose },
+            ModeRequest::Conjoined => Request::Conjoined(self.priority),
+        }
+    }
+}
+
+/// What a leaf gets on each call: the snapshot to read and the goal to write.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Ctx {
+    /// The world.
+    pub snapshot: Snapshot,
+    /// The task's goal.
+    pub goal: TaskGoal,
+}

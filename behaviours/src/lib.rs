@@ -1,0 +1,230 @@
+//! mocaman-behaviours: the leaf behaviours of task trees, one file each with its manifest.
+//!
+//! A leaf reads the [`Snapshot`] and the blackboard and writes the resources of the [`TaskGoal`]
+//! its manifest names; it never computes torques. [`Registry`] is the catalogue the loader and
+//! the tools read; [`build`] turns a loaded tree's leaves into behaviours; [`Driver`] runs them
+//! for the tree engine.
+
+pub mod approach;
+pub mod clamp;
+pub mod conditions;
+pub mod conjoined;
+pub mod goal;
+pub mod grasp;
+pub mod hold;
+pub mod ideal;
+pub mod record_pose;
+pub mod release;
+pub mod script;
+pub mod set_priority;
+pub mod unclamp;
+pub mod wait_gesture;
+
+pub use goal::{Ctx, HandCommand, ModeRequest, MotionGoal, Ramp, Snapshot, TaskGoal};
+
+use mocaman_robot::Se3;
+use mocaman_tree::{
+    BbType, Blackboard, Catalogue, HaltProgress, LeafDriver, LeafSpec, LeafStatus, Manifest,
+    PoseValue, TreeSpec,
+};
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+
+/// The resources a leaf may command (manifest `resources`).
+pub mod resource {
+    /// The EE motion reference (hold, trajectory, follow).
+    pub const REFERENCE: &str = "reference";
+    /// The arm/base priority in conjoined mode.
+    pub const PRIORITY: &str = "priority";
+    /// The Cartesian stiffness.
+    pub const STIFFNESS: &str = "stiffness";
+    /// The SoftHand.
+    pub const HAND: &str = "hand";
+    /// The mode request to the supervisor.
+    pub const MODE: &str = "mode";
+    /// Every resource.
+    pub const ALL: [&str; 5] = [REFERENCE, PRIORITY, STIFFNESS, HAND, MODE];
+}
+
+/// A leaf behaviour. Calls never allocate, block or read a clock.
+pub trait Behaviour: Send {
+    /// The leaf starts (before its first tick after being idle or finished).
+    fn start(&mut self, _cx: &mut Ctx, _bb: &Blackboard, _now_ns: u64) {}
+    /// One tick.
+    fn tick(&mut self, cx: &mut Ctx, bb: &mut Blackboard, now_ns: u64) -> LeafStatus;
+    /// Halt while running; called again on the following ticks while it returns `Pending`.
+    fn halt(&mut self, _cx: &mut Ctx, _bb: &mut Blackboard, _now_ns: u64) -> HaltProgress {
+        HaltProgress::Done
+    }
+}
+
+/// Every leaf manifest, in the order of the reference.
+pub const MANIFESTS: &[&Manifest] = &[
+    &wait_gesture::MANIFEST,
+    &approach::APPROACH,
+    &approach::MOVE_TO,
+    &clamp::MANIFEST,
+    &conjoined::MANIFEST,
+    &set_priority::MANIFEST,
+    &grasp::MANIFEST,
+    &release::MANIFEST,
+    &unclamp::MANIFEST,
+    &hold::MANIFEST,
+    &record_pose::MANIFEST,
+    &conditions::IS_CONJOINED,
+    &conditions::CHECK_BOOL,
+    &conditions::SET_BOOL,
+    &script::SCRIPT,
+    &script::SCRIPT_CONDITION,
+];
+
+/// External blackboard sources the runtime fills before every tick.
+pub const EXTERNALS: &[(&str, BbType, &str)] = &[
+    (
+        "human_wrist",
+        BbType::Pose,
+        "`world_from_wrist` of the human from motion capture; not set while the capture is stale",
+    ),
+    (
+        "ee_pose",
+        BbType::Pose,
+        "measured `world_from_ee` of the robot",
+    ),
+];
+
+/// The catalogue of the shipped behaviours.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Registry;
+
+impl Catalogue for Registry {
+    fn manifests(&self) -> &[&'static Manifest] {
+        MANIFESTS
+    }
+    fn external_sources(&self) -> &[(&'static str, BbType, &'static str)] {
+        EXTERNALS
+    }
+}
+
+/// The node reference (Markdown) of every control node and shipped leaf.
+pub fn reference() -> String {
+    mocaman_tree::reference::markdown(MANIFESTS, EXTERNALS)
+}
+
+/// Make the behaviours of a loaded tree (one per leaf, in leaf order).
+pub fn build(spec: &TreeSpec) -> Result<Vec<Box<dyn Behaviour>>, Vec<String>> {
+    let mut out: Vec<Box<dyn Behaviour>> = Vec::with_capacity(spec.leaves.len());
+    let mut errors = Vec::new();
+    for leaf in &spec.leaves {
+        match make(leaf) {
+            Ok(b) => out.push(b),
+            Err(e) => errors.push(format!(
+                "{}: {}: {e}",
+                spec.location(leaf.node),
+                leaf.manifest.name
+            )),
+        }
+    }
+    if errors.is_empty() {
+        Ok(out)
+    } else {
+        Err(errors)
+    }
+}
+
+fn make(leaf: &LeafSpec) -> Result<Box<dyn Behaviour>, String> {
+    Ok(match leaf.manifest.name {
+        "WaitGesture" => Box::new(wait_gesture::WaitGesture::new(leaf)?),
+        "Approach" => Box::new(approach::GoTo::new(leaf, true)?),
+        "MoveTo" => Box::new(approach::GoTo::new(leaf, false)?),
+        "Clamp" => Box::new(clamp::Clamp::new(leaf)?),
+        "Conjoined" => Box::new(conjoined::Conjoined::new(leaf)?),
+        "SetPriority" => Box::new(set_priority::SetPriority::new(leaf)?),
+        "Grasp" => Box::new(grasp::Grasp::new(leaf)?),
+        "Release" => Box::new(release::Release::new(leaf)?),
+        "Unclamp" => Box::new(unclamp::Unclamp::new(leaf)?),
+        "Hold" => Box::new(hold::Hold::new(leaf)?),
+        "RecordPose" => Box::new(record_pose::RecordPose::new(leaf)?),
+        "IsConjoined" => Box::new(conditions::IsConjoined),
+        "CheckBool" => Box::new(conditions::CheckBool::new(leaf)?),
+        "SetBool" => Box::new(conditions::SetBool::new(leaf)?),
+        "Script" | "ScriptCondition" => Box::new(script::Scripted::from_leaf(leaf)?),
+        other => return Err(format!("no behaviour is registered for `{other}`")),
+    })
+}
+
+/// Runs a tree's behaviours against a context, for [`mocaman_tree::TreeState::tick`].
+pub struct Driver<'a> {
+    /// The behaviours, in leaf order.
+    pub leaves: &'a mut [Box<dyn Behaviour>],
+    /// What they read and write.
+    pub cx: &'a mut Ctx,
+}
+
+impl LeafDriver for Driver<'_> {
+    fn start(&mut self, leaf: u16, bb: &Blackboard, now_ns: u64) {
+        if let Some(b) = self.leaves.get_mut(leaf as usize) {
+            b.start(self.cx, bb, now_ns);
+        }
+    }
+    fn tick(&mut self, leaf: u16, bb: &mut Blackboard, now_ns: u64) -> LeafStatus {
+        match self.leaves.get_mut(leaf as usize) {
+            Some(b) => b.tick(self.cx, bb, now_ns),
+            None => LeafStatus::Failure("no behaviour for this leaf"),
+        }
+    }
+    fn halt(&mut self, leaf: u16, bb: &mut Blackboard, now_ns: u64) -> HaltProgress {
+        match self.leaves.get_mut(leaf as usize) {
+            Some(b) => b.halt(self.cx, bb, now_ns),
+            None => HaltProgress::Done,
+        }
+    }
+}
+
+/// `world_from_x` of a blackboard pose (the quaternion is normalised; None when not finite or zero).
+pub fn se3_from_pose(p: &PoseValue) -> Option<Se3> {
+    let [w, x, y, z] = p.quat_wxyz;
+    if !p
+        .xyz_m
+        .iter()
+        .chain(p.quat_wxyz.iter())
+        .all(|v| v.is_finite())
+    {
+        return None;
+    }
+    let q = Quaternion::new(w, x, y, z);
+    if q.norm() < 1e-9 {
+        return None;
+    }
+    let r = UnitQuaternion::from_quaternion(q)
+        .to_rotation_matrix()
+        .into_inner();
+    Some(Se3 {
+        rot: r,
+        trans: Vector3::new(p.xyz_m[0], p.xyz_m[1], p.xyz_m[2]),
+    })
+}
+
+/// The blackboard pose of `world_from_x`.
+pub fn pose_from_se3(t: &Se3) -> PoseValue {
+    let q = UnitQuaternion::from_matrix(&t.rot);
+    PoseValue {
+        xyz_m: [t.trans.x, t.trans.y, t.trans.z],
+        quat_wxyz: [q.w, q.i, q.j, q.k],
+    }
+}
+
+pub(crate) fn priority_of(name: &str) -> mocaman_safety::Priority {
+    if name == "base" {
+        mocaman_safety::Priority::Base
+    } else {
+        mocaman_safety::Priority::Arm
+    }
+}
+
+pub(crate) fn secs_to_ns(s: f64) -> u64 {
+    (s.max(0.0) * 1e9).round() as u64
+}
+
+pub(crate) fn need_f(leaf: &LeafSpec, name: &str) -> Result<f64, String> {
+    leaf.float(name)
+        .ok_or_else(|| format!("parameter `{name}` missing"))
+}

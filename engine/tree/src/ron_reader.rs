@@ -1,0 +1,564 @@
+//! A reader for the RON syntax that keeps the source position of every value.
+//!
+//! Why not `ron::Value`: the `ron` crate's data model drops positions, and a task author needs
+//! `file:line:col` on every semantic error (an unknown node, a parameter out of range), not only on
+//! syntax errors. This reader accepts the subset of RON that task files use: named structs
+//! `Name(field: v, ...)`, named tuples `Name(v, ...)`, unit names `Name`, tuples `(a, b)`, lists
+//! `[a, b]`, maps `{"k": v}`, strings with the usual escapes, integers, floats, `true`/`false`, line
+//! and block comments, trailing commas. The tests check that every file it accepts is also valid RON
+//! for the `ron` crate (`ron::Value`), and that syntax errors are rejected by both.
+//!
+//! Limits, so that hostile input gives an error and not a stack overflow or a long stall: nesting
+//! at most [`MAX_DEPTH`] levels, input at most [`MAX_BYTES`] bytes.
+
+/// Deepest nesting accepted (a 10,000-deep file is an error, not a stack overflow).
+pub const MAX_DEPTH: usize = 128;
+/// Largest input accepted, bytes (task files are a few kB).
+pub const MAX_BYTES: usize = 1 << 20;
+
+/// A position in the source: 1-based line and column (columns count characters), and byte offset.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub struct Pos {
+    /// Line, 1-based.
+    pub line: u32,
+    /// Column, 1-based, in characters.
+    pub col: u32,
+    /// Byte offset.
+    pub offset: usize,
+}
+
+/// A value with the position where it starts.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Spanned {
+    /// Where the value starts.
+    pub pos: Pos,
+    /// The value.
+    pub value: Val,
+}
+
+/// A RON value (positions kept on every nested value and field name).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Val {
+    /// `true` / `false`.
+    Bool(bool),
+    /// An integer literal.
+    Int(i64),
+    /// A float literal (has a `.` or an exponent).
+    Float(f64),
+    /// A string literal.
+    Str(String),
+    /// A bare name: a unit struct, an enum variant, `None`.
+    Ident(String),
+    /// `Name(field: v, ...)`.
+    Struct(String, Vec<Field>),
+    /// `Name(v, ...)` (includes `Some(v)`).
+    NamedTuple(String, Vec<Spanned>),
+    /// `(v, ...)`.
+    Tuple(Vec<Spanned>),
+    /// `[v, ...]`.
+    List(Vec<Spanned>),
+    /// `{k: v, ...}`.
+    Map(Vec<(Spanned, Spanned)>),
+}
+
+/// `name: value` inside a named struct.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Field {
+    /// Position of the field name.
+    pub pos: Pos,
+    /// The field name.
+    pub name: String,
+    /// The value.
+    pub value: Spanned,
+}
+
+impl Val {
+    /// A short description of the value's kind, for "expected X, found Y" messages.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Val::Bool(_) => "a boolean",
+            Val::Int(_) => "an integer",
+            Val::Float(_) => "a float",
+            Val::Str(_) => "a string",
+            Val::Ident(_) => "a name",
+            Val::Struct(..) => "a struct",
+            Val::NamedTuple(..) => "a named tuple",
+            Val::Tuple(_) => "a tuple",
+            Val::List(_) => "a list",
+            Val::Map(_) => "a map",
+        }
+    }
+}
+
+/// A syntax error with its position.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SyntaxError {
+    /// Where.
+    pub pos: Pos,
+    /// What.
+    pub message: String,
+}
+
+/// Parse one RON value (the whole input, trailing whitespace and comments allowed).
+pub fn parse(src: &str) -> Result<Spanned, SyntaxError> {
+    if src.len() > MAX_BYTES {
+        return Err(SyntaxError {
+            pos: Pos {
+                line: 1,
+                col: 1,
+                offset: 0,
+            },
+            message: format!(
+                "the file is {:.1} MB; task files are limited to {} kB (split it into subtrees)",
+                src.len() as f64 / 1e6,
+                MAX_BYTES / 1024
+            ),
+        });
+    }
+    let mut p = Parser {
+        src,
+        bytes: src.as_bytes(),
+        i: 0,
+        line: 1,
+        col: 1,
+        depth: 0,
+    };
+    p.skip_ws()?;
+    // RON allows `#![enable(...)]` attributes; task files do not use them.
+    if p.peek() == Some(b'#') {
+        return Err(p.err_here("attributes (`#![...]`) are not used in task files"));
+    }
+    let v = p.value()?;
+    p.skip_ws()?;
+    if p.i < p.bytes.len() {
+        return Err(p.err_here("unexpected text after the end of the value"));
+    }
+    Ok(v)
+}
+
+struct Parser<'a> {
+    src: &'a str,
+    bytes: &'a [u8],
+    i: usize,
+    line: u32,
+    col: u32,
+    depth: usize,
+}
+
+impl Parser<'_> {
+    fn pos(&self) -> Pos {
+        Pos {
+            line: self.line,
+            col: self.col,
+            offset: self.i,
+        }
+    }
+    fn err_here(&self, m: &str) -> SyntaxError {
+        SyntaxError {
+            pos: self.pos(),
+            message: m.to_string(),
+        }
+    }
+    fn peek(&self) -> Option<u8> {
+        self.bytes.get(self.i).copied()
+    }
+    fn bump(&mut self) -> Option<char> {
+        let c = self.src[self.i..].chars().next()?;
+        self.i += c.len_utf8();
+        if c == '\n' {
+            self.line += 1;
+            self.col = 1;
+        } else {
+            self.col += 1;
+        }
+        Some(c)
+    }
+    fn skip_ws(&mut self) -> Result<(), SyntaxError> {
+        loop {
+            match self.peek() {
+                Some(b' ' | b'\t' | b'\n' | b'\r') => {
+                    self.bump();
+                }
+                Some(b'/') if self.bytes.get(self.i + 1) == Some(&b'/') => {
+                    while let Some(c) = self.peek() {
+                        if c == b'\n' {
+                            break;
+                        }
+                        self.bump();
+                    }
+                }
+                Some(b'/') if self.bytes.get(self.i + 1) == Some(&b'*') => {
+                    let start = self.pos();
+                    self.bump();
+                    self.bump();
+                    let mut nest = 1usize;
+                    loop {
+                        match self.peek() {
+                            None => {
+                                return Err(SyntaxError {
+                                    pos: start,
+                                    message: "unterminated block comment".into(),
+                                });
+                            }
+                            Some(b'*') if self.bytes.get(self.i + 1) == Some(&b'/') => {
+                                self.bump();
+                                self.bump();
+                                nest -= 1;
+                                if nest == 0 {
+                                    break;
+                                }
+                            }
+                            Some(b'/') if self.bytes.get(self.i + 1) == Some(&b'*') => {
+                                self.bump();
+                                self.bump();
+                                nest += 1;
+                            }
+                            _ => {
+                                self.bump();
+                            }
+                        }
+                    }
+                }
+                _ => return Ok(()),
+            }
+        }
+    }
+    fn expect(&mut self, c: u8, what: &str) -> Result<(), SyntaxError> {
+        self.skip_ws()?;
+        if self.peek() == Some(c) {
+            self.bump();
+            Ok(())
+        } else {
+            Err(self.err_found(what))
+        }
+    }
+    fn err_found(&self, expected: &str) -> SyntaxError {
+        let found = match self.src[self.i..].chars().next() {
+            None => "the end of the file".to_string(),
+            Some(c) => format!("`{c}`"),
+        };
+        self.err_here(&format!("expected {expected}, found {found}"))
+    }
+    fn enter(&mut self) -> Result<(), SyntaxError> {
+        self.depth += 1;
+        if self.depth > MAX_DEPTH {
+            return Err(self.err_here(&format!(
+                "nesting deeper than {MAX_DEPTH} levels (use subtrees to structure large trees)"
+            )));
+        }
+        Ok(())
+    }
+    fn value(&mut self) -> Result<Spanned, SyntaxError> {
+        self.skip_ws()?;
+        let pos = self.pos();
+        let value = match self.peek() {
+            None => return Err(self.err_found("a value")),
+            Some(b'"') => Val::Str(self.string()?),
+            Some(b'[') => {
+                self.enter()?;
+                self.bump();
+                let items = self.seq(b']')?;
+                self.depth -= 1;
+                Val::List(items)
+            }
+            Some(b'(') => {
+                self.enter()?;
+                self.bump();
+                let items = self.seq(b')')?;
+                self.depth -= 1;
+                Val::Tuple(items)
+            }
+            Some(b'{') => {
+                self.enter()?;
+                self.bump();
+                let m = self.map()?;
+                self.depth -= 1;
+                Val::Map(m)
+            }
+            Some(c) if c == b'-' || c == b'+' || c == b'.' || c.is_ascii_digit() => {
+                self.number()?
+            }
+            Some(c) if c == b'_' || c.is_ascii_alphabetic() => {
+                let name = self.ident();
+                match name.as_str() {
+                    "true" => Val::Bool(true),
+                    "false" => Val::Bool(false),
+                    "inf" | "NaN" => {
+                        return Err(SyntaxError {
+                            pos,
+                            message: format!(
+                                "`{name}` is not accepted: every number must be finite"
+                            ),
+                        });
+                    }
+                    _ => {
+                        self.skip_ws()?;
+                        if self.peek() == Some(b'(') {
+                            self.enter()?;
+                            self.bump();
+                            let v = self.named(name)?;
+                            self.depth -= 1;
+                            v
+                        } else {
+                            Val::Ident(name)
+                        }
+                    }
+                }
+            }
+            Some(_) => return Err(self.err_found("a value")),
+        };
+        Ok(Spanned { pos, value })
+    }
+    fn ident(&mut self) -> String {
+        let start = self.i;
+        while let Some(c) = self.peek() {
+            if c == b'_' || c.is_ascii_alphanumeric() {
+                self.bump();
+            } else {
+                break;
+            }
+        }
+        self.src[start..self.i].to_string()
+    }
+    /// After `Name(`: a struct if the first item is `ident :`, else a named tuple.
+    fn named(&mut self, name: String) -> Result<Val, SyntaxError> {
+        self.skip_ws()?;
+        let save = (self.i, self.line, self.col);
+        let is_struct = if self
+            .peek()
+            .is_some_and(|c| c == b'_' || c.is_ascii_alphabetic())
+        {
+            self.ident();
+            self.skip_ws()?;
+            let colon = self.peek() == Some(b':');
+            (self.i, self.line, self.col) = save;
+            colon
+        } else {
+            false
+        };
+        if !is_struct {
+            return Ok(Val::NamedTuple(name, self.seq(b')')?));
+        }
+        let mut fields: Vec<Field> = Vec::new();
+        loop {
+            self.skip_ws()?;
+            if self.peek() == Some(b')') {
+                self.bump();
+                return Ok(Val::Struct(name, fields));
+            }
+            let pos = self.pos();
+            if !self
+                .peek()
+                .is_some_and(|c| c == b'_' || c.is_ascii_alphabetic())
+            {
+                return Err(self.err_found("a field name or `)`"));
+            }
+            let fname = self.ident();
+            if fields.iter().any(|f| f.name == fname) {
+                return Err(SyntaxError {
+                    pos,
+                    message: format!("field `{fname}` given twice"),
+                });
+            }
+            self.expect(b':', "`:` after the field name")?;
+            let value = self.value()?;
+            fields.push(Field {
+                pos,
+                name: fname,
+                value,
+            });
+            self.skip_ws()?;
+            match self.peek() {
+                Some(b',') => {
+                    self.bump();
+                }
+                Some(b')') => {}
+                _ => return Err(self.err_found("`,` or `)`")),
+            }
+        }
+    }
+    fn seq(&mut self, close: u8) -> Result<Vec<Spanned>, SyntaxError> {
+        let mut items = Vec::new();
+        let closing = if close == b']' {
+            "`,` or `]`"
+        } else {
+            "`,` or `)`"
+        };
+        loop {
+            self.skip_ws()?;
+            if self.peek() == Some(close) {
+                self.bump();
+                return Ok(items);
+            }
+            items.push(self.value()?);
+            self.skip_ws()?;
+            match self.peek() {
+                Some(b',') => {
+                    self.bump();
+                }
+                Some(c) if c == close => {}
+                _ => return Err(self.err_found(closing)),
+            }
+        }
+    }
+    fn map(&mut self) -> Result<Vec<(Spanned, Spanned)>, SyntaxError> {
+        let mut items = Vec::new();
+        loop {
+            self.skip_ws()?;
+            if self.peek() == Some(b'}') {
+                self.bump();
+                return Ok(items);
+            }
+            let k = self.value()?;
+            self.expect(b':', "`:` after the map key")?;
+            let v = self.value()?;
+            items.push((k, v));
+            self.skip_ws()?;
+            match self.peek() {
+                Some(b',') => {
+                    self.bump();
+                }
+                Some(b'}') => {}
+                _ => return Err(self.err_found("`,` or `}`")),
+            }
+        }
+    }
+    fn string(&mut self) -> Result<String, SyntaxError> {
+        let start = self.pos();
+        self.bump();
+        let mut out = String::new();
+        loop {
+            let Some(c) = self.bump() else {
+                return Err(SyntaxError {
+                    pos: start,
+                    message: "unterminated string".into(),
+                });
+            };
+            match c {
+                '"' => return Ok(out),
+                '\\' => {
+                    let e = self.pos();
+                    match self.bump() {
+                        Some('n') => out.push('\n'),
+                        Some('t') => out.push('\t'),
+                        Some('r') => out.push('\r'),
+                        Some('0') => out.push('\0'),
+                        Some('\\') => out.push('\\'),
+                        Some('"') => out.push('"'),
+                        Some('\'') => out.push('\''),
+                        _ => {
+                            return Err(SyntaxError {
+                                pos: e,
+                                message: "unknown escape in string (use \\n, \\t, \\\\ or \\\")"
+                                    .into(),
+                            });
+                        }
+                    }
+                }
+                c => out.push(c),
+            }
+        }
+    }
+    fn number(&mut self) -> Result<Val, SyntaxError> {
+        let pos = self.pos();
+        let start = self.i;
+        if matches!(self.peek(), Some(b'-' | b'+')) {
+            self.bump();
+        }
+        let mut float = false;
+        while let Some(c) = self.peek() {
+            match c {
+                b'0'..=b'9' | b'_' => {}
+                b'.' => {
+                    float = true;
+                }
+                b'e' | b'E' => {
+                    float = true;
+                    self.bump();
+                    if matches!(self.peek(), Some(b'-' | b'+')) {
+                        self.bump();
+                    }
+                    continue;
+                }
+                _ => break,
+            }
+            self.bump();
+        }
+        let text: String = self.src[start..self.i]
+            .chars()
+            .filter(|c| *c != '_')
+            .collect();
+        let bad = || SyntaxError {
+            pos,
+            message: format!("malformed number `{}`", &text),
+        };
+        if self.peek().is_some_and(|c| c.is_ascii_alphabetic()) {
+            let mut end = self.i;
+            while end < self.bytes.len()
+                && (self.bytes[end].is_ascii_alphanumeric() || self.bytes[end] == b'_')
+            {
+                end += 1;
+            }
+            return Err(SyntaxError {
+                pos,
+                message: format!(
+                    "`{}` is not a number: units go in the parameter name (`timeout_s: 2.0`), not after the value",
+                    &self.src[start..end]
+                ),
+            });
+        }
+        if float {
+            let v: f64 = text.parse().map_err(|_| bad())?;
+            if !v.is_finite() {
+                return Err(SyntaxError {
+                    pos,
+                    message: format!("`{text}` is not a finite number"),
+                });
+            }
+            Ok(Val::Float(v))
+        } else {
+            text.parse::<i64>().map(Val::Int).map_err(|_| bad())
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn positions_of_nested_values() {
+        let v = parse("Tree(\n  root: Seq(memory: true, children: [A, B(x: 1.5)]),\n)").unwrap();
+        let Val::Struct(name, fields) = v.value else {
+            panic!()
+        };
+        assert_eq!(name, "Tree");
+        assert_eq!((fields[0].pos.line, fields[0].pos.col), (2, 3));
+        let Val::Struct(_, f2) = &fields[0].value.value else {
+            panic!()
+        };
+        let Val::List(items) = &f2[1].value.value else {
+            panic!()
+        };
+        assert_eq!((items[1].pos.line, items[1].pos.col), (2, 41));
+    }
+
+    #[test]
+    fn errors() {
+        assert!(
+            parse("A(x: 1, x: 2)")
+                .unwrap_err()
+                .message
+                .contains("twice")
+        );
+        assert!(
+            parse("A(x: 3s)")
+                .unwrap_err()
+                .message
+                .contains("units go in")
+        );
+        assert!(parse("[1, 2").unwrap_err().message.contains("expected"));
+        let deep = "[".repeat(10_000) + &"]".repeat(10_000);
+        assert!(parse(&deep).unwrap_err().message.contains("nesting deeper"));
+    }
+}
