@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Run every test of the project: style, lints, the Rust test suites, and the cross-checks against
 # independent implementations (their Python venv is made by scripts/venv.sh). The README's test command.
-# The last line counts tests (Rust tests + cross-checked models) as "summary: N passed, M failed".
+# The last line counts tests (Rust tests + cross-checked models + the py_trees cross-check) as "summary: N passed, M failed".
 set -uo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
@@ -19,14 +19,22 @@ stage rust-tests cargo nextest run --workspace --no-fail-fast
 python=$(bash scripts/venv.sh) || { echo "FAILED: venv"; exit 1; }
 stage build cargo build --quiet --bin mocaman
 stage pinocchio "$python" tests/pinocchio/crosscheck.py --mocaman target/debug/mocaman --states 100
+stage pytrees "$python" tests/semantics/pytrees_crosscheck.py target/debug/mocaman --random 300
+stage tasks cargo run --quiet -- check tasks/co_carry.ron tasks/co_drill.ron tasks/co_carry_recover.ron
 
 # Count tests: nextest's summary line, and one per cross-checked model.
 rust_passed=$(grep -oE '[0-9]+ tests? run: [0-9]+ passed' "$log/rust-tests.txt" | grep -oE '[0-9]+ passed' | grep -oE '[0-9]+' || echo 0)
 rust_run=$(grep -oE '[0-9]+ tests? run' "$log/rust-tests.txt" | grep -oE '^[0-9]+' || echo 0)
 models_ok=$(grep -cE '^[^ ].*: nv=[0-9]+, .*: ok$' "$log/pinocchio.txt" || true)
 models_bad=$(grep -cE '^[^ ].*: nv=[0-9]+, .*FAILED' "$log/pinocchio.txt" || true)
-passed=$((rust_passed + models_ok))
-failed=$((rust_run - rust_passed + models_bad + ${#stages_failed[@]}))
-echo "rust tests: $rust_passed of $rust_run passed; pinocchio models: $models_ok agree, $models_bad disagree; failed stages: ${stages_failed[*]:-none}"
+trees_line=$(grep -E '^py_trees [0-9.]+: [0-9]+ scenarios' "$log/pytrees.txt" || true)
+trees_run=$(echo "$trees_line" | grep -oE ': [0-9]+ scenarios' | grep -oE '[0-9]+' || echo 0)
+trees_bad=$(echo "$trees_line" | grep -oE '[0-9]+ differ' | grep -oE '[0-9]+' || echo 0)
+trees_run=${trees_run:-0}; trees_bad=${trees_bad:-0}
+# The py_trees cross-check counts as one test (its scenarios are reported on the line below).
+trees_ok=$(( trees_run > 0 && trees_bad == 0 ? 1 : 0 ))
+passed=$((rust_passed + models_ok + trees_ok))
+failed=$((rust_run - rust_passed + models_bad + (1 - trees_ok) + ${#stages_failed[@]}))
+echo "rust tests: $rust_passed of $rust_run passed; pinocchio models: $models_ok agree, $models_bad disagree; py_trees scenarios: $((trees_run - trees_bad)) of $trees_run agree; failed stages: ${stages_failed[*]:-none}"
 echo "summary: $passed passed, $failed failed"
 [ "$failed" -eq 0 ]

@@ -169,3 +169,169 @@ fn inspect_rejects_bad_input_with_a_clear_error() {
     assert_eq!(code, 2);
     assert!(err.contains("nowhere.urdf: cannot read"), "{err}");
 }
+
+#[test]
+fn check_accepts_the_shipped_tasks() {
+    let (code, out, err) = mocaman(&[
+        "check",
+        "tasks/co_carry.ron",
+        "tasks/co_drill.ron",
+        "tasks/co_carry_recover.ron",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(
+        out.lines().filter(|l| l.starts_with("ok: ")).count(),
+        3,
+        "{out}"
+    );
+    assert!(out.contains("co_carry_recover.ron (tree `co_carry_recover`: 27 nodes, 13 leaves, 1 blackboard keys, 2 files)"), "{out}");
+}
+
+#[test]
+fn check_reports_every_error_with_its_place_and_exits_1() {
+    let dir = std::env::temp_dir().join(format!("mocaman-cli-check-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let f = write(
+        &dir,
+        "bad.ron",
+        "Tree(root: Sequence(memory: true, children: [\n  Aproach(target: \"w\"),\n  Hold(duration_s: -2.0),\n]))\n",
+    );
+    let good = "tasks/co_drill.ron";
+    let (code, out, err) = mocaman(&["check", &f, good]);
+    assert_eq!(code, 1);
+    assert!(
+        err.contains(&format!("{f}:2:3: error: unknown node `Aproach`")),
+        "{err}"
+    );
+    assert!(err.contains("= help: did you mean `Approach`?"), "{err}");
+    assert!(
+        err.contains(&format!(
+            "{f}:3:20: error: `duration_s` = -2.0 is out of range [0, 3600] s"
+        )),
+        "{err}"
+    );
+    assert!(err.contains("2 |   Aproach(target: \"w\"),"), "{err}");
+    assert!(err.contains(&format!("{f}: 2 errors")), "{err}");
+    // The good file is still checked and reported.
+    assert!(
+        err.contains("ok: tasks/co_drill.ron") || out.contains("ok: tasks/co_drill.ron"),
+        "{out}{err}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn nodes_prints_the_reference() {
+    let (code, out, _) = mocaman(&["nodes"]);
+    assert_eq!(code, 0);
+    let doc = std::fs::read_to_string(root().join("docs/nodes.md")).unwrap();
+    assert_eq!(out, doc);
+    for m in mocaman_behaviours::MANIFESTS {
+        assert!(
+            out.contains(&format!("### {}\n", m.name)),
+            "{} missing",
+            m.name
+        );
+    }
+}
+
+#[test]
+fn tick_prints_the_trace_of_a_scripted_run() {
+    let (code, out, err) = mocaman(&[
+        "tick",
+        "tasks/co_carry.ron",
+        "--script",
+        "tasks/scripts/co_carry.script.ron",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let lines: Vec<&str> = out.lines().collect();
+    assert!(
+        lines[0].starts_with("tree `co_carry`: 14 ticks every 0.1 s"),
+        "{out}"
+    );
+    assert!(
+        lines[6]
+            .contains("grasp SUCCESS, follow_reach halted, follow_lift RUNNING, carry_cue RUNNING"),
+        "{out}"
+    );
+    // until_complete: the run stops at the tick where the root succeeds.
+    assert!(
+        lines.last().unwrap().contains("SUCCESS")
+            && lines.last().unwrap().contains("wait_unclamp SUCCESS"),
+        "{out}"
+    );
+    assert_eq!(lines.len(), 13, "{out}");
+}
+
+#[test]
+fn tick_rejects_scripts_outside_the_manifest() {
+    let dir = std::env::temp_dir().join(format!("mocaman-cli-tick-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let s = write(
+        &dir,
+        "s.ron",
+        "Script(ticks: 3, default: Some([Success]), leaves: {\"call\": [Failure], \"folow_lift\": [Running]})",
+    );
+    let (code, _, err) = mocaman(&["tick", "tasks/co_carry.ron", "--script", &s]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("`folow_lift`, which is not a leaf of the tree (did you mean `follow_lift`?)"),
+        "{err}"
+    );
+    assert!(
+        err.contains(
+            "makes `call` (WaitGesture) return Failure, which its manifest does not allow"
+        ),
+        "{err}"
+    );
+    let s = write(&dir, "s2.ron", "Script(ticks: 3, leaves: {}, extra: 1)");
+    let (code, _, err) = mocaman(&["tick", "tasks/co_carry.ron", "--script", &s]);
+    assert_eq!(code, 2);
+    assert!(err.contains("s2.ron:1:"), "{err}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn export_to_dot_and_behaviortree_cpp() {
+    let (code, dot, _) = mocaman(&["export", "tasks/co_carry.ron", "--to", "dot"]);
+    assert_eq!(code, 0);
+    assert!(dot.starts_with("digraph \"co_carry\" {"));
+    assert_eq!(
+        dot.matches(" -> ").count(),
+        21,
+        "a tree of 22 nodes has 21 edges"
+    );
+    let (code, xml, _) = mocaman(&["export", "tasks/co_carry_recover.ron", "--to", "btcpp"]);
+    assert_eq!(code, 0);
+    let doc = roxmltree::Document::parse(&xml).unwrap();
+    let root = doc.root_element();
+    assert_eq!(root.attribute("BTCPP_format"), Some("4"));
+    let tree = root
+        .children()
+        .find(|n| n.has_tag_name("BehaviorTree"))
+        .unwrap();
+    assert_eq!(tree.attribute("ID"), Some("co_carry_recover"));
+    assert_eq!(
+        tree.descendants().filter(|n| n.is_element()).count(),
+        27 + 1,
+        "27 nodes plus the BehaviorTree element"
+    );
+    assert!(xml.contains("<Approach name=\"approach\""), "{xml}");
+    assert!(
+        xml.contains("target=\"{human_wrist}\""),
+        "the remapped key: {xml}"
+    );
+    assert!(
+        xml.contains("<RetryUntilSuccessful name=\"recover\" num_attempts=\"3\">"),
+        "{xml}"
+    );
+    let model = root
+        .children()
+        .find(|n| n.has_tag_name("TreeNodesModel"))
+        .unwrap();
+    assert!(
+        model
+            .children()
+            .any(|n| n.attribute("ID") == Some("Approach"))
+    );
+}
