@@ -1,4 +1,4 @@
-//! Approach and MoveTo: a fifth-order trajectory from the EE's pose to a target pose
+//! Approach: a fifth-order trajectory from the EE's pose to a target pose
 //! (SPEC.md section 4: approaching the human's wrist), the duration from the speed and
 //! acceleration limits.
 
@@ -10,14 +10,14 @@ use mocaman_safety::Mode;
 use mocaman_tree::manifest::{Default, Direction, Outcomes, ParamSpec, ParamType, PortSpec};
 use mocaman_tree::{BbType, Blackboard, KeyId, LeafSpec, LeafStatus, Manifest};
 
-const REASONS: &[&str] = &[
+pub(crate) const REASONS: &[&str] = &[
     "target pose not available",
     "target pose not finite",
     "target not reached",
     "supervisor fault",
 ];
 
-const PARAMS: &[ParamSpec] = &[
+pub(crate) const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         name: "max_speed_m_per_s",
         ty: ParamType::Float {
@@ -81,28 +81,6 @@ pub const APPROACH: Manifest = Manifest {
         ty: BbType::Pose,
         required: true,
         doc: "`world_from_target`, e.g. the external `human_wrist`",
-    }],
-    outcomes: Outcomes {
-        running: true,
-        success: true,
-        failure: true,
-    },
-    failure_reasons: REASONS,
-    resources: &[REFERENCE, MODE],
-    halt_ticks: 0,
-};
-
-/// Manifest of MoveTo.
-pub const MOVE_TO: Manifest = Manifest {
-    name: "MoveTo",
-    summary: "Autonomous move to a pose read at the start (e.g. one stored by `RecordPose`), as Approach but without watching the motion capture.",
-    params: PARAMS,
-    ports: &[PortSpec {
-        name: "target",
-        dir: Direction::In,
-        ty: BbType::Pose,
-        required: true,
-        doc: "`world_from_target`",
     }],
     outcomes: Outcomes {
         running: true,

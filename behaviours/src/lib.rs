@@ -6,16 +6,20 @@
 //! for the tree engine.
 
 pub mod approach;
+pub mod check_bool;
 pub mod clamp;
-pub mod conditions;
 pub mod conjoined;
 pub mod goal;
 pub mod grasp;
 pub mod hold;
 pub mod ideal;
+pub mod is_conjoined;
+pub mod move_to;
 pub mod record_pose;
 pub mod release;
 pub mod script;
+pub mod script_condition;
+pub mod set_bool;
 pub mod set_priority;
 pub mod unclamp;
 pub mod wait_gesture;
@@ -61,7 +65,7 @@ pub trait Behaviour: Send {
 pub const MANIFESTS: &[&Manifest] = &[
     &wait_gesture::MANIFEST,
     &approach::APPROACH,
-    &approach::MOVE_TO,
+    &move_to::MANIFEST,
     &clamp::MANIFEST,
     &conjoined::MANIFEST,
     &set_priority::MANIFEST,
@@ -70,11 +74,11 @@ pub const MANIFESTS: &[&Manifest] = &[
     &unclamp::MANIFEST,
     &hold::MANIFEST,
     &record_pose::MANIFEST,
-    &conditions::IS_CONJOINED,
-    &conditions::CHECK_BOOL,
-    &conditions::SET_BOOL,
+    &is_conjoined::MANIFEST,
+    &check_bool::MANIFEST,
+    &set_bool::MANIFEST,
     &script::SCRIPT,
-    &script::SCRIPT_CONDITION,
+    &script_condition::MANIFEST,
 ];
 
 /// External blackboard sources the runtime fills before every tick.
@@ -143,9 +147,9 @@ fn make(leaf: &LeafSpec) -> Result<Box<dyn Behaviour>, String> {
         "Unclamp" => Box::new(unclamp::Unclamp::new(leaf)?),
         "Hold" => Box::new(hold::Hold::new(leaf)?),
         "RecordPose" => Box::new(record_pose::RecordPose::new(leaf)?),
-        "IsConjoined" => Box::new(conditions::IsConjoined),
-        "CheckBool" => Box::new(conditions::CheckBool::new(leaf)?),
-        "SetBool" => Box::new(conditions::SetBool::new(leaf)?),
+        "IsConjoined" => Box::new(is_conjoined::IsConjoined),
+        "CheckBool" => Box::new(check_bool::CheckBool::new(leaf)?),
+        "SetBool" => Box::new(set_bool::SetBool::new(leaf)?),
         "Script" | "ScriptCondition" => Box::new(script::Scripted::from_leaf(leaf)?),
         other => return Err(format!("no behaviour is registered for `{other}`")),
     })

@@ -1,5 +1,5 @@
 //! Scripted leaves, for testing trees without a robot: `Script` returns a given sequence of
-//! statuses; `ScriptCondition` is its instantaneous form (a guard's condition). `stand_ins`
+//! statuses; `ScriptCondition` (script_condition.rs) is its instantaneous form (a guard's condition). `stand_ins`
 //! replaces the leaves of any tree by scripted ones (what `mocaman tick --script` runs), checked
 //! against each leaf's manifest.
 
@@ -37,27 +37,6 @@ pub const SCRIPT: Manifest = Manifest {
     failure_reasons: &["scripted failure"],
     resources: &[],
     halt_ticks: 10,
-};
-
-/// Manifest of ScriptCondition.
-pub const SCRIPT_CONDITION: Manifest = Manifest {
-    name: "ScriptCondition",
-    summary: "Returns `statuses` (Success or Failure) one per tick, then repeats the last. Instantaneous: a guard's condition. For testing trees.",
-    params: &[ParamSpec {
-        name: "statuses",
-        ty: ParamType::Statuses,
-        default: Default::Required,
-        doc: "Success / Failure, one per tick",
-    }],
-    ports: &[],
-    outcomes: Outcomes {
-        running: false,
-        success: true,
-        failure: true,
-    },
-    failure_reasons: &["scripted failure"],
-    resources: &[],
-    halt_ticks: 0,
 };
 
 /// A scripted leaf.

@@ -71,7 +71,25 @@ impl fmt::Display for Diagnostic {
             .take(self.pos.col.saturating_sub(1) as usize)
             .map(|c| if c == '\t' { '\t' } else { ' ' })
             .collect();
-        write!(f, "{pad} | {caret}^")?;
+        // Underline the token at the position: a name, a number or a quoted string.
+        let rest: Vec<char> = self
+            .source_line
+            .chars()
+            .skip(self.pos.col.saturating_sub(1) as usize)
+            .collect();
+        let len = match rest.first() {
+            Some('"') => rest
+                .iter()
+                .skip(1)
+                .position(|c| *c == '"')
+                .map_or(1, |i| i + 2),
+            Some(c) if c.is_alphanumeric() || *c == '_' || *c == '-' || *c == '.' => rest
+                .iter()
+                .take_while(|c| c.is_alphanumeric() || **c == '_' || **c == '-' || **c == '.')
+                .count(),
+            _ => 1,
+        };
+        write!(f, "{pad} | {caret}{}", "^".repeat(len.clamp(1, 80)))?;
         if let Some(n) = &self.note {
             write!(f, "\n{pad} = note: {n}")?;
         }

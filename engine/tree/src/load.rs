@@ -955,7 +955,7 @@ impl<'c> Loader<'c> {
         id: Option<NodeId>,
     ) -> Option<Vec<NodeId>> {
         let Some(c) = f.take("children") else {
-            let help = if f.has("child") {
+            let help = if f.take("child").is_some() {
                 format!("`{kind}` takes a list: `children: [...]`")
             } else {
                 "add `children: [...]`".into()
@@ -1173,7 +1173,7 @@ impl<'c> Loader<'c> {
                 self.node(c, scope, id)
             }
             None => {
-                let help = if f.has("children") {
+                let help = if f.take("children").is_some() {
                     format!("`{kind}` takes one `{field}`, not `children`")
                 } else {
                     format!("add `{field}: ...`")
@@ -1880,9 +1880,6 @@ impl<'a> Fields<'a> {
         let i = self.list.iter().position(|f| f.name == name)?;
         self.used[i] = true;
         Some(&self.list[i].value)
-    }
-    fn has(&self, name: &str) -> bool {
-        self.list.iter().any(|f| f.name == name)
     }
     fn unused(&self) -> Vec<(String, Pos)> {
         self.list

@@ -1,0 +1,34 @@
+//! IsConjoined: a condition on the supervisor's mode.
+
+use crate::{Behaviour, Ctx};
+use mocaman_tree::manifest::Outcomes;
+use mocaman_tree::{Blackboard, LeafStatus, Manifest};
+
+/// Manifest.
+pub const MANIFEST: Manifest = Manifest {
+    name: "IsConjoined",
+    summary: "Succeeds while the supervisor is in conjoined mode, fails otherwise. Instantaneous: a guard's condition.",
+    params: &[],
+    ports: &[],
+    outcomes: Outcomes {
+        running: false,
+        success: true,
+        failure: true,
+    },
+    failure_reasons: &["not conjoined"],
+    resources: &[],
+    halt_ticks: 0,
+};
+
+/// IsConjoined.
+pub struct IsConjoined;
+
+impl Behaviour for IsConjoined {
+    fn tick(&mut self, cx: &mut Ctx, _bb: &mut Blackboard, _now_ns: u64) -> LeafStatus {
+        if cx.snapshot.mode.is_conjoined() {
+            LeafStatus::Success
+        } else {
+            LeafStatus::Failure("not conjoined")
+        }
+    }
+}
