@@ -3,7 +3,8 @@
 //! Why not `ron::Value`: the `ron` crate's data model drops positions, and a task author needs
 //! `file:line:col` on every semantic error (an unknown node, a parameter out of range), not only on
 //! syntax errors. This reader accepts the subset of RON that task files use: named structs
-//! `Name(field: v, ...)`, named tuples `Name(v, ...)`, unit names `Name`, tuples `(a, b)`, lists
+//! `Name(field: v, ...)`, named tuples `Name(v, ...)`, unit names `Name`, tuples `(a, b)`,
+//! anonymous structs `(field: v)` (name ""), lists
 //! `[a, b]`, maps `{"k": v}`, strings with the usual escapes, integers, floats, `true`/`false`, line
 //! and block comments, trailing commas. The tests check that every file it accepts is also valid RON
 //! for the `ron` crate (`ron::Value`), and that syntax errors are rejected by both.
@@ -262,11 +263,15 @@ impl Parser<'_> {
                 Val::List(items)
             }
             Some(b'(') => {
+                // A tuple `(a, b)`, or an anonymous struct `(x: 1)` (a struct with an empty name).
                 self.enter()?;
                 self.bump();
-                let items = self.seq(b')')?;
+                let v = match self.named(String::new())? {
+                    Val::NamedTuple(_, items) => Val::Tuple(items),
+                    other => other,
+                };
                 self.depth -= 1;
-                Val::Tuple(items)
+                v
             }
             Some(b'{') => {
                 self.enter()?;

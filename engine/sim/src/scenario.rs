@@ -1,0 +1,401 @@
+//! A simulator scenario (RON): the seed, the start, the worker's intended wrist path, the gestures
+//! and clamp actions in time, the objects, the sensors' imperfections and injected faults.
+//!
+//! Errors name the file, line and column (the `ron` crate's span) or the field.
+
+use serde::Deserialize;
+use std::path::Path;
+
+/// A waypoint of the worker's intended wrist path (`world_from_wrist`).
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Waypoint {
+    /// Time (s).
+    pub t_s: f64,
+    /// Wrist position in the world (m).
+    pub xyz_m: [f64; 3],
+    /// Wrist orientation, roll-pitch-yaw (rad).
+    #[serde(default)]
+    pub rpy_rad: [f64; 3],
+}
+
+/// The worker.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct HumanSpec {
+    /// The intended wrist path; minimum-jerk between waypoints, still before the first and after
+    /// the last.
+    pub path: Vec<Waypoint>,
+    /// Translational stiffness of the wrist-interface coupling (N/m).
+    #[serde(default = "d_k")]
+    pub stiffness_n_per_m: f64,
+    /// Translational damping (N s/m).
+    #[serde(default = "d_d")]
+    pub damping_n_s_per_m: f64,
+    /// Rotational stiffness (N m/rad).
+    #[serde(default = "d_kr")]
+    pub rot_stiffness_nm_per_rad: f64,
+    /// Rotational damping (N m s/rad).
+    #[serde(default = "d_dr")]
+    pub rot_damping_nm_s_per_rad: f64,
+}
+
+fn d_k() -> f64 {
+    400.0
+}
+fn d_d() -> f64 {
+    25.0
+}
+fn d_kr() -> f64 {
+    3.0
+}
+fn d_dr() -> f64 {
+    0.3
+}
+
+/// A gesture the worker makes at a time.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct GestureAt {
+    /// Time (s).
+    pub t_s: f64,
+    /// The gesture (`double_tap`, `wave_in`, `wave_out`, `fist`, `fingers_spread`).
+    pub gesture: String,
+}
+
+/// The worker closes or opens the clamp at a time.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ClampAt {
+    /// Time (s).
+    pub t_s: f64,
+    /// True: the worker clamps the interface to the forearm; false: opens it.
+    pub closed: bool,
+}
+
+/// An object the hand can grasp.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectSpec {
+    /// Name.
+    pub name: String,
+    /// Mass (kg).
+    pub mass_kg: f64,
+    /// Box size (m).
+    pub size_m: [f64; 3],
+    /// Where its grasp point rests in the world (m).
+    pub xyz_m: [f64; 3],
+}
+
+/// The FT sensor's imperfections and faults.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct FtSpec {
+    /// Constant bias `[f; m]` (N, N m), removed by the tare.
+    #[serde(default)]
+    pub bias: [f64; 6],
+    /// Noise standard deviation, force (N). Default: the Mini-45's resolution, 1/16 N.
+    #[serde(default = "d_fn")]
+    pub noise_force_n: f64,
+    /// Noise standard deviation, moment (N m). Default: the Mini-45's resolution, 1/752 N m.
+    #[serde(default = "d_mn")]
+    pub noise_moment_nm: f64,
+    /// The sensor goes silent from this time (s), if set.
+    #[serde(default)]
+    pub silent_from_s: Option<f64>,
+}
+
+fn d_fn() -> f64 {
+    1.0 / 16.0
+}
+fn d_mn() -> f64 {
+    1.0 / 752.0
+}
+
+impl Default for FtSpec {
+    fn default() -> Self {
+        Self {
+            bias: [0.0; 6],
+            noise_force_n: d_fn(),
+            noise_moment_nm: d_mn(),
+            silent_from_s: None,
+        }
+    }
+}
+
+/// Motion capture of the wrist.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct MocapSpec {
+    /// Rate (Hz).
+    #[serde(default = "d_rate")]
+    pub rate_hz: f64,
+    /// Position noise, standard deviation (m).
+    #[serde(default = "d_mocap_noise")]
+    pub noise_m: f64,
+}
+
+fn d_rate() -> f64 {
+    100.0
+}
+fn d_mocap_noise() -> f64 {
+    0.0005
+}
+
+impl Default for MocapSpec {
+    fn default() -> Self {
+        Self {
+            rate_hz: d_rate(),
+            noise_m: d_mocap_noise(),
+        }
+    }
+}
+
+/// The robot's start.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct StartSpec {
+    /// Base pose in the world: x (m), y (m), yaw (rad).
+    #[serde(default)]
+    pub base: [f64; 3],
+    /// Arm joints (rad). Default: the ready pose.
+    #[serde(default = "d_ready")]
+    pub arm_rad: [f64; 7],
+}
+
+fn d_ready() -> [f64; 7] {
+    use std::f64::consts::{FRAC_PI_2, FRAC_PI_4};
+    [
+        0.0,
+        -FRAC_PI_4,
+        0.0,
+        -3.0 * FRAC_PI_4,
+        0.0,
+        FRAC_PI_2,
+        FRAC_PI_4,
+    ]
+}
+
+impl Default for StartSpec {
+    fn default() -> Self {
+        Self {
+            base: [0.0; 3],
+            arm_rad: d_ready(),
+        }
+    }
+}
+
+/// A scenario.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, rename = "Scenario")]
+pub struct Scenario {
+    /// Seed of every random draw (sensor noise).
+    pub seed: u64,
+    /// Longest run (s).
+    pub duration_s: f64,
+    /// The robot's start.
+    #[serde(default)]
+    pub start: StartSpec,
+    /// The worker.
+    pub human: HumanSpec,
+    /// Gestures in time (delivered at the gesture module's 10 Hz).
+    #[serde(default)]
+    pub gestures: Vec<GestureAt>,
+    /// Clamp actions in time.
+    #[serde(default)]
+    pub clamp: Vec<ClampAt>,
+    /// Objects.
+    #[serde(default)]
+    pub objects: Vec<ObjectSpec>,
+    /// The FT sensor.
+    #[serde(default)]
+    pub ft: FtSpec,
+    /// Motion capture.
+    #[serde(default)]
+    pub mocap: MocapSpec,
+    /// Disable the stiffness raise on grasp (K_z stays at the preset's), to see what the worker
+    /// would feel without it.
+    #[serde(default)]
+    pub no_stiffness_raise: bool,
+}
+
+/// A scenario error: where and what.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    /// The file could not be read.
+    #[error("cannot read `{path}`: {message}")]
+    Io {
+        /// The file.
+        path: String,
+        /// The OS error.
+        message: String,
+    },
+    /// RON syntax or type error.
+    #[error("{path}:{line}:{col}: {message}")]
+    Parse {
+        /// The file.
+        path: String,
+        /// Line.
+        line: usize,
+        /// Column.
+        col: usize,
+        /// What.
+        message: String,
+    },
+    /// A value out of its range.
+    #[error("{path}: `{field}`: {message}")]
+    Invalid {
+        /// The file.
+        path: String,
+        /// The field.
+        field: String,
+        /// What.
+        message: String,
+    },
+}
+
+impl Scenario {
+    /// Read and validate a scenario file.
+    pub fn load(path: &Path) -> Result<Self, ScenarioError> {
+        let p = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Io {
+            path: p.clone(),
+            message: e.to_string(),
+        })?;
+        Self::parse(&p, &text)
+    }
+
+    /// Parse and validate scenario text (`path` names it in errors).
+    pub fn parse(path: &str, text: &str) -> Result<Self, ScenarioError> {
+        let s: Scenario = ron::from_str(text).map_err(|e| ScenarioError::Parse {
+            path: path.to_string(),
+            line: e.span.start.line,
+            col: e.span.start.col,
+            message: e.code.to_string(),
+        })?;
+        s.validate(path)?;
+        Ok(s)
+    }
+
+    fn validate(&self, path: &str) -> Result<(), ScenarioError> {
+        let bad = |field: &str, message: String| ScenarioError::Invalid {
+            path: path.to_string(),
+            field: field.to_string(),
+            message,
+        };
+        let finite = |xs: &[f64]| xs.iter().all(|x| x.is_finite());
+        if !(self.duration_s.is_finite() && self.duration_s > 0.0 && self.duration_s <= 3600.0) {
+            return Err(bad(
+                "duration_s",
+                format!("{} is not in (0, 3600] s", self.duration_s),
+            ));
+        }
+        if self.human.path.is_empty() {
+            return Err(bad("human.path", "needs at least one waypoint".into()));
+        }
+        let mut last = f64::NEG_INFINITY;
+        for (i, w) in self.human.path.iter().enumerate() {
+            if !(finite(&[w.t_s]) && finite(&w.xyz_m) && finite(&w.rpy_rad)) {
+                return Err(bad(
+                    &format!("human.path[{i}]"),
+                    "every value must be finite".into(),
+                ));
+            }
+            if w.t_s <= last {
+                return Err(bad(
+                    &format!("human.path[{i}].t_s"),
+                    format!("{} is not after the previous waypoint ({last})", w.t_s),
+                ));
+            }
+            last = w.t_s;
+        }
+        for (name, v, lo, hi) in [
+            (
+                "human.stiffness_n_per_m",
+                self.human.stiffness_n_per_m,
+                1.0,
+                1e5,
+            ),
+            (
+                "human.damping_n_s_per_m",
+                self.human.damping_n_s_per_m,
+                0.0,
+                1e4,
+            ),
+            (
+                "human.rot_stiffness_nm_per_rad",
+                self.human.rot_stiffness_nm_per_rad,
+                0.0,
+                1e3,
+            ),
+            (
+                "human.rot_damping_nm_s_per_rad",
+                self.human.rot_damping_nm_s_per_rad,
+                0.0,
+                1e2,
+            ),
+            ("ft.noise_force_n", self.ft.noise_force_n, 0.0, 100.0),
+            ("ft.noise_moment_nm", self.ft.noise_moment_nm, 0.0, 10.0),
+            ("mocap.rate_hz", self.mocap.rate_hz, 1.0, 1000.0),
+            ("mocap.noise_m", self.mocap.noise_m, 0.0, 0.1),
+        ] {
+            if !(v.is_finite() && (lo..=hi).contains(&v)) {
+                return Err(bad(name, format!("{v} is not in [{lo}, {hi}]")));
+            }
+        }
+        for (i, g) in self.gestures.iter().enumerate() {
+            if mocaman_human::Gesture::parse(&g.gesture).is_none() {
+                return Err(bad(
+                    &format!("gestures[{i}].gesture"),
+                    format!(
+                        "unknown gesture `{}` (double_tap, wave_in, wave_out, fist, fingers_spread)",
+                        g.gesture
+                    ),
+                ));
+            }
+            if !(g.t_s.is_finite() && g.t_s >= 0.0) {
+                return Err(bad(
+                    &format!("gestures[{i}].t_s"),
+                    "must be a finite time >= 0".into(),
+                ));
+            }
+        }
+        for (i, c) in self.clamp.iter().enumerate() {
+            if !(c.t_s.is_finite() && c.t_s >= 0.0) {
+                return Err(bad(
+                    &format!("clamp[{i}].t_s"),
+                    "must be a finite time >= 0".into(),
+                ));
+            }
+        }
+        for (i, o) in self.objects.iter().enumerate() {
+            if !(o.mass_kg.is_finite() && o.mass_kg > 0.0 && o.mass_kg <= 20.0) {
+                return Err(bad(
+                    &format!("objects[{i}].mass_kg"),
+                    format!(
+                        "{} is not in (0, 20] kg (the Panda's payload is 3 kg; MOCA-MAN shares the load)",
+                        o.mass_kg
+                    ),
+                ));
+            }
+            if !(finite(&o.size_m) && o.size_m.iter().all(|s| *s > 0.0) && finite(&o.xyz_m)) {
+                return Err(bad(
+                    &format!("objects[{i}]"),
+                    "size must be positive and every value finite".into(),
+                ));
+            }
+        }
+        if !(finite(&self.ft.bias)
+            && self
+                .ft
+                .silent_from_s
+                .is_none_or(|t| t.is_finite() && t >= 0.0))
+        {
+            return Err(bad("ft", "bias and silent_from_s must be finite".into()));
+        }
+        if !(finite(&self.start.base) && finite(&self.start.arm_rad)) {
+            return Err(bad("start", "every value must be finite".into()));
+        }
+        Ok(())
+    }
+}
