@@ -222,7 +222,18 @@ struct MotionState {
     prev_tau: [f64; NA],
     /// The pose held since a `Hold` began.
     hold_pose: Option<Se3>,
+    /// Arm velocities of the previous tick, to measure the realised acceleration.
+    prev_qd_arm: Option<[f64; NA]>,
+    /// The arm acceleration the model predicted for the previous tick's command (`x + d`).
+    prev_predicted: [f64; NA],
+    /// What the model misses (an unknown held load, contact): the low-passed difference between
+    /// the realised and the predicted arm acceleration (rad/s^2). The joint limits bound the
+    /// realised acceleration, `x + d + disturbance`, not the model's prediction alone.
+    disturbance: [f64; NA],
 }
+
+/// Cut-off of the acceleration-disturbance estimate (Hz).
+const DISTURBANCE_CUTOFF_HZ: f64 = 20.0;
 
 /// A preset's stiffness as (N/m x3, N m/rad x3).
 fn stiffness_of(p: &PriorityPreset) -> [f64; 6] {
@@ -340,6 +351,9 @@ impl WholeBodyController {
                 base_velocity: Vector3::zeros(),
                 prev_tau: [0.0; NA],
                 hold_pose: None,
+                prev_qd_arm: None,
+                prev_predicted: [0.0; NA],
+                disturbance: [0.0; NA],
             },
             config,
             force_qp: false,
@@ -367,6 +381,8 @@ impl WholeBodyController {
         self.state.base_velocity = Vector3::zeros();
         self.state.prev_tau = prev_tau;
         self.state.hold_pose = None;
+        self.state.prev_qd_arm = None;
+        self.state.disturbance = [0.0; NA];
         let p = preset_of(&self.config, preset);
         self.state.stiffness = Ramp::at(stiffness_of(p));
         self.state.log_weights = Ramp::at(p.weights.map(f64::ln));
@@ -459,6 +475,8 @@ impl WholeBodyController {
         qd: &[f64; NV],
         g_r: Option<&[f64; NA]>,
     ) -> Command {
+        // A fallback tick predicts nothing: restart the disturbance estimate afterwards.
+        self.state.prev_qd_arm = None;
         let zeros = [0.0; NA];
         let g = g_r.unwrap_or(&zeros);
         let (lo, hi) = self.torque_bounds(g);
@@ -608,9 +626,19 @@ impl WholeBodyController {
         let d = wi.m_inv * gamma_d;
         let (tau_lo, tau_hi) = self.torque_bounds(&g_r);
         let (mut j_lo, mut j_hi) = self.joint_bounds(q, qd);
+        // The disturbance estimate: realised minus predicted acceleration, low-passed.
+        if let Some(prev) = self.state.prev_qd_arm {
+            let alpha =
+                1.0 - (-2.0 * std::f64::consts::PI * DISTURBANCE_CUTOFF_HZ * self.dt_s).exp();
+            for i in 0..NA {
+                let realised = (qd[NB + i] - prev[i]) / self.dt_s;
+                let e = realised - self.state.prev_predicted[i] - self.state.disturbance[i];
+                self.state.disturbance[i] += alpha * e;
+            }
+        }
         for i in 0..NA {
-            j_lo[i] -= d[NB + i];
-            j_hi[i] -= d[NB + i];
+            j_lo[i] -= d[NB + i] + self.state.disturbance[i];
+            j_hi[i] -= d[NB + i] + self.state.disturbance[i];
         }
         let yaw = q[2];
         let rot = Matrix2::new(yaw.cos(), -yaw.sin(), yaw.sin(), yaw.cos());
@@ -796,6 +824,13 @@ impl WholeBodyController {
         }
         self.state.prev_tau = tau;
         self.state.base_velocity = v_next;
+        let mut arm_qd = [0.0; NA];
+        for i in 0..NA {
+            arm_qd[i] = qd[NB + i];
+            // What the model predicts for the torque sent (after the clamp): x + d.
+            self.state.prev_predicted[i] = x[NB + i] + d[NB + i];
+        }
+        self.state.prev_qd_arm = Some(arm_qd);
         let mut qdd = [0.0; NV];
         qdd.copy_from_slice(x.as_slice());
         Command {
