@@ -1,6 +1,7 @@
 //! The `mocaman` command line. Thin: each verb parses its arguments, calls the library, prints.
 
 mod inspect;
+mod run_cmd;
 mod tree_cmds;
 
 use clap::{Parser, Subcommand};
@@ -63,6 +64,17 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Run a task end to end in the built-in simulator and print the summary.
+    Run {
+        /// The task file.
+        task: PathBuf,
+        /// The scenario (RON); default: `TASK.scenario.ron` next to the task.
+        #[arg(long)]
+        scenario: Option<PathBuf>,
+        /// Keep K_z at the preset's value when grasping (to see what the worker would feel).
+        #[arg(long)]
+        no_stiffness_raise: bool,
+    },
     /// Export a tree to Graphviz DOT (`dot -Tsvg`) or BehaviorTree.CPP v4 XML (Groot2).
     Export {
         /// The task file.
@@ -92,6 +104,11 @@ fn main() -> ExitCode {
         Command::Nodes => Ok(tree_cmds::nodes()),
         Command::Tick { file, script, json } => tree_cmds::tick(&file, &script, json),
         Command::Export { file, to } => tree_cmds::export(&file, &to),
+        Command::Run {
+            task,
+            scenario,
+            no_stiffness_raise,
+        } => run_cmd::run(&task, scenario.as_deref(), no_stiffness_raise),
     };
     match result {
         Ok(text) => {

@@ -335,3 +335,36 @@ fn export_to_dot_and_behaviortree_cpp() {
             .any(|n| n.attribute("ID") == Some("Approach"))
     );
 }
+
+#[test]
+fn run_executes_co_carry_in_the_simulator_with_every_phase() {
+    let (code, out, err) = mocaman(&["run", "tasks/co_carry.ron"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.starts_with("task `co_carry`: SUCCESS after"), "{out}");
+    for phase in ["approach", "reach", "lift", "carry", "unclamp"] {
+        assert!(
+            out.lines()
+                .any(|l| l.trim_start().starts_with(phase) && l.ends_with("[SUCCESS]")),
+            "{phase}: {out}"
+        );
+    }
+    assert!(
+        out.contains("ConjoinedEnded(SwitchOpened)") && out.contains("HoldEnded"),
+        "{out}"
+    );
+    // The worker's force along z while the case is held: within or below the paper's 2.71 +- 0.97 N.
+    let line = out
+        .lines()
+        .find(|l| l.starts_with("worker's force while the object is held"))
+        .unwrap();
+    let mean: f64 = line
+        .split("z ")
+        .nth(1)
+        .unwrap()
+        .split(' ')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(mean.abs() <= 2.71 + 0.97, "{line}");
+}

@@ -1,0 +1,10 @@
+//! mocaman-runtime: the loop that runs a task tree against the simulator (`sim_run`), and what a
+//! run leaves behind: the summary, the recording and the plots.
+
+#![allow(clippy::needless_range_loop)]
+
+pub mod sim_run;
+pub mod summary;
+
+pub use sim_run::{RunError, RunOptions, SimRun, Tick};
+pub use summary::{AxisStats, PhaseSummary, RunSummary};
