@@ -71,6 +71,9 @@ enum Command {
         /// The scenario (RON); default: `TASK.scenario.ron` next to the task.
         #[arg(long)]
         scenario: Option<PathBuf>,
+        /// The recording folder (a rosbag2 bag); default `out/TASK-seedN/`.
+        #[arg(long)]
+        out: Option<PathBuf>,
         /// Keep K_z at the preset's value when grasping (to see what the worker would feel).
         #[arg(long)]
         no_stiffness_raise: bool,
@@ -107,8 +110,14 @@ fn main() -> ExitCode {
         Command::Run {
             task,
             scenario,
+            out,
             no_stiffness_raise,
-        } => run_cmd::run(&task, scenario.as_deref(), no_stiffness_raise),
+        } => run_cmd::run(
+            &task,
+            scenario.as_deref(),
+            out.as_deref(),
+            no_stiffness_raise,
+        ),
     };
     match result {
         Ok(text) => {

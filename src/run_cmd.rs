@@ -1,5 +1,6 @@
-//! `mocaman run`: a task end to end in the simulator.
+//! `mocaman run`: a task end to end in the simulator, recorded as a rosbag2 (MCAP) bag.
 
+use mocaman_runtime::record::Recorder;
 use mocaman_runtime::{RunOptions, SimRun};
 use mocaman_sim::Scenario;
 use std::path::{Path, PathBuf};
@@ -13,10 +14,11 @@ pub fn default_scenario(task: &Path) -> PathBuf {
     task.with_file_name(format!("{stem}.scenario.ron"))
 }
 
-/// Run and return the summary text.
+/// Run, record, and return the summary text.
 pub fn run(
     task: &Path,
     scenario: Option<&Path>,
+    out: Option<&Path>,
     no_stiffness_raise: bool,
 ) -> Result<String, String> {
     let scen_path = scenario
@@ -24,27 +26,81 @@ pub fn run(
         .unwrap_or_else(|| default_scenario(task));
     let mut scen = Scenario::load(&scen_path).map_err(|e| e.to_string())?;
     scen.no_stiffness_raise |= no_stiffness_raise;
+    let seed = scen.seed;
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let mut run = SimRun::new(task, scen, &RunOptions::moca(&root)).map_err(|e| e.to_string())?;
-    let trace = std::env::var("MOCAMAN_TRACE_FROM")
-        .ok()
-        .and_then(|v| v.parse::<f64>().ok());
+    let out_dir = match out {
+        Some(o) => o.to_path_buf(),
+        None => {
+            let stem = task
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            let flag = if no_stiffness_raise {
+                "-no-stiffness-raise"
+            } else {
+                ""
+            };
+            let d = PathBuf::from("out").join(format!("{stem}-seed{seed}{flag}"));
+            // The default folder is ours: replace an earlier recording there.
+            if d.join("metadata.yaml").exists() {
+                std::fs::remove_dir_all(&d)
+                    .map_err(|e| format!("cannot replace `{}`: {e}", d.display()))?;
+            }
+            d
+        }
+    };
+    let mut rec = Recorder::create(&out_dir)?;
+    let mut series = mocaman_runtime::plot::Series::default();
+    let mut last_phase = None;
+    let mut last_gesture: Option<(f64, String)> = None;
     while !run.done() {
         let t = run.step();
-        if let Some(t0) = trace {
-            let ts = t.now_ns as f64 * 1e-9;
-            if ts >= t0 && ts < t0 + 1.0 && t.now_ns % 50_000_000 == 0 {
-                eprintln!(
-                    "{ts:.2} ee {:.3?} des {:.3?} qd {:.2?} tau {:.1?} {:?} {:?}",
-                    t.world_from_ee.trans.as_slice(),
-                    t.world_from_ee_desired.trans.as_slice(),
-                    &t.qd,
-                    t.arm_torque_nm,
-                    t.active,
-                    t.solve
-                );
+        let ts = t.now_ns as f64 * 1e-9;
+        if let Some(g) = t.gesture {
+            last_gesture = Some((ts, g.name().to_string()));
+        }
+        if t.phase != last_phase {
+            last_phase = t.phase;
+            if let Some(p) = t.phase {
+                let name = run.spec.nodes[0]
+                    .children
+                    .get(p)
+                    .map(|c| run.spec.node(*c).name.clone())
+                    .unwrap_or_default();
+                let g = last_gesture
+                    .as_ref()
+                    .filter(|(tg, _)| ts - tg <= 1.0)
+                    .map(|(_, g)| format!(" ({g})"))
+                    .unwrap_or_default();
+                series.marks.push((ts, format!("{name}{g}")));
             }
         }
+        if t.now_ns.is_multiple_of(10_000_000) {
+            series.push(&t);
+            let mode = format!("{:?}", t.verdict.mode);
+            let node = t
+                .active_leaf
+                .map(|n| run.spec.node(mocaman_tree::NodeId(n)).name.clone())
+                .unwrap_or_default();
+            rec.record(&t, &mode, &node)?;
+        }
     }
-    Ok(run.summary().text())
+    let dir = rec.finish()?;
+    let title = format!(
+        "{} ({}, seed {seed}{})",
+        run.spec.name,
+        scen_path.display(),
+        if no_stiffness_raise {
+            ", no stiffness raise"
+        } else {
+            ""
+        }
+    );
+    series.write(&dir, &title)?;
+    Ok(format!(
+        "{}\nrecording: {} (rosbag2, MCAP)",
+        run.summary().text(),
+        dir.display()
+    ))
 }

@@ -270,7 +270,7 @@ fn tick_rejects_scripts_outside_the_manifest() {
     let s = write(
         &dir,
         "s.ron",
-        "Script(ticks: 3, default: Some([Success]), leaves: {\"call\": [Failure], \"folow_lift\": [Running]})",
+        "Script(ticks: 3, default: Some([Success]), leaves: {\"wait_call\": [Failure], \"folow_lift\": [Running]})",
     );
     let (code, _, err) = mocaman(&["tick", "tasks/co_carry.ron", "--script", &s]);
     assert_eq!(code, 2);
@@ -280,7 +280,7 @@ fn tick_rejects_scripts_outside_the_manifest() {
     );
     assert!(
         err.contains(
-            "makes `call` (WaitGesture) return Failure, which its manifest does not allow"
+            "makes `wait_call` (WaitGesture) return Failure, which its manifest does not allow"
         ),
         "{err}"
     );
@@ -338,7 +338,9 @@ fn export_to_dot_and_behaviortree_cpp() {
 
 #[test]
 fn run_executes_co_carry_in_the_simulator_with_every_phase() {
-    let (code, out, err) = mocaman(&["run", "tasks/co_carry.ron"]);
+    let dir = std::env::temp_dir().join(format!("mocaman-cli-run-{}", std::process::id()));
+    let bag = dir.join("bag");
+    let (code, out, err) = mocaman(&["run", "tasks/co_carry.ron", "--out", bag.to_str().unwrap()]);
     assert_eq!(code, 0, "{err}");
     assert!(out.starts_with("task `co_carry`: SUCCESS after"), "{out}");
     for phase in ["approach", "reach", "lift", "carry", "unclamp"] {
@@ -367,4 +369,63 @@ fn run_executes_co_carry_in_the_simulator_with_every_phase() {
         .parse()
         .unwrap();
     assert!(mean.abs() <= 2.71 + 0.97, "{line}");
+    // The bag, and the plots.
+    for f in ["bag_0.mcap", "metadata.yaml", "plots.png", "plots.svg"] {
+        assert!(bag.join(f).exists(), "{f} missing");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn two_runs_give_byte_identical_recordings_and_an_existing_out_is_refused() {
+    let dir = std::env::temp_dir().join(format!("mocaman-cli-det-{}", std::process::id()));
+    let (a, b) = (dir.join("a"), dir.join("b"));
+    for d in [&a, &b] {
+        let (code, out, err) =
+            mocaman(&["run", "tasks/co_drill.ron", "--out", d.to_str().unwrap()]);
+        assert_eq!(code, 0, "{err}");
+        assert!(out.contains("% less"), "{out}");
+    }
+    let ra = std::fs::read(a.join("a_0.mcap")).unwrap();
+    let rb = std::fs::read(b.join("b_0.mcap")).unwrap();
+    assert!(ra.len() > 100_000);
+    assert!(ra == rb, "the recordings differ");
+    assert_eq!(
+        std::fs::read(a.join("plots.svg")).unwrap(),
+        std::fs::read(b.join("plots.svg")).unwrap()
+    );
+    // An explicit --out that is not empty is never overwritten.
+    let (code, _, err) = mocaman(&["run", "tasks/co_drill.ron", "--out", a.to_str().unwrap()]);
+    assert_eq!(code, 2);
+    assert!(err.contains("exists and is not empty"), "{err}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn run_reports_a_bad_scenario_with_its_place() {
+    let dir = std::env::temp_dir().join(format!("mocaman-cli-badscen-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let s = write(
+        &dir,
+        "s.ron",
+        "Scenario(seed: 1, duration_s: 5.0, humna: (path: []))",
+    );
+    let (code, _, err) = mocaman(&[
+        "run",
+        "tasks/co_carry.ron",
+        "--scenario",
+        &s,
+        "--out",
+        dir.join("o").to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains(&format!("{s}:1:")) && err.contains("humna"),
+        "{err}"
+    );
+    assert!(
+        !dir.join("o").exists(),
+        "nothing recorded for a bad scenario"
+    );
+    std::fs::remove_dir_all(&dir).ok();
 }

@@ -3,6 +3,9 @@
 
 #![allow(clippy::needless_range_loop)]
 
+pub mod msgs;
+pub mod plot;
+pub mod record;
 pub mod sim_run;
 pub mod summary;
 

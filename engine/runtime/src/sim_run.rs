@@ -146,6 +146,7 @@ pub struct SimRun {
     phase_open: Option<(usize, f64)>,
     last_gesture: Option<(f64, String)>,
     last_switch: bool,
+    wrist_hist: [Option<nalgebra::Vector3<f64>>; 2],
 }
 
 fn read_model(opts: &RunOptions) -> Result<(RobotConfig, Model), RunError> {
@@ -255,6 +256,7 @@ impl SimRun {
             phase_open: None,
             last_gesture: None,
             last_switch: false,
+            wrist_hist: [None, None],
         })
     }
 
@@ -490,9 +492,23 @@ impl SimRun {
         let truth = *self.world.truth();
         let phase = self.phase_of();
         self.track_phase(phase, t_s, &f_world);
-        if truth.held.is_some() && v.mode.is_conjoined() {
-            for i in 0..3 {
-                self.summary.human_force_holding[i].add(-truth.coupling_world[i]);
+        let w = truth.world_from_wrist.trans;
+        let wrist_accel = match self.wrist_hist {
+            [Some(p1), Some(p2)] => Some((w - p1 * 2.0 + p2) / 1e-6),
+            _ => None,
+        };
+        self.wrist_hist = [Some(w), self.wrist_hist[0]];
+        if let (Some(i), true) = (truth.held, v.mode.is_conjoined()) {
+            for k in 0..3 {
+                self.summary.human_force_holding[k].add(-truth.coupling_world[k]);
+            }
+            let c = &truth.coupling_world;
+            self.summary
+                .force_with_robot
+                .add((c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt());
+            if let (Some(a), Some(o)) = (wrist_accel, self.world.scenario.objects.get(i)) {
+                let g = self.model.gravity;
+                self.summary.force_alone.add(((a - g) * o.mass_kg).norm());
             }
         }
         let arm_base_from_world = world_from_arm_base.inverse();

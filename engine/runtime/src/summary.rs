@@ -83,6 +83,12 @@ pub struct RunSummary {
     pub human_force_holding: [AxisStats; 3],
     /// The clamp was still closed at the end of the run or was opened by the worker, never pulled off.
     pub clamp_held: bool,
+    /// While an object is held and conjoined: the magnitude of the worker's force with MOCA-MAN
+    /// (ground truth at the clamp) and of the force the worker would need alone to move the object
+    /// along the same wrist path (`m (a - g)`), N.
+    pub force_with_robot: AxisStats,
+    /// See above.
+    pub force_alone: AxisStats,
 }
 
 impl RunSummary {
@@ -178,6 +184,16 @@ impl RunSummary {
                 h[2].std(),
                 h[2].peak,
                 self.clamp_held
+            );
+        }
+        if self.force_alone.n > 0 {
+            let (w, a) = (self.force_with_robot.mean(), self.force_alone.mean());
+            let _ = writeln!(
+                s,
+                "effort while holding (|force| at the wrist): with MOCA-MAN {w:.2} N (peak {:.2} N), alone {a:.2} N (peak {:.2} N): {:.0} % less",
+                self.force_with_robot.peak,
+                self.force_alone.peak,
+                if a > 0.0 { 100.0 * (1.0 - w / a) } else { 0.0 }
             );
         }
         s.trim_end().to_string()

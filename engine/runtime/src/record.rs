@@ -1,0 +1,325 @@
+//! The recording of a run: an MCAP file in the ROS 2 layout (CDR-encoded standard messages with
+//! their `ros2msg` schemas) plus the `metadata.yaml` that makes the folder a rosbag2 bag, so it
+//! opens with `ros2 bag`, PyPI `rosbags` and Foxglove.
+//!
+//! Topics, at the tree's 100 Hz: `/joint_states` (base x, y, yaw and the arm; effort = commanded
+//! arm torque), `/ft_sensor/wrench` (raw, sensor frame), `/interaction_force` (compensated, world
+//! axes), `/cmd_vel` (the base twist), `/ee_pose`, `/ee_pose_desired`, `/human_wrist` (ground
+//! truth), `/base_pose` (world), `/arm_torque_cmd`, `/supervisor/mode`, `/tree/active_node`.
+//! Times are the simulator's clock (the run starts at 0).
+//!
+//! Crash safety: the metadata is written first and refreshed every second of simulated time, and
+//! MCAP chunks are closed every second, so a killed run leaves a bag that reads up to the last
+//! closed chunk; a normal end (or Ctrl-C, which ends the loop) writes the summary and the final
+//! counts.
+
+use crate::msgs::*;
+use crate::sim_run::Tick;
+use mocaman_robot::Se3;
+use nalgebra::UnitQuaternion;
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+/// The topics: (name, type).
+pub const TOPICS: &[(&str, &str)] = &[
+    ("/joint_states", "sensor_msgs/msg/JointState"),
+    ("/ft_sensor/wrench", "geometry_msgs/msg/WrenchStamped"),
+    ("/interaction_force", "geometry_msgs/msg/WrenchStamped"),
+    ("/cmd_vel", "geometry_msgs/msg/Twist"),
+    ("/ee_pose", "geometry_msgs/msg/PoseStamped"),
+    ("/ee_pose_desired", "geometry_msgs/msg/PoseStamped"),
+    ("/human_wrist", "geometry_msgs/msg/PoseStamped"),
+    ("/base_pose", "geometry_msgs/msg/PoseStamped"),
+    ("/arm_torque_cmd", "std_msgs/msg/Float64MultiArray"),
+    ("/supervisor/mode", "std_msgs/msg/String"),
+    ("/tree/active_node", "std_msgs/msg/String"),
+];
+
+const JOINTS: [&str; 10] = [
+    "base_x",
+    "base_y",
+    "base_yaw",
+    "panda_joint1",
+    "panda_joint2",
+    "panda_joint3",
+    "panda_joint4",
+    "panda_joint5",
+    "panda_joint6",
+    "panda_joint7",
+];
+
+/// Writes a run's bag.
+pub struct Recorder {
+    dir: PathBuf,
+    file_name: String,
+    writer: mcap::Writer<BufWriter<File>>,
+    channels: Vec<u16>,
+    counts: Vec<u64>,
+    sequence: u32,
+    first_ns: Option<u64>,
+    last_ns: u64,
+    last_flush_ns: u64,
+}
+
+fn io<E: std::fmt::Display>(what: &str) -> impl Fn(E) -> String + '_ {
+    move |e| format!("{what}: {e}")
+}
+
+fn pose(t: &Se3) -> Pose {
+    let q = UnitQuaternion::from_matrix(&t.rot);
+    Pose {
+        position: Vector3 {
+            x: t.trans.x,
+            y: t.trans.y,
+            z: t.trans.z,
+        },
+        orientation: Quaternion {
+            x: q.i,
+            y: q.j,
+            z: q.k,
+            w: q.w,
+        },
+    }
+}
+
+impl Recorder {
+    /// Create the bag folder `dir` (it must not exist or be empty).
+    pub fn create(dir: &Path) -> Result<Self, String> {
+        if dir.exists()
+            && std::fs::read_dir(dir)
+                .map(|mut d| d.next().is_some())
+                .unwrap_or(true)
+        {
+            return Err(format!(
+                "`{}` exists and is not empty: choose another --out",
+                dir.display()
+            ));
+        }
+        std::fs::create_dir_all(dir).map_err(io("cannot create the recording folder"))?;
+        let stem = dir
+            .file_name()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "run".into());
+        let file_name = format!("{stem}_0.mcap");
+        let file = File::create(dir.join(&file_name)).map_err(io("cannot create the MCAP file"))?;
+        let mut writer = mcap::WriteOptions::new()
+            .compression(None)
+            .profile("ros2")
+            .library("mocaman")
+            .chunk_size(None)
+            .create(BufWriter::new(file))
+            .map_err(io("cannot start the MCAP file"))?;
+        let mut channels = Vec::new();
+        for (topic, ty) in TOPICS {
+            let sid = writer
+                .add_schema(ty, "ros2msg", schema(ty).as_bytes())
+                .map_err(io("schema"))?;
+            let cid = writer
+                .add_channel(sid, topic, "cdr", &BTreeMap::new())
+                .map_err(io("channel"))?;
+            channels.push(cid);
+        }
+        let r = Self {
+            dir: dir.to_path_buf(),
+            file_name,
+            writer,
+            channels,
+            counts: vec![0; TOPICS.len()],
+            sequence: 0,
+            first_ns: None,
+            last_ns: 0,
+            last_flush_ns: 0,
+        };
+        r.write_metadata()?;
+        Ok(r)
+    }
+
+    fn put<T: serde::Serialize>(
+        &mut self,
+        topic: usize,
+        now_ns: u64,
+        msg: &T,
+    ) -> Result<(), String> {
+        let data = cdr(msg)?;
+        self.sequence = self.sequence.wrapping_add(1);
+        let header = mcap::records::MessageHeader {
+            channel_id: self.channels[topic],
+            sequence: self.sequence,
+            log_time: now_ns,
+            publish_time: now_ns,
+        };
+        self.writer
+            .write_to_known_channel(&header, &data)
+            .map_err(io("write"))?;
+        self.counts[topic] += 1;
+        Ok(())
+    }
+
+    /// Record one tick (the caller decides the rate).
+    pub fn record(&mut self, t: &Tick, mode: &str, active_node: &str) -> Result<(), String> {
+        let now = t.now_ns;
+        self.first_ns.get_or_insert(now);
+        self.last_ns = now;
+        let h = |frame: &str| Header {
+            stamp: Time::from_ns(now),
+            frame_id: frame.to_string(),
+        };
+        let mut effort = vec![0.0; 10];
+        effort[3..].copy_from_slice(&t.arm_torque_nm);
+        self.put(
+            0,
+            now,
+            &JointState {
+                header: h(""),
+                name: JOINTS.iter().map(|s| s.to_string()).collect(),
+                position: t.q.to_vec(),
+                velocity: t.qd.to_vec(),
+                effort,
+            },
+        )?;
+        let f = t.ft_raw;
+        let v = |a: f64, b: f64, c: f64| Vector3 { x: a, y: b, z: c };
+        self.put(
+            1,
+            now,
+            &WrenchStamped {
+                header: h("moca_ft_sensor"),
+                wrench: Wrench {
+                    force: v(f[0], f[1], f[2]),
+                    torque: v(f[3], f[4], f[5]),
+                },
+            },
+        )?;
+        let g = t.force_world;
+        self.put(
+            2,
+            now,
+            &WrenchStamped {
+                header: h("world"),
+                wrench: Wrench {
+                    force: v(g[0], g[1], g[2]),
+                    torque: v(0.0, 0.0, 0.0),
+                },
+            },
+        )?;
+        let b = t.base_twist;
+        self.put(
+            3,
+            now,
+            &Twist {
+                linear: v(b[0], b[1], 0.0),
+                angular: v(0.0, 0.0, b[2]),
+            },
+        )?;
+        self.put(
+            4,
+            now,
+            &PoseStamped {
+                header: h("world"),
+                pose: pose(&t.world_from_ee),
+            },
+        )?;
+        self.put(
+            5,
+            now,
+            &PoseStamped {
+                header: h("world"),
+                pose: pose(&t.world_from_ee_desired),
+            },
+        )?;
+        self.put(
+            6,
+            now,
+            &PoseStamped {
+                header: h("world"),
+                pose: pose(&t.world_from_wrist),
+            },
+        )?;
+        let (sy, cy) = (t.q[2] * 0.5).sin_cos();
+        self.put(
+            7,
+            now,
+            &PoseStamped {
+                header: h("world"),
+                pose: Pose {
+                    position: v(t.q[0], t.q[1], 0.0),
+                    orientation: Quaternion {
+                        x: 0.0,
+                        y: 0.0,
+                        z: sy,
+                        w: cy,
+                    },
+                },
+            },
+        )?;
+        let layout = MultiArrayLayout {
+            dim: vec![MultiArrayDimension {
+                label: "panda_joint1..7 (N m)".into(),
+                size: 7,
+                stride: 7,
+            }],
+            data_offset: 0,
+        };
+        self.put(
+            8,
+            now,
+            &Float64MultiArray {
+                layout,
+                data: t.arm_torque_nm.to_vec(),
+            },
+        )?;
+        self.put(
+            9,
+            now,
+            &StringMsg {
+                data: mode.to_string(),
+            },
+        )?;
+        self.put(
+            10,
+            now,
+            &StringMsg {
+                data: active_node.to_string(),
+            },
+        )?;
+        if now >= self.last_flush_ns + 1_000_000_000 {
+            self.last_flush_ns = now;
+            self.writer.flush().map_err(io("flush"))?;
+            self.write_metadata()?;
+        }
+        Ok(())
+    }
+
+    fn write_metadata(&self) -> Result<(), String> {
+        let start = self.first_ns.unwrap_or(0);
+        let duration = self.last_ns.saturating_sub(start);
+        let total: u64 = self.counts.iter().sum();
+        let mut y = String::new();
+        y.push_str("rosbag2_bagfile_information:\n  version: 5\n  storage_identifier: mcap\n");
+        y.push_str(&format!("  duration:\n    nanoseconds: {duration}\n  starting_time:\n    nanoseconds_since_epoch: {start}\n  message_count: {total}\n"));
+        y.push_str("  topics_with_message_count:\n");
+        for ((topic, ty), n) in TOPICS.iter().zip(&self.counts) {
+            y.push_str(&format!("    - topic_metadata:\n        name: {topic}\n        type: {ty}\n        serialization_format: cdr\n        offered_qos_profiles: ''\n      message_count: {n}\n"));
+        }
+        y.push_str(&format!(
+            "  compression_format: ''\n  compression_mode: ''\n  relative_file_paths:\n    - {}\n",
+            self.file_name
+        ));
+        y.push_str(&format!("  files:\n    - path: {}\n      starting_time:\n        nanoseconds_since_epoch: {start}\n      duration:\n        nanoseconds: {duration}\n      message_count: {total}\n", self.file_name));
+        // Write then rename, so a crash never leaves a half-written metadata file.
+        let tmp = self.dir.join("metadata.yaml.tmp");
+        let mut f = File::create(&tmp).map_err(io("metadata"))?;
+        f.write_all(y.as_bytes()).map_err(io("metadata"))?;
+        f.sync_all().ok();
+        std::fs::rename(&tmp, self.dir.join("metadata.yaml")).map_err(io("metadata"))
+    }
+
+    /// Close the file (summary, final metadata).
+    pub fn finish(mut self) -> Result<PathBuf, String> {
+        self.writer.finish().map_err(io("finish"))?;
+        self.write_metadata()?;
+        Ok(self.dir.clone())
+    }
+}
