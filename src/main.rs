@@ -78,6 +78,12 @@ enum Command {
         #[arg(long)]
         no_stiffness_raise: bool,
     },
+    /// Re-run a recording's inputs (task, scenario, flags) through the same code and check that the
+    /// new recording is byte-identical.
+    Replay {
+        /// A folder written by `mocaman run`.
+        dir: PathBuf,
+    },
     /// Export a tree to Graphviz DOT (`dot -Tsvg`) or BehaviorTree.CPP v4 XML (Groot2).
     Export {
         /// The task file.
@@ -107,6 +113,7 @@ fn main() -> ExitCode {
         Command::Nodes => Ok(tree_cmds::nodes()),
         Command::Tick { file, script, json } => tree_cmds::tick(&file, &script, json),
         Command::Export { file, to } => tree_cmds::export(&file, &to),
+        Command::Replay { dir } => run_cmd::replay(&dir),
         Command::Run {
             task,
             scenario,

@@ -51,10 +51,37 @@ pub fn run(
         }
     };
     let mut rec = Recorder::create(&out_dir)?;
+    // What replay needs: the task, the scenario as run, the flags.
+    let scen_text = std::fs::read_to_string(&scen_path)
+        .map_err(|e| format!("cannot read `{}`: {e}", scen_path.display()))?;
+    std::fs::write(out_dir.join("scenario.ron"), &scen_text)
+        .map_err(|e| format!("cannot write the run's scenario: {e}"))?;
+    let task_abs = std::fs::canonicalize(task).unwrap_or_else(|_| task.to_path_buf());
+    let run_ron = format!(
+        "// What `mocaman replay` re-runs: written by `mocaman run`.\nRunInputs(task: {:?}, no_stiffness_raise: {no_stiffness_raise}, version: {:?})\n",
+        task_abs.display().to_string(),
+        env!("CARGO_PKG_VERSION")
+    );
+    std::fs::write(out_dir.join("run.ron"), run_ron)
+        .map_err(|e| format!("cannot write run.ron: {e}"))?;
+    // A progress bar in simulated seconds (indicatif draws nothing when stderr is not a terminal).
+    let duration_s = run.world.scenario.duration_s;
+    let bar = indicatif::ProgressBar::new((duration_s * 10.0) as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{spinner} simulating {msg} [{bar:40}] {pos}/{len} (0.1 s of robot time)",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar.set_message(run.spec.name.clone());
+    // Ctrl-C ends the loop; the recording and the plots are then closed as for a normal end.
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let flag = stop.clone();
+    let _ = ctrlc::set_handler(move || flag.store(true, std::sync::atomic::Ordering::SeqCst));
     let mut series = mocaman_runtime::plot::Series::default();
     let mut last_phase = None;
     let mut last_gesture: Option<(f64, String)> = None;
-    while !run.done() {
+    while !run.done() && !stop.load(std::sync::atomic::Ordering::SeqCst) {
         let t = run.step();
         let ts = t.now_ns as f64 * 1e-9;
         if let Some(g) = t.gesture {
@@ -76,6 +103,9 @@ pub fn run(
                 series.marks.push((ts, format!("{name}{g}")));
             }
         }
+        if t.now_ns.is_multiple_of(100_000_000) {
+            bar.set_position(t.now_ns / 100_000_000);
+        }
         if t.now_ns.is_multiple_of(10_000_000) {
             series.push(&t);
             let mode = format!("{:?}", t.verdict.mode);
@@ -86,6 +116,7 @@ pub fn run(
             rec.record(&t, &mode, &node)?;
         }
     }
+    bar.finish_and_clear();
     let dir = rec.finish()?;
     let title = format!(
         "{} ({}, seed {seed}{})",
@@ -98,9 +129,91 @@ pub fn run(
         }
     );
     series.write(&dir, &title)?;
+    let interrupted = if stop.load(std::sync::atomic::Ordering::SeqCst) {
+        "\ninterrupted (Ctrl-C): the run, the recording and the plots end there"
+    } else {
+        ""
+    };
     Ok(format!(
-        "{}\nrecording: {} (rosbag2, MCAP)",
+        "{}{interrupted}\nrecording: {} (rosbag2, MCAP)",
         run.summary().text(),
         dir.display()
     ))
+}
+
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RunInputs {
+    task: String,
+    no_stiffness_raise: bool,
+    version: String,
+}
+
+/// `mocaman replay DIR`: re-run a recording's inputs (its task, its copy of the scenario, its
+/// flags) through the same code into `DIR/replay/`, and compare the new recording with the old one
+/// byte for byte.
+pub fn replay(dir: &Path) -> Result<String, String> {
+    let inputs_path = dir.join("run.ron");
+    let text = std::fs::read_to_string(&inputs_path).map_err(|e| {
+        format!(
+            "`{}`: {e} (is `{}` a `mocaman run` folder?)",
+            inputs_path.display(),
+            dir.display()
+        )
+    })?;
+    let inputs: RunInputs =
+        ron::from_str(&text).map_err(|e| crate::tree_cmds::ron_error(&inputs_path, &e))?;
+    let original = find_mcap(dir)?;
+    let out = dir.join("replay");
+    if out.exists() {
+        std::fs::remove_dir_all(&out)
+            .map_err(|e| format!("cannot clear `{}`: {e}", out.display()))?;
+    }
+    let summary = run(
+        Path::new(&inputs.task),
+        Some(&dir.join("scenario.ron")),
+        Some(&out),
+        inputs.no_stiffness_raise,
+    )?;
+    let replayed = find_mcap(&out)?;
+    let (a, b) = (
+        std::fs::read(&original).map_err(|e| format!("`{}`: {e}", original.display()))?,
+        std::fs::read(&replayed).map_err(|e| format!("`{}`: {e}", replayed.display()))?,
+    );
+    let version = if inputs.version == env!("CARGO_PKG_VERSION") {
+        String::new()
+    } else {
+        format!(
+            " (recorded by mocaman {}, replayed by {})",
+            inputs.version,
+            env!("CARGO_PKG_VERSION")
+        )
+    };
+    if a == b {
+        Ok(format!(
+            "{summary}\nreplay: identical to the recording ({} bytes){version}",
+            a.len()
+        ))
+    } else {
+        let at = a
+            .iter()
+            .zip(&b)
+            .position(|(x, y)| x != y)
+            .unwrap_or(a.len().min(b.len()));
+        Err(format!(
+            "replay differs from the recording at byte {at} ({} vs {} bytes){version}: `{}` vs `{}`",
+            a.len(),
+            b.len(),
+            original.display(),
+            replayed.display()
+        ))
+    }
+}
+
+fn find_mcap(dir: &Path) -> Result<PathBuf, String> {
+    let entries = std::fs::read_dir(dir).map_err(|e| format!("`{}`: {e}", dir.display()))?;
+    entries
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .find(|p| p.extension().is_some_and(|x| x == "mcap"))
+        .ok_or_else(|| format!("no MCAP file in `{}`", dir.display()))
 }

@@ -58,6 +58,17 @@ pub fn check(files: &[std::path::PathBuf]) -> Result<String, String> {
     }
 }
 
+/// A RON (serde) error as `file:line:col: what`.
+pub fn ron_error(path: &Path, e: &ron::error::SpannedError) -> String {
+    format!(
+        "{}:{}:{}: {}",
+        path.display(),
+        e.span.start.line,
+        e.span.start.col,
+        e.code
+    )
+}
+
 /// `mocaman nodes`: the reference.
 pub fn nodes() -> String {
     mocaman_behaviours::reference()
@@ -119,15 +130,7 @@ pub fn tick(file: &Path, script: &Path, json: bool) -> Result<String, String> {
     let spec = load(file)?;
     let text = std::fs::read_to_string(script)
         .map_err(|e| format!("cannot read `{}`: {e}", script.display()))?;
-    let sf: ScriptFile = ron::from_str(&text).map_err(|e| {
-        format!(
-            "{}:{}:{}: {}",
-            script.display(),
-            e.span.start.line,
-            e.span.start.col,
-            e.code
-        )
-    })?;
+    let sf: ScriptFile = ron::from_str(&text).map_err(|e| ron_error(script, &e))?;
     if !(sf.period_s.is_finite() && sf.period_s > 0.0 && sf.period_s <= 3600.0) {
         return Err(format!(
             "{}: `period_s` must be in (0, 3600] s",

@@ -429,3 +429,26 @@ fn run_reports_a_bad_scenario_with_its_place() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn replay_reproduces_a_recording_and_detects_a_change() {
+    let dir = std::env::temp_dir().join(format!("mocaman-cli-replay-{}", std::process::id()));
+    let bag = dir.join("drill");
+    let (code, _, err) = mocaman(&["run", "tasks/co_drill.ron", "--out", bag.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    let (code, out, err) = mocaman(&["replay", bag.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("replay: identical to the recording"), "{out}");
+    // Another seed in the run's scenario: the replay no longer matches.
+    let s = std::fs::read_to_string(bag.join("scenario.ron"))
+        .unwrap()
+        .replace("seed: 2", "seed: 3");
+    std::fs::write(bag.join("scenario.ron"), s).unwrap();
+    let (code, _, err) = mocaman(&["replay", bag.to_str().unwrap()]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("replay differs from the recording at byte"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
