@@ -176,10 +176,7 @@ pub fn replay(dir: &Path) -> Result<String, String> {
         inputs.no_stiffness_raise,
     )?;
     let replayed = find_mcap(&out)?;
-    let (a, b) = (
-        std::fs::read(&original).map_err(|e| format!("`{}`: {e}", original.display()))?,
-        std::fs::read(&replayed).map_err(|e| format!("`{}`: {e}", replayed.display()))?,
-    );
+    let (a, b) = (read_all(&original)?, read_all(&replayed)?);
     let version = if inputs.version == env!("CARGO_PKG_VERSION") {
         String::new()
     } else {
@@ -201,19 +198,42 @@ pub fn replay(dir: &Path) -> Result<String, String> {
             .position(|(x, y)| x != y)
             .unwrap_or(a.len().min(b.len()));
         Err(format!(
-            "replay differs from the recording at byte {at} ({} vs {} bytes){version}: `{}` vs `{}`",
+            "replay differs from the recording at byte {at} of the concatenated MCAP files ({} vs {} bytes in {} and {} files){version}",
             a.len(),
             b.len(),
-            original.display(),
-            replayed.display()
+            original.len(),
+            replayed.len()
         ))
     }
 }
 
-fn find_mcap(dir: &Path) -> Result<PathBuf, String> {
+/// The bag's MCAP files in split order (`NAME_0.mcap`, `NAME_1.mcap`, ...).
+fn find_mcap(dir: &Path) -> Result<Vec<PathBuf>, String> {
     let entries = std::fs::read_dir(dir).map_err(|e| format!("`{}`: {e}", dir.display()))?;
-    entries
+    let mut files: Vec<(u64, PathBuf)> = entries
         .filter_map(|e| e.ok().map(|e| e.path()))
-        .find(|p| p.extension().is_some_and(|x| x == "mcap"))
-        .ok_or_else(|| format!("no MCAP file in `{}`", dir.display()))
+        .filter(|p| p.extension().is_some_and(|x| x == "mcap"))
+        .map(|p| {
+            let index = p
+                .file_stem()
+                .and_then(|s| s.to_str())
+                .and_then(|s| s.rsplit('_').next())
+                .and_then(|n| n.parse().ok())
+                .unwrap_or(u64::MAX);
+            (index, p)
+        })
+        .collect();
+    files.sort();
+    if files.is_empty() {
+        return Err(format!("no MCAP file in `{}`", dir.display()));
+    }
+    Ok(files.into_iter().map(|(_, p)| p).collect())
+}
+
+fn read_all(files: &[PathBuf]) -> Result<Vec<u8>, String> {
+    let mut out = Vec::new();
+    for f in files {
+        out.extend(std::fs::read(f).map_err(|e| format!("`{}`: {e}", f.display()))?);
+    }
+    Ok(out)
 }

@@ -370,7 +370,15 @@ fn run_executes_co_carry_in_the_simulator_with_every_phase() {
         .unwrap();
     assert!(mean.abs() <= 2.71 + 0.97, "{line}");
     // The bag, and the plots.
-    for f in ["bag_0.mcap", "metadata.yaml", "plots.png", "plots.svg"] {
+    for f in [
+        "bag_0.mcap",
+        "bag_3.mcap",
+        "metadata.yaml",
+        "plots.png",
+        "plots.svg",
+        "run.ron",
+        "scenario.ron",
+    ] {
         assert!(bag.join(f).exists(), "{f} missing");
     }
     std::fs::remove_dir_all(&dir).ok();
@@ -386,10 +394,14 @@ fn two_runs_give_byte_identical_recordings_and_an_existing_out_is_refused() {
         assert_eq!(code, 0, "{err}");
         assert!(out.contains("% less"), "{out}");
     }
-    let ra = std::fs::read(a.join("a_0.mcap")).unwrap();
-    let rb = std::fs::read(b.join("b_0.mcap")).unwrap();
-    assert!(ra.len() > 100_000);
-    assert!(ra == rb, "the recordings differ");
+    // 37 s of robot time: four files of 10 s each.
+    for i in 0..4 {
+        let ra = std::fs::read(a.join(format!("a_{i}.mcap"))).unwrap();
+        let rb = std::fs::read(b.join(format!("b_{i}.mcap"))).unwrap();
+        assert!(ra.len() > 10_000);
+        assert!(ra == rb, "the recordings differ in file {i}");
+    }
+    assert!(!a.join("a_4.mcap").exists());
     assert_eq!(
         std::fs::read(a.join("plots.svg")).unwrap(),
         std::fs::read(b.join("plots.svg")).unwrap()

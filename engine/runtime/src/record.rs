@@ -1,4 +1,4 @@
-//! The recording of a run: an MCAP file in the ROS 2 layout (CDR-encoded standard messages with
+//! The recording of a run: MCAP files in the ROS 2 layout (CDR-encoded standard messages with
 //! their `ros2msg` schemas) plus the `metadata.yaml` that makes the folder a rosbag2 bag, so it
 //! opens with `ros2 bag`, PyPI `rosbags` and Foxglove.
 //!
@@ -8,10 +8,11 @@
 //! truth), `/base_pose` (world), `/arm_torque_cmd`, `/supervisor/mode`, `/tree/active_node`.
 //! Times are the simulator's clock (the run starts at 0).
 //!
-//! Crash safety: the metadata is written first and refreshed every second of simulated time, and
-//! MCAP chunks are closed every second, so a killed run leaves a bag that reads up to the last
-//! closed chunk; a normal end (or Ctrl-C, which ends the loop) writes the summary and the final
-//! counts.
+//! Crash safety: the bag is split, as rosbag2 splits bags, into one complete MCAP file per
+//! [`SPLIT_NS`] of simulated time (`NAME_0.mcap`, `NAME_1.mcap`, ...); `metadata.yaml` lists the
+//! closed files and is replaced (write, then rename) each time one closes. A run killed at any
+//! point leaves a bag that reads up to its last closed file; a normal end, or Ctrl-C (which ends
+//! the loop), closes the last one.
 
 use crate::msgs::*;
 use crate::sim_run::Tick;
@@ -50,17 +51,30 @@ const JOINTS: [&str; 10] = [
     "panda_joint7",
 ];
 
+/// Simulated time per bag file (ns).
+pub const SPLIT_NS: u64 = 10_000_000_000;
+
+/// A closed file of the bag.
+#[derive(Clone, Debug, PartialEq)]
+struct ClosedFile {
+    name: String,
+    start_ns: u64,
+    end_ns: u64,
+    messages: u64,
+}
+
 /// Writes a run's bag.
 pub struct Recorder {
     dir: PathBuf,
-    file_name: String,
-    writer: mcap::Writer<BufWriter<File>>,
+    stem: String,
+    writer: Option<mcap::Writer<BufWriter<File>>>,
     channels: Vec<u16>,
     counts: Vec<u64>,
     sequence: u32,
-    first_ns: Option<u64>,
+    closed: Vec<ClosedFile>,
+    file_start_ns: Option<u64>,
+    file_messages: u64,
     last_ns: u64,
-    last_flush_ns: u64,
 }
 
 fn io<E: std::fmt::Display>(what: &str) -> impl Fn(E) -> String + '_ {
@@ -102,16 +116,42 @@ impl Recorder {
             .file_name()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_else(|| "run".into());
-        let file_name = format!("{stem}_0.mcap");
-        let file = File::create(dir.join(&file_name)).map_err(io("cannot create the MCAP file"))?;
+        let mut r = Self {
+            dir: dir.to_path_buf(),
+            stem,
+            writer: None,
+            channels: Vec::new(),
+            counts: vec![0; TOPICS.len()],
+            sequence: 0,
+            closed: Vec::new(),
+            file_start_ns: None,
+            file_messages: 0,
+            last_ns: 0,
+        };
+        r.open_file()?;
+        r.write_metadata()?;
+        Ok(r)
+    }
+
+    /// The MCAP files written so far (closed ones and the open one), in order.
+    pub fn file_names(&self) -> Vec<String> {
+        (0..=self.closed.len()).map(|i| self.file_name(i)).collect()
+    }
+
+    fn file_name(&self, index: usize) -> String {
+        format!("{}_{index}.mcap", self.stem)
+    }
+
+    fn open_file(&mut self) -> Result<(), String> {
+        let name = self.file_name(self.closed.len());
+        let file = File::create(self.dir.join(&name)).map_err(io("cannot create the MCAP file"))?;
         let mut writer = mcap::WriteOptions::new()
             .compression(None)
             .profile("ros2")
             .library("mocaman")
-            .chunk_size(None)
             .create(BufWriter::new(file))
             .map_err(io("cannot start the MCAP file"))?;
-        let mut channels = Vec::new();
+        self.channels.clear();
         for (topic, ty) in TOPICS {
             let sid = writer
                 .add_schema(ty, "ros2msg", schema(ty).as_bytes())
@@ -119,21 +159,27 @@ impl Recorder {
             let cid = writer
                 .add_channel(sid, topic, "cdr", &BTreeMap::new())
                 .map_err(io("channel"))?;
-            channels.push(cid);
+            self.channels.push(cid);
         }
-        let r = Self {
-            dir: dir.to_path_buf(),
-            file_name,
-            writer,
-            channels,
-            counts: vec![0; TOPICS.len()],
-            sequence: 0,
-            first_ns: None,
-            last_ns: 0,
-            last_flush_ns: 0,
-        };
-        r.write_metadata()?;
-        Ok(r)
+        self.writer = Some(writer);
+        self.file_start_ns = None;
+        self.file_messages = 0;
+        Ok(())
+    }
+
+    fn close_file(&mut self) -> Result<(), String> {
+        if let Some(mut w) = self.writer.take() {
+            w.finish().map_err(io("finish"))?;
+            let name = self.file_name(self.closed.len());
+            let start = self.file_start_ns.unwrap_or(self.last_ns);
+            self.closed.push(ClosedFile {
+                name,
+                start_ns: start,
+                end_ns: self.last_ns,
+                messages: self.file_messages,
+            });
+        }
+        Ok(())
     }
 
     fn put<T: serde::Serialize>(
@@ -150,17 +196,28 @@ impl Recorder {
             log_time: now_ns,
             publish_time: now_ns,
         };
-        self.writer
-            .write_to_known_channel(&header, &data)
+        let Some(w) = self.writer.as_mut() else {
+            return Err("the recording is closed".into());
+        };
+        w.write_to_known_channel(&header, &data)
             .map_err(io("write"))?;
         self.counts[topic] += 1;
+        self.file_messages += 1;
         Ok(())
     }
 
     /// Record one tick (the caller decides the rate).
     pub fn record(&mut self, t: &Tick, mode: &str, active_node: &str) -> Result<(), String> {
         let now = t.now_ns;
-        self.first_ns.get_or_insert(now);
+        // A new file every SPLIT_NS: close (complete) the current one first.
+        if let Some(start) = self.file_start_ns
+            && now >= start + SPLIT_NS
+        {
+            self.close_file()?;
+            self.write_metadata()?;
+            self.open_file()?;
+        }
+        self.file_start_ns.get_or_insert(now);
         self.last_ns = now;
         let h = |frame: &str| Header {
             stamp: Time::from_ns(now),
@@ -284,30 +341,47 @@ impl Recorder {
                 data: active_node.to_string(),
             },
         )?;
-        if now >= self.last_flush_ns + 1_000_000_000 {
-            self.last_flush_ns = now;
-            self.writer.flush().map_err(io("flush"))?;
-            self.write_metadata()?;
-        }
         Ok(())
     }
 
+    /// The metadata of the closed files (a reader takes the messages from the files it lists).
     fn write_metadata(&self) -> Result<(), String> {
-        let start = self.first_ns.unwrap_or(0);
-        let duration = self.last_ns.saturating_sub(start);
-        let total: u64 = self.counts.iter().sum();
+        let start = self.closed.first().map(|f| f.start_ns).unwrap_or(0);
+        let end = self.closed.last().map(|f| f.end_ns).unwrap_or(0);
+        let duration = end.saturating_sub(start);
+        let total: u64 = self.closed.iter().map(|f| f.messages).sum();
         let mut y = String::new();
         y.push_str("rosbag2_bagfile_information:\n  version: 5\n  storage_identifier: mcap\n");
         y.push_str(&format!("  duration:\n    nanoseconds: {duration}\n  starting_time:\n    nanoseconds_since_epoch: {start}\n  message_count: {total}\n"));
         y.push_str("  topics_with_message_count:\n");
-        for ((topic, ty), n) in TOPICS.iter().zip(&self.counts) {
-            y.push_str(&format!("    - topic_metadata:\n        name: {topic}\n        type: {ty}\n        serialization_format: cdr\n        offered_qos_profiles: ''\n      message_count: {n}\n"));
+        // Per-topic counts of the closed files: every topic is written once per recorded tick.
+        let per_topic = if TOPICS.is_empty() {
+            0
+        } else {
+            total / TOPICS.len() as u64
+        };
+        for (topic, ty) in TOPICS {
+            y.push_str(&format!("    - topic_metadata:\n        name: {topic}\n        type: {ty}\n        serialization_format: cdr\n        offered_qos_profiles: ''\n      message_count: {per_topic}\n"));
         }
-        y.push_str(&format!(
-            "  compression_format: ''\n  compression_mode: ''\n  relative_file_paths:\n    - {}\n",
-            self.file_name
-        ));
-        y.push_str(&format!("  files:\n    - path: {}\n      starting_time:\n        nanoseconds_since_epoch: {start}\n      duration:\n        nanoseconds: {duration}\n      message_count: {total}\n", self.file_name));
+        y.push_str("  compression_format: ''\n  compression_mode: ''\n");
+        if self.closed.is_empty() {
+            y.push_str("  relative_file_paths: []\n  files: []\n");
+        } else {
+            y.push_str("  relative_file_paths:\n");
+            for f in &self.closed {
+                y.push_str(&format!("    - {}\n", f.name));
+            }
+            y.push_str("  files:\n");
+            for f in &self.closed {
+                y.push_str(&format!(
+                    "    - path: {}\n      starting_time:\n        nanoseconds_since_epoch: {}\n      duration:\n        nanoseconds: {}\n      message_count: {}\n",
+                    f.name,
+                    f.start_ns,
+                    f.end_ns - f.start_ns,
+                    f.messages
+                ));
+            }
+        }
         // Write then rename, so a crash never leaves a half-written metadata file.
         let tmp = self.dir.join("metadata.yaml.tmp");
         let mut f = File::create(&tmp).map_err(io("metadata"))?;
@@ -316,9 +390,9 @@ impl Recorder {
         std::fs::rename(&tmp, self.dir.join("metadata.yaml")).map_err(io("metadata"))
     }
 
-    /// Close the file (summary, final metadata).
+    /// Close the last file and write the final metadata.
     pub fn finish(mut self) -> Result<PathBuf, String> {
-        self.writer.finish().map_err(io("finish"))?;
+        self.close_file()?;
         self.write_metadata()?;
         Ok(self.dir.clone())
     }
