@@ -402,6 +402,8 @@ fn two_runs_give_byte_identical_recordings_and_an_existing_out_is_refused() {
         assert!(ra == rb, "the recordings differ in file {i}");
     }
     assert!(!a.join("a_4.mcap").exists());
+    // The drill is held: the effort plot (with MOCA-MAN and alone) is written too.
+    assert!(a.join("effort.png").exists() && a.join("effort.svg").exists());
     assert_eq!(
         std::fs::read(a.join("plots.svg")).unwrap(),
         std::fs::read(b.join("plots.svg")).unwrap()

@@ -42,6 +42,8 @@ pub struct Series {
     pub force: Vec<[f64; 3]>,
     /// Phase marks: (time, label).
     pub marks: Vec<(f64, String)>,
+    /// While an object is held: (time, |worker's force| with MOCA-MAN, force alone) (s, N, N).
+    pub effort: Vec<(f64, f64, f64)>,
 }
 
 fn rpy(t: &Se3) -> [f64; 3] {
@@ -99,6 +101,9 @@ impl Series {
             last[2] + dt * b[2],
         ]);
         self.force.push(k.force_world);
+        if let (Some(w), Some(a)) = (k.effort_with_robot_n, k.effort_alone_n) {
+            self.effort.push((t, w, a));
+        }
     }
 
     /// Write `plots.png` and `plots.svg` into `dir`.
@@ -116,9 +121,89 @@ impl Series {
             self.draw(&root, title)?;
             root.present().map_err(|e| format!("plots.png: {e}"))?;
         }
-        let root = SVGBackend::new(&svg, size).into_drawing_area();
-        self.draw(&root, title)?;
-        root.present().map_err(|e| format!("plots.svg: {e}"))
+        {
+            let root = SVGBackend::new(&svg, size).into_drawing_area();
+            self.draw(&root, title)?;
+            root.present().map_err(|e| format!("plots.svg: {e}"))?;
+        }
+        if self.effort.is_empty() {
+            return Ok(());
+        }
+        let (png, svg) = (dir.join("effort.png"), dir.join("effort.svg"));
+        {
+            let root = BitMapBackend::new(&png, (1400, 500)).into_drawing_area();
+            self.draw_effort(&root, title)?;
+            root.present().map_err(|e| format!("effort.png: {e}"))?;
+        }
+        let root = SVGBackend::new(&svg, (1400, 500)).into_drawing_area();
+        self.draw_effort(&root, title)?;
+        root.present().map_err(|e| format!("effort.svg: {e}"))
+    }
+
+    /// The worker's force while an object is held, with MOCA-MAN and alone.
+    fn draw_effort<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        title: &str,
+    ) -> Result<(), String> {
+        let err = |e: DrawingAreaErrorKind<DB::ErrorType>| format!("plot: {e:?}");
+        root.fill(&WHITE).map_err(err)?;
+        let t0 = self.effort.first().map(|e| e.0).unwrap_or(0.0);
+        let t1 = self
+            .effort
+            .last()
+            .map(|e| e.0)
+            .unwrap_or(1.0)
+            .max(t0 + 1e-3);
+        let top = self
+            .effort
+            .iter()
+            .map(|e| e.1.max(e.2))
+            .fold(1.0_f64, f64::max)
+            * 1.1;
+        let mut chart = ChartBuilder::on(root)
+            .caption(
+                format!("{title}: the worker's force while the object is held"),
+                ("sans-serif", 20),
+            )
+            .margin(10)
+            .x_label_area_size(32)
+            .y_label_area_size(60)
+            .build_cartesian_2d(t0..t1, 0.0..top)
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .x_desc("t (s)")
+            .y_desc("|F| (N)")
+            .draw()
+            .map_err(err)?;
+        let blue = RGBColor(31, 119, 180);
+        let red = RGBColor(214, 39, 40);
+        chart
+            .draw_series(LineSeries::new(
+                self.effort.iter().map(|e| (e.0, e.1)),
+                blue.stroke_width(2),
+            ))
+            .map_err(err)?
+            .label("with MOCA-MAN (at the clamp)")
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 16, y)], blue.stroke_width(2))
+            });
+        chart
+            .draw_series(LineSeries::new(
+                self.effort.iter().map(|e| (e.0, e.2)),
+                red.stroke_width(2),
+            ))
+            .map_err(err)?
+            .label("alone: |m (a - g)| along the same path")
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], red.stroke_width(2)));
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK.mix(0.3))
+            .draw()
+            .map_err(err)
     }
 
     fn draw<DB: DrawingBackend>(

@@ -105,6 +105,11 @@ pub struct Tick {
     pub stiffness_z_n_per_m: f64,
     /// An object is held.
     pub holding: bool,
+    /// While holding and conjoined: |the worker's force| with MOCA-MAN (ground truth, N) and the
+    /// force needed alone along the same wrist path, `|m (a - g)|` (N).
+    pub effort_with_robot_n: Option<f64>,
+    /// See above.
+    pub effort_alone_n: Option<f64>,
     /// The limits that bound the controller's command this step.
     pub active: mocaman_control::ActiveLimits,
     /// How the controller solved this step.
@@ -498,17 +503,20 @@ impl SimRun {
             _ => None,
         };
         self.wrist_hist = [Some(w), self.wrist_hist[0]];
+        let mut effort = (None, None);
         if let (Some(i), true) = (truth.held, v.mode.is_conjoined()) {
             for k in 0..3 {
                 self.summary.human_force_holding[k].add(-truth.coupling_world[k]);
             }
             let c = &truth.coupling_world;
-            self.summary
-                .force_with_robot
-                .add((c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt());
+            let with = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt();
+            self.summary.force_with_robot.add(with);
+            effort.0 = Some(with);
             if let (Some(a), Some(o)) = (wrist_accel, self.world.scenario.objects.get(i)) {
                 let g = self.model.gravity;
-                self.summary.force_alone.add(((a - g) * o.mass_kg).norm());
+                let alone = ((a - g) * o.mass_kg).norm();
+                self.summary.force_alone.add(alone);
+                effort.1 = Some(alone);
             }
         }
         let arm_base_from_world = world_from_arm_base.inverse();
@@ -540,6 +548,8 @@ impl SimRun {
                 kz
             },
             holding: truth.held.is_some(),
+            effort_with_robot_n: effort.0,
+            effort_alone_n: effort.1,
             active: cmd.active,
             solve: cmd.status,
         }
