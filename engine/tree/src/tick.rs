@@ -366,12 +366,7 @@ impl<D: LeafDriver, S: Sink> Cx<'_, D, S> {
         let mut index = 0usize;
         if self.status(n) != Status::Running {
             self.s(n).current = 0;
-            for i in 0..len {
-                let c = self.child(n, i);
-                if self.status(c) != Status::Idle {
-                    self.stop(c, Status::Idle);
-                }
-            }
+            self.reset_children(n, 0..len);
         } else if memory && self.st.nodes[n.0 as usize].current != NONE {
             index = self.st.nodes[n.0 as usize].current as usize;
         } else {
@@ -383,12 +378,7 @@ impl<D: LeafDriver, S: Sink> Cx<'_, D, S> {
             let s = self.tick(c);
             if s != Status::Success {
                 if !memory {
-                    for j in i + 1..len {
-                        let cj = self.child(n, j);
-                        if self.status(cj) != Status::Idle {
-                            self.stop(cj, Status::Idle);
-                        }
-                    }
+                    self.reset_children(n, i + 1..len);
                 }
                 if s == Status::Failure {
                     let r = self.st.nodes[c.0 as usize].reason;
@@ -413,12 +403,7 @@ impl<D: LeafDriver, S: Sink> Cx<'_, D, S> {
         }
         let index = if memory {
             let cur = self.st.nodes[n.0 as usize].current as usize;
-            for i in 0..cur.min(len) {
-                let c = self.child(n, i);
-                if self.status(c) != Status::Idle {
-                    self.stop(c, Status::Idle);
-                }
-            }
+            self.reset_children(n, 0..cur.min(len));
             cur
         } else {
             0
@@ -430,12 +415,7 @@ impl<D: LeafDriver, S: Sink> Cx<'_, D, S> {
             if s == Status::Running || s == Status::Success {
                 self.s(n).current = i as u16;
                 if previous != i as u16 {
-                    for j in i + 1..len {
-                        let cj = self.child(n, j);
-                        if self.status(cj) != Status::Idle {
-                            self.stop(cj, Status::Idle);
-                        }
-                    }
+                    self.reset_children(n, i + 1..len);
                 }
                 if s == Status::Success {
                     self.stop_composite(n, s);
@@ -454,12 +434,7 @@ impl<D: LeafDriver, S: Sink> Cx<'_, D, S> {
     fn tick_parallel(&mut self, n: NodeId, policy: ParallelPolicy) -> Status {
         let len = self.nchildren(n);
         if self.status(n) != Status::Running {
-            for i in 0..len {
-                let c = self.child(n, i);
-                if self.status(c) != Status::Idle {
-                    self.stop(c, Status::Idle);
-                }
-            }
+            self.reset_children(n, 0..len);
             self.s(n).current = NONE;
         }
         for i in 0..len {
@@ -675,14 +650,21 @@ impl<D: LeafDriver, S: Sink> Cx<'_, D, S> {
     fn stop_composite(&mut self, n: NodeId, new: Status) {
         if new == Status::Idle {
             self.s(n).current = NONE;
-            for i in 0..self.nchildren(n) {
-                let c = self.child(n, i);
-                if self.status(c) != Status::Idle {
-                    self.stop(c, Status::Idle);
-                }
-            }
+            let len = self.nchildren(n);
+            self.reset_children(n, 0..len);
         }
         self.s(n).status = new;
+    }
+
+    /// py_trees' `child.stop(INVALID)` for every child in `range` that is not idle (a running one
+    /// is halted, a finished one reset).
+    fn reset_children(&mut self, n: NodeId, range: std::ops::Range<usize>) {
+        for i in range {
+            let c = self.child(n, i);
+            if self.status(c) != Status::Idle {
+                self.stop(c, Status::Idle);
+            }
+        }
     }
 
     fn stop_parallel(&mut self, n: NodeId, new: Status) {
