@@ -8,6 +8,27 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
 
+/// Draw the same figure into `NAME.png` and `NAME.svg` in `dir` (a macro: the drawing code is
+/// generic over the backend, a closure cannot be).
+macro_rules! render {
+    ($dir:expr, $name:expr, $size:expr, $root:ident => $draw:expr) => {{
+        let png = $dir.join(format!("{}.png", $name));
+        let svg = $dir.join(format!("{}.svg", $name));
+        {
+            let $root = BitMapBackend::new(&png, $size).into_drawing_area();
+            $draw?;
+            $root
+                .present()
+                .map_err(|e| format!("{}: {e}", png.display()))?;
+        }
+        let $root = SVGBackend::new(&svg, $size).into_drawing_area();
+        $draw?;
+        $root
+            .present()
+            .map_err(|e| format!("{}: {e}", svg.display()))?;
+    }};
+}
+
 /// One panel: title, unit, measured and desired series, axis labels.
 type Panel<'a> = (
     &'a str,
@@ -115,29 +136,11 @@ impl Series {
             dejavu::sans::regular(),
         );
         let size = (1400, 1700);
-        let (png, svg) = (dir.join("plots.png"), dir.join("plots.svg"));
-        {
-            let root = BitMapBackend::new(&png, size).into_drawing_area();
-            self.draw(&root, title)?;
-            root.present().map_err(|e| format!("plots.png: {e}"))?;
+        render!(dir, "plots", size, root => self.draw(&root, title));
+        if !self.effort.is_empty() {
+            render!(dir, "effort", (1400, 500), root => self.draw_effort(&root, title));
         }
-        {
-            let root = SVGBackend::new(&svg, size).into_drawing_area();
-            self.draw(&root, title)?;
-            root.present().map_err(|e| format!("plots.svg: {e}"))?;
-        }
-        if self.effort.is_empty() {
-            return Ok(());
-        }
-        let (png, svg) = (dir.join("effort.png"), dir.join("effort.svg"));
-        {
-            let root = BitMapBackend::new(&png, (1400, 500)).into_drawing_area();
-            self.draw_effort(&root, title)?;
-            root.present().map_err(|e| format!("effort.png: {e}"))?;
-        }
-        let root = SVGBackend::new(&svg, (1400, 500)).into_drawing_area();
-        self.draw_effort(&root, title)?;
-        root.present().map_err(|e| format!("effort.svg: {e}"))
+        Ok(())
     }
 
     /// The worker's force while an object is held, with MOCA-MAN and alone.
