@@ -321,13 +321,12 @@ impl World {
         qdd[..3].copy_from_slice(&a);
         // Arm dynamics on the moving base.
         let coupling = self.truth.coupling_world;
-        let sensor = self.sensor;
         let model = match self.held {
             Some(i) => &self.held_models[i],
             None => &self.model,
         };
-        forward_kinematics(model, &mut self.data, &self.q);
-        frame_jacobian(model, &mut self.data, sensor);
+        // `measure` left the sensor frame's Jacobian at this q in `data` (the held object changes
+        // inertia, not kinematics): no second forward pass here.
         let mut jt_f = [0.0; NV];
         for (k, v) in jt_f.iter_mut().enumerate() {
             *v = (0..6)
