@@ -61,6 +61,8 @@ struct ClosedFile {
     start_ns: u64,
     end_ns: u64,
     messages: u64,
+    /// Messages per topic in this and the earlier files.
+    topic_counts: Vec<u64>,
 }
 
 /// Writes a run's bag.
@@ -177,6 +179,7 @@ impl Recorder {
                 start_ns: start,
                 end_ns: self.last_ns,
                 messages: self.file_messages,
+                topic_counts: self.counts.clone(),
             });
         }
         Ok(())
@@ -354,14 +357,11 @@ impl Recorder {
         y.push_str("rosbag2_bagfile_information:\n  version: 5\n  storage_identifier: mcap\n");
         y.push_str(&format!("  duration:\n    nanoseconds: {duration}\n  starting_time:\n    nanoseconds_since_epoch: {start}\n  message_count: {total}\n"));
         y.push_str("  topics_with_message_count:\n");
-        // Per-topic counts of the closed files: every topic is written once per recorded tick.
-        let per_topic = if TOPICS.is_empty() {
-            0
-        } else {
-            total / TOPICS.len() as u64
-        };
-        for (topic, ty) in TOPICS {
-            y.push_str(&format!("    - topic_metadata:\n        name: {topic}\n        type: {ty}\n        serialization_format: cdr\n        offered_qos_profiles: ''\n      message_count: {per_topic}\n"));
+        // Per-topic counts of the closed files (the last one carries the running totals).
+        let zeros = vec![0; TOPICS.len()];
+        let per_topic = self.closed.last().map_or(&zeros, |f| &f.topic_counts);
+        for ((topic, ty), n) in TOPICS.iter().zip(per_topic) {
+            y.push_str(&format!("    - topic_metadata:\n        name: {topic}\n        type: {ty}\n        serialization_format: cdr\n        offered_qos_profiles: ''\n      message_count: {n}\n"));
         }
         y.push_str("  compression_format: ''\n  compression_mode: ''\n");
         if self.closed.is_empty() {
