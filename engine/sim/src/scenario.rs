@@ -3,11 +3,11 @@
 //!
 //! Errors name the file, line and column (the `ron` crate's span) or the field.
 
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// A waypoint of the worker's intended wrist path (`world_from_wrist`).
-#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Waypoint {
     /// Time (s).
@@ -20,7 +20,7 @@ pub struct Waypoint {
 }
 
 /// The worker.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct HumanSpec {
     /// The intended wrist path; minimum-jerk between waypoints, still before the first and after
@@ -54,7 +54,7 @@ fn d_dr() -> f64 {
 }
 
 /// A gesture the worker makes at a time.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct GestureAt {
     /// Time (s).
@@ -64,7 +64,7 @@ pub struct GestureAt {
 }
 
 /// The worker closes or opens the clamp at a time.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct ClampAt {
     /// Time (s).
@@ -74,7 +74,7 @@ pub struct ClampAt {
 }
 
 /// An object the hand can grasp.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct ObjectSpec {
     /// Name.
@@ -87,8 +87,33 @@ pub struct ObjectSpec {
     pub xyz_m: [f64; 3],
 }
 
+/// A pull: a force the worker adds at the clamp, ramped linearly from zero to `force_n` over
+/// `duration_s` from `t_s`, then gone (a ramp, so that it crosses the supervisor's limit before
+/// the magnets' detachment force, as a real pull does).
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PullAt {
+    /// Start (s).
+    pub t_s: f64,
+    /// Ramp duration (s).
+    pub duration_s: f64,
+    /// The force at the end of the ramp, world frame (N).
+    pub force_n: [f64; 3],
+}
+
+impl PullAt {
+    /// The pull's force at `t_s` (N, world frame).
+    pub fn force_at(&self, t_s: f64) -> [f64; 3] {
+        if t_s < self.t_s || t_s > self.t_s + self.duration_s || self.duration_s <= 0.0 {
+            return [0.0; 3];
+        }
+        let a = (t_s - self.t_s) / self.duration_s;
+        self.force_n.map(|f| f * a)
+    }
+}
+
 /// The FT sensor's imperfections and faults.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct FtSpec {
     /// Constant bias `[f; m]` (N, N m), removed by the tare.
@@ -124,7 +149,7 @@ impl Default for FtSpec {
 }
 
 /// Motion capture of the wrist.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct MocapSpec {
     /// Rate (Hz).
@@ -152,7 +177,7 @@ impl Default for MocapSpec {
 }
 
 /// The robot's start.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct StartSpec {
     /// Base pose in the world: x (m), y (m), yaw (rad).
@@ -186,7 +211,7 @@ impl Default for StartSpec {
 }
 
 /// A scenario.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields, rename = "Scenario")]
 pub struct Scenario {
     /// Seed of every random draw (sensor noise).
@@ -207,6 +232,9 @@ pub struct Scenario {
     /// Objects.
     #[serde(default)]
     pub objects: Vec<ObjectSpec>,
+    /// Pulls: forces the worker adds at the clamp (e.g. pulling the forearm away).
+    #[serde(default)]
+    pub pulls: Vec<PullAt>,
     /// The FT sensor.
     #[serde(default)]
     pub ft: FtSpec,
@@ -392,6 +420,18 @@ impl Scenario {
                 .is_none_or(|t| t.is_finite() && t >= 0.0))
         {
             return Err(bad("ft", "bias and silent_from_s must be finite".into()));
+        }
+        for (i, p) in self.pulls.iter().enumerate() {
+            if !(finite(&[p.t_s, p.duration_s])
+                && finite(&p.force_n)
+                && p.t_s >= 0.0
+                && p.duration_s > 0.0)
+            {
+                return Err(bad(
+                    &format!("pulls[{i}]"),
+                    "t_s must be >= 0, duration_s > 0 and every value finite".into(),
+                ));
+            }
         }
         if !(finite(&self.start.base) && finite(&self.start.arm_rad)) {
             return Err(bad("start", "every value must be finite".into()));

@@ -413,6 +413,12 @@ impl World {
             wrench =
                 self.coupling
                     .wrench(&world_from_wrist, &wrist_twist, &world_from_sensor, &v_s);
+            for p in &self.scenario.pulls {
+                let f = p.force_at(t_s);
+                for i in 0..3 {
+                    wrench[i] += f[i];
+                }
+            }
             let f = Vector3::new(wrench[0], wrench[1], wrench[2]).norm();
             let m = Vector3::new(wrench[3], wrench[4], wrench[5]).norm();
             if f > s.clamp_force_limit_n || m > s.clamp_moment_limit_nm {
