@@ -899,7 +899,7 @@ impl<'c> Loader<'c> {
             "RunOnce" => &["name", "on", "child"],
             "Guard" => &["name", "condition", "child"],
             _ => {
-                let mut out = vec!["name".to_string()];
+                let mut out = vec!["name".to_string(), "untimed".to_string()];
                 if let Some(m) = self.cat.manifest(kind) {
                     out.extend(m.params.iter().map(|p| p.name.to_string()));
                     out.extend(m.ports.iter().map(|p| p.name.to_string()));
@@ -1457,6 +1457,22 @@ impl<'c> Loader<'c> {
     ) -> Option<NodeId> {
         let file = origin.file;
         let mut ok = true;
+        let untimed = match f.take("untimed") {
+            None => None,
+            Some(Spanned {
+                value: Val::Str(s), ..
+            }) if !s.trim().is_empty() => Some(s.clone()),
+            Some(v) => {
+                self.error_help(
+                    file,
+                    v.pos,
+                    "`untimed` takes a non-empty string: why this wait needs no timeout",
+                    Some("`untimed: \"the worker is clamped and leads the robot\"`".into()),
+                );
+                ok = false;
+                None
+            }
+        };
         let mut params = Vec::with_capacity(m.params.len());
         for p in m.params {
             let v = match f.take(p.name) {
@@ -1593,6 +1609,7 @@ impl<'c> Loader<'c> {
             manifest: m,
             params,
             ports,
+            untimed,
         });
         Some(id)
     }

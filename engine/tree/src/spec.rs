@@ -176,6 +176,9 @@ pub struct LeafSpec {
     pub params: Vec<Option<ParamValue>>,
     /// Port bindings.
     pub ports: Vec<Option<KeyId>>,
+    /// Why this leaf may wait on the worker without a timeout (the task file's `untimed:`), read
+    /// by the static check of waits (`verify/src/checks/human_waits.rs`).
+    pub untimed: Option<String>,
 }
 
 impl LeafSpec {
