@@ -92,6 +92,23 @@ pub const APPROACH: Manifest = Manifest {
     halt_ticks: 0,
 };
 
+/// The abstract contract of Approach for the model checker (see `contract.rs`).
+pub const APPROACH_CONTRACT: crate::contract::Contract = {
+    #[allow(unused_imports)]
+    use crate::contract::{Command, Fact, Rule, Set};
+    crate::contract::Contract {
+        name: "Approach",
+        on_start: &[],
+        on_tick: &[
+            Command::always(Set::ModeAutonomousHuman),
+            Command::when(&[Fact::Autonomous], Set::ReferenceTrajectory),
+        ],
+        on_halt: &[Command::always(Set::ReferenceHold)],
+        success: &[Rule::May(&[Fact::Autonomous])],
+        failure: &[Rule::Must(&[Fact::Fault]), Rule::May(&[Fact::Autonomous])],
+    }
+};
+
 /// Approach (`uses_human_pose`) or MoveTo.
 pub struct GoTo {
     uses_human_pose: bool,

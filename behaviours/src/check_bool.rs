@@ -31,6 +31,20 @@ pub const MANIFEST: Manifest = Manifest {
     halt_ticks: 0,
 };
 
+/// The abstract contract of CheckBool for the model checker (see `contract.rs`).
+pub const CONTRACT: crate::contract::Contract = {
+    #[allow(unused_imports)]
+    use crate::contract::{Fact, Rule};
+    crate::contract::Contract {
+        name: "CheckBool",
+        on_start: &[],
+        on_tick: &[],
+        on_halt: &[],
+        success: &[Rule::Must(&[Fact::KeyIsExpected])],
+        failure: &[Rule::Must(&[Fact::KeyIsNotExpected])],
+    }
+};
+
 /// CheckBool.
 pub struct CheckBool {
     key: KeyId,

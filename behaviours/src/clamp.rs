@@ -28,6 +28,24 @@ pub const MANIFEST: Manifest = Manifest {
     halt_ticks: 0,
 };
 
+/// The abstract contract of Clamp for the model checker (see `contract.rs`).
+pub const CONTRACT: crate::contract::Contract = {
+    #[allow(unused_imports)]
+    use crate::contract::{Command, Fact, Rule, Set};
+    crate::contract::Contract {
+        name: "Clamp",
+        on_start: &[],
+        on_tick: &[
+            Command::when(&[Fact::ClampClosed], Set::TareFt),
+            Command::when(&[Fact::ClampClosed], Set::ModeConjoined),
+            Command::when(&[Fact::ClampClosed], Set::PriorityFromParam),
+        ],
+        on_halt: &[],
+        success: &[Rule::Must(&[Fact::Conjoined])],
+        failure: &[Rule::Must(&[Fact::Fault])],
+    }
+};
+
 /// The behaviour.
 pub struct Clamp {
     priority: Priority,

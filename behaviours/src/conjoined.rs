@@ -41,6 +41,24 @@ pub const MANIFEST: Manifest = Manifest {
     halt_ticks: 0,
 };
 
+/// The abstract contract of Conjoined for the model checker (see `contract.rs`).
+pub const CONTRACT: crate::contract::Contract = {
+    #[allow(unused_imports)]
+    use crate::contract::{Command, Fact, Rule, Set};
+    crate::contract::Contract {
+        name: "Conjoined",
+        on_start: &[],
+        on_tick: &[
+            Command::when(&[Fact::Conjoined], Set::ReferenceFollow),
+            Command::when(&[Fact::Conjoined], Set::PriorityFromParam),
+            Command::when(&[Fact::NotConjoined], Set::ReferenceHold),
+        ],
+        on_halt: &[Command::always(Set::ReferenceHold)],
+        success: &[Rule::Must(&[Fact::NotConjoined, Fact::UnclampAccepted])],
+        failure: &[Rule::Must(&[Fact::NotConjoined])],
+    }
+};
+
 /// The behaviour.
 pub struct Conjoined {
     priority: Priority,

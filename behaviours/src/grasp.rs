@@ -54,6 +54,23 @@ pub const MANIFEST: Manifest = Manifest {
     halt_ticks: 0,
 };
 
+/// The abstract contract of Grasp for the model checker (see `contract.rs`).
+pub const CONTRACT: crate::contract::Contract = {
+    #[allow(unused_imports)]
+    use crate::contract::{Command, Fact, Rule, Set};
+    crate::contract::Contract {
+        name: "Grasp",
+        on_start: &[
+            Command::always(Set::HandClose),
+            Command::always(Set::StiffnessRamp),
+        ],
+        on_tick: &[Command::always(Set::HandClose)],
+        on_halt: &[],
+        success: &[Rule::May(&[Fact::HandClosed])],
+        failure: &[Rule::May(&[Fact::HandNotClosed])],
+    }
+};
+
 /// Hand closure above which the hand counts as closed.
 pub const CLOSED: f64 = 0.95;
 

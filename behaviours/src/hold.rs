@@ -31,6 +31,20 @@ pub const MANIFEST: Manifest = Manifest {
     halt_ticks: 0,
 };
 
+/// The abstract contract of Hold for the model checker (see `contract.rs`).
+pub const CONTRACT: crate::contract::Contract = {
+    #[allow(unused_imports)]
+    use crate::contract::{Command, Fact, Rule, Set};
+    crate::contract::Contract {
+        name: "Hold",
+        on_start: &[Command::always(Set::ReferenceHold)],
+        on_tick: &[],
+        on_halt: &[],
+        success: &[Rule::May(&[Fact::HasDuration])],
+        failure: &[],
+    }
+};
+
 /// The behaviour.
 pub struct Hold {
     duration_ns: Option<u64>,

@@ -20,6 +20,20 @@ pub const MANIFEST: Manifest = Manifest {
     halt_ticks: 0,
 };
 
+/// The abstract contract of IsConjoined for the model checker (see `contract.rs`).
+pub const CONTRACT: crate::contract::Contract = {
+    #[allow(unused_imports)]
+    use crate::contract::{Fact, Rule};
+    crate::contract::Contract {
+        name: "IsConjoined",
+        on_start: &[],
+        on_tick: &[],
+        on_halt: &[],
+        success: &[Rule::Must(&[Fact::Conjoined])],
+        failure: &[Rule::Must(&[Fact::NotConjoined])],
+    }
+};
+
 /// IsConjoined.
 pub struct IsConjoined;
 

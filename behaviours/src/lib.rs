@@ -9,6 +9,7 @@ pub mod approach;
 pub mod check_bool;
 pub mod clamp;
 pub mod conjoined;
+pub mod contract;
 pub mod goal;
 pub mod grasp;
 pub mod hold;

@@ -27,3 +27,20 @@ pub const MANIFEST: Manifest = Manifest {
     resources: &[REFERENCE, MODE],
     halt_ticks: 0,
 };
+
+/// The abstract contract of MoveTo for the model checker (see `contract.rs`).
+pub const CONTRACT: crate::contract::Contract = {
+    #[allow(unused_imports)]
+    use crate::contract::{Command, Fact, Rule, Set};
+    crate::contract::Contract {
+        name: "MoveTo",
+        on_start: &[],
+        on_tick: &[
+            Command::always(Set::ModeAutonomous),
+            Command::when(&[Fact::Autonomous], Set::ReferenceTrajectory),
+        ],
+        on_halt: &[Command::always(Set::ReferenceHold)],
+        success: &[Rule::May(&[Fact::Autonomous])],
+        failure: &[Rule::Must(&[Fact::Fault]), Rule::May(&[Fact::Autonomous])],
+    }
+};

@@ -26,6 +26,20 @@ pub const MANIFEST: Manifest = Manifest {
     halt_ticks: 0,
 };
 
+/// The abstract contract of RecordPose for the model checker (see `contract.rs`).
+pub const CONTRACT: crate::contract::Contract = {
+    #[allow(unused_imports)]
+    use crate::contract::{Command, Fact, Rule, Set};
+    crate::contract::Contract {
+        name: "RecordPose",
+        on_start: &[],
+        on_tick: &[Command::always(Set::PortMeasured)],
+        on_halt: &[],
+        success: &[Rule::Must(&[Fact::Always])],
+        failure: &[],
+    }
+};
+
 /// The behaviour.
 pub struct RecordPose {
     key: KeyId,

@@ -54,6 +54,23 @@ pub const MANIFEST: Manifest = Manifest {
     halt_ticks: 0,
 };
 
+/// The abstract contract of Release for the model checker (see `contract.rs`).
+pub const CONTRACT: crate::contract::Contract = {
+    #[allow(unused_imports)]
+    use crate::contract::{Command, Fact, Rule, Set};
+    crate::contract::Contract {
+        name: "Release",
+        on_start: &[
+            Command::always(Set::HandOpen),
+            Command::always(Set::StiffnessRamp),
+        ],
+        on_tick: &[Command::always(Set::HandOpen)],
+        on_halt: &[],
+        success: &[Rule::May(&[Fact::HandOpen])],
+        failure: &[Rule::May(&[Fact::HandNotOpen])],
+    }
+};
+
 /// The Release behaviour.
 pub struct Release;
 

@@ -39,6 +39,20 @@ pub const SCRIPT: Manifest = Manifest {
     halt_ticks: 10,
 };
 
+/// The abstract contract of Script for the model checker (see `contract.rs`).
+pub const SCRIPT_CONTRACT: crate::contract::Contract = {
+    #[allow(unused_imports)]
+    use crate::contract::{Fact, Rule};
+    crate::contract::Contract {
+        name: "Script",
+        on_start: &[],
+        on_tick: &[],
+        on_halt: &[],
+        success: &[Rule::May(&[Fact::Always])],
+        failure: &[Rule::May(&[Fact::Always])],
+    }
+};
+
 /// A scripted leaf.
 pub struct Scripted {
     statuses: Vec<ScriptStatus>,

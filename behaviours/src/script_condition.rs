@@ -24,3 +24,17 @@ pub const MANIFEST: Manifest = Manifest {
     resources: &[],
     halt_ticks: 0,
 };
+
+/// The abstract contract of ScriptCondition for the model checker (see `contract.rs`).
+pub const CONTRACT: crate::contract::Contract = {
+    #[allow(unused_imports)]
+    use crate::contract::{Fact, Rule};
+    crate::contract::Contract {
+        name: "ScriptCondition",
+        on_start: &[],
+        on_tick: &[],
+        on_halt: &[],
+        success: &[Rule::May(&[Fact::Always])],
+        failure: &[Rule::May(&[Fact::Always])],
+    }
+};

@@ -31,6 +31,20 @@ pub const MANIFEST: Manifest = Manifest {
     halt_ticks: 0,
 };
 
+/// The abstract contract of SetBool for the model checker (see `contract.rs`).
+pub const CONTRACT: crate::contract::Contract = {
+    #[allow(unused_imports)]
+    use crate::contract::{Command, Fact, Rule, Set};
+    crate::contract::Contract {
+        name: "SetBool",
+        on_start: &[],
+        on_tick: &[Command::always(Set::PortFromParam)],
+        on_halt: &[],
+        success: &[Rule::Must(&[Fact::Always])],
+        failure: &[],
+    }
+};
+
 /// SetBool.
 pub struct SetBool {
     key: KeyId,

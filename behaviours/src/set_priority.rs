@@ -27,6 +27,20 @@ pub const MANIFEST: Manifest = Manifest {
     halt_ticks: 0,
 };
 
+/// The abstract contract of SetPriority for the model checker (see `contract.rs`).
+pub const CONTRACT: crate::contract::Contract = {
+    #[allow(unused_imports)]
+    use crate::contract::{Command, Fact, Rule, Set};
+    crate::contract::Contract {
+        name: "SetPriority",
+        on_start: &[],
+        on_tick: &[Command::always(Set::PriorityFromParam)],
+        on_halt: &[],
+        success: &[Rule::Must(&[Fact::Always])],
+        failure: &[],
+    }
+};
+
 /// The behaviour.
 pub struct SetPriority {
     priority: Priority,

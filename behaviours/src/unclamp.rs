@@ -23,6 +23,20 @@ pub const MANIFEST: Manifest = Manifest {
     halt_ticks: 0,
 };
 
+/// The abstract contract of Unclamp for the model checker (see `contract.rs`).
+pub const CONTRACT: crate::contract::Contract = {
+    #[allow(unused_imports)]
+    use crate::contract::{Command, Fact, Rule, Set};
+    crate::contract::Contract {
+        name: "Unclamp",
+        on_start: &[],
+        on_tick: &[Command::when(&[Fact::ClampOpen], Set::ModeAutonomous)],
+        on_halt: &[],
+        success: &[Rule::Must(&[Fact::ClampOpen, Fact::Autonomous])],
+        failure: &[Rule::Must(&[Fact::Fault])],
+    }
+};
+
 /// The behaviour.
 pub struct Unclamp;
 

@@ -32,6 +32,20 @@ pub const MANIFEST: Manifest = Manifest {
     halt_ticks: 0,
 };
 
+/// The abstract contract of WaitGesture for the model checker (see `contract.rs`).
+pub const CONTRACT: crate::contract::Contract = {
+    #[allow(unused_imports)]
+    use crate::contract::{Fact, Rule};
+    crate::contract::Contract {
+        name: "WaitGesture",
+        on_start: &[],
+        on_tick: &[],
+        on_halt: &[],
+        success: &[Rule::Must(&[Fact::GestureArrived])],
+        failure: &[],
+    }
+};
+
 /// The behaviour.
 pub struct WaitGesture {
     want: Gesture,
