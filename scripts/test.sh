@@ -21,6 +21,7 @@ stage build cargo build --quiet --bin mocaman
 stage pinocchio "$python" tests/pinocchio/crosscheck.py --mocaman target/debug/mocaman --states 100
 stage pytrees "$python" tests/semantics/pytrees_crosscheck.py target/debug/mocaman --random 300
 stage tasks cargo run --quiet -- check tasks/co_carry.ron tasks/co_drill.ron tasks/co_carry_recover.ron
+stage verify cargo run --quiet -- verify tasks/
 bag="$log/co_carry_bag"
 stage recording bash -c "cargo run --quiet -- run tasks/co_carry.ron --out '$bag' && '$python' tests/recording/read_bag.py '$bag' --expect-success"
 stage crash bash tests/recording/crash.sh target/debug/mocaman "$python" "$log/killed_bag"

@@ -3,6 +3,7 @@
 mod inspect;
 mod run_cmd;
 mod tree_cmds;
+mod verify_cmd;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -84,6 +85,27 @@ enum Command {
         /// A folder written by `mocaman run`.
         dir: PathBuf,
     },
+    /// Verify tasks: the static checks, then the model checker over every environment event (any
+    /// gesture, clamp change, force above the clamp capacity, FT dropout, hand completion, and
+    /// every outcome each leaf's contract allows), running the engine's own tick and the
+    /// supervisor's own step. Prints states explored, time, each property's verdict, and for each
+    /// violated one a shortest counterexample, also written as a simulator scenario. Exit status 1
+    /// when anything fails.
+    Verify {
+        /// Task files, or directories (their `*.ron` tasks, not scenarios or scripts).
+        #[arg(required = true)]
+        paths: Vec<PathBuf>,
+        /// Where counterexample scenarios are written.
+        #[arg(long, default_value = "out/verify")]
+        out: PathBuf,
+        /// Stop exploring after this many states (the result is then not exhaustive).
+        #[arg(long, default_value_t = 2_000_000)]
+        max_states: usize,
+        /// Seconds added per trace step in counterexample scenarios (the leaves take physical
+        /// time in the simulator; the model counts none between deadlines).
+        #[arg(long, default_value_t = 2.0)]
+        cex_step_s: f64,
+    },
     /// Export a tree to Graphviz DOT (`dot -Tsvg`) or BehaviorTree.CPP v4 XML (Groot2).
     Export {
         /// The task file.
@@ -104,6 +126,18 @@ fn main() -> ExitCode {
             frame,
         } => inspect::run(&urdf, config.as_deref(), &state, frame.as_deref()),
         Command::Check { files } => match tree_cmds::check(&files) {
+            Ok(t) => Ok(t),
+            Err(e) => {
+                eprintln!("{e}");
+                return ExitCode::from(1);
+            }
+        },
+        Command::Verify {
+            paths,
+            out,
+            max_states,
+            cex_step_s,
+        } => match verify_cmd::verify(&paths, &out, max_states, cex_step_s) {
             Ok(t) => Ok(t),
             Err(e) => {
                 eprintln!("{e}");

@@ -32,6 +32,20 @@ pub fn check(files: &[std::path::PathBuf]) -> Result<String, String> {
     for f in files {
         match load(f) {
             Ok(spec) => {
+                let findings = mocaman_verify::checks::run(&spec);
+                let mut failed = false;
+                for x in &findings {
+                    let line = x.render(&spec);
+                    if x.severity == mocaman_verify::checks::Severity::Error {
+                        failed = true;
+                        let _ = writeln!(errors, "{line}\n");
+                    } else {
+                        let _ = writeln!(ok, "{line}");
+                    }
+                }
+                if failed {
+                    continue;
+                }
                 let _ = writeln!(
                     ok,
                     "ok: {} (tree `{}`: {} nodes, {} leaves, {} blackboard keys, {} files)",

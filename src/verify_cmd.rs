@@ -1,0 +1,141 @@
+//! `mocaman verify FILE...|DIR`: the static checks and the model checker on each task, with a
+//! trace and a simulator scenario for every violated property.
+
+use crate::run_cmd::default_scenario;
+use crate::tree_cmds::load;
+use mocaman_safety::{SupervisorConfig, SupervisorParams};
+use mocaman_verify::checks::{self, Severity};
+use mocaman_verify::{Model, Property, explore, trace};
+use std::fmt::Write;
+use std::path::{Path, PathBuf};
+
+/// The base of a counterexample scenario when the task has none next to it: the worker stands
+/// 0.6 m in front of MOCA, no objects.
+const DEFAULT_SCENARIO: &str = "Scenario(seed: 1, duration_s: 60.0, human: (path: [(t_s: 0.0, xyz_m: (1.10, 0.25, 0.96), rpy_rad: (3.14159, 0.0, -0.7854))]))";
+
+/// The task files named, with each directory replaced by its `*.ron` task files (not scenarios,
+/// scripts or subdirectories such as `subtrees/`).
+pub fn task_files(args: &[PathBuf]) -> Result<Vec<PathBuf>, String> {
+    let mut out = Vec::new();
+    for a in args {
+        if a.is_dir() {
+            let mut v: Vec<PathBuf> = std::fs::read_dir(a)
+                .map_err(|e| format!("{}: {e}", a.display()))?
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| {
+                    let n = p.file_name().and_then(|n| n.to_str()).unwrap_or("");
+                    p.is_file()
+                        && n.ends_with(".ron")
+                        && !n.ends_with(".scenario.ron")
+                        && !n.ends_with(".script.ron")
+                })
+                .collect();
+            v.sort();
+            out.extend(v);
+        } else {
+            out.push(a.clone());
+        }
+    }
+    if out.is_empty() {
+        return Err("no task files found".into());
+    }
+    Ok(out)
+}
+
+/// Verify the tasks; Ok when every property of every task holds.
+pub fn verify(
+    args: &[PathBuf],
+    out_dir: &Path,
+    max_states: usize,
+    step_s: f64,
+) -> Result<String, String> {
+    let params = SupervisorParams::new(&SupervisorConfig::default())?;
+    let mut text = String::new();
+    let mut failed = 0usize;
+    for f in task_files(args)? {
+        let spec = load(&f)?;
+        let findings = checks::run(&spec);
+        let _ = writeln!(
+            text,
+            "{}: tree `{}` ({} nodes)",
+            f.display(),
+            spec.name,
+            spec.nodes.len()
+        );
+        let static_errors = findings
+            .iter()
+            .filter(|x| x.severity == Severity::Error)
+            .count();
+        for x in &findings {
+            let _ = writeln!(text, "  {}", x.render(&spec).replace('\n', "\n  "));
+        }
+        let model = Model::new(&spec, params.clone())?;
+        let report = explore(&model, max_states);
+        let _ = writeln!(
+            text,
+            "  model: {} states, {} transitions, {} steps computed in {:.2} s ({:.0} states/s){}",
+            report.states,
+            report.transitions,
+            report.steps_computed,
+            report.seconds,
+            report.states as f64 / report.seconds.max(1e-9),
+            if report.truncated {
+                format!(" -- stopped at --max-states {max_states}: not exhaustive")
+            } else {
+                String::new()
+            }
+        );
+        for p in Property::ALL {
+            let verdict = if report.truncated
+                && matches!(p, Property::CanComplete | Property::CanAlwaysFinish)
+            {
+                "not decided (search truncated)"
+            } else if report.holds(p) {
+                "holds"
+            } else {
+                "VIOLATED"
+            };
+            let _ = writeln!(text, "  {:<28} {verdict}", p.name());
+        }
+        let scen_base = mocaman_sim::Scenario::load(&default_scenario(&f))
+            .or_else(|_| {
+                mocaman_sim::Scenario::parse("(default counterexample scenario)", DEFAULT_SCENARIO)
+            })
+            .ok();
+        for cex in &report.violations {
+            let _ = writeln!(
+                text,
+                "\n  counterexample: {} ({}): {}\n{}",
+                cex.property.name(),
+                cex.property.doc(),
+                cex.detail,
+                trace::render(&model, cex)
+            );
+            if let Some(base) = &scen_base {
+                let stem = f.file_stem().and_then(|s| s.to_str()).unwrap_or("task");
+                std::fs::create_dir_all(out_dir)
+                    .map_err(|e| format!("{}: {e}", out_dir.display()))?;
+                let path = out_dir.join(format!("{stem}.{}.scenario.ron", cex.property.name()));
+                std::fs::write(&path, trace::scenario(&model, cex, base, step_s))
+                    .map_err(|e| format!("{}: {e}", path.display()))?;
+                let _ = writeln!(
+                    text,
+                    "  as a scenario: {} (mocaman run {} --scenario {})",
+                    path.display(),
+                    f.display(),
+                    path.display()
+                );
+            }
+        }
+        if !report.violations.is_empty() || static_errors > 0 || report.truncated {
+            failed += 1;
+        }
+        text.push('\n');
+    }
+    if failed == 0 {
+        let _ = write!(text, "verified: every property holds");
+        Ok(text)
+    } else {
+        Err(format!("{text}{failed} task(s) failed verification"))
+    }
+}

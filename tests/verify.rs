@@ -1,0 +1,160 @@
+//! The model checker and the static checks on the shipped tasks and on seeded bugs.
+//!
+//! Each file in tests/verify_mutants/ is a shipped task with one bug; its second line says what
+//! must be found (`// expect: static CHECK; model PROPERTY; ...`), and nothing else may be: a
+//! finding or violation that is not expected fails the test too.
+
+use mocaman_behaviours::Registry;
+use mocaman_safety::{SupervisorConfig, SupervisorParams};
+use mocaman_tree::{TreeSpec, load_file};
+use mocaman_verify::checks::{self, Severity};
+use mocaman_verify::{Model, Property, explore, trace};
+use std::path::{Path, PathBuf};
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn load(p: &Path) -> TreeSpec {
+    match load_file(p, &Registry) {
+        Ok(s) => s,
+        Err(d) => panic!("{}: {:?}", p.display(), d),
+    }
+}
+
+fn params() -> SupervisorParams {
+    SupervisorParams::new(&SupervisorConfig::default()).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn property(name: &str) -> Property {
+    *Property::ALL
+        .iter()
+        .find(|p| p.name() == name)
+        .unwrap_or_else(|| panic!("unknown property `{name}`"))
+}
+
+#[test]
+fn the_shipped_tasks_verify_clean() {
+    for t in ["co_carry", "co_drill", "co_carry_recover"] {
+        let spec = load(&root().join(format!("tasks/{t}.ron")));
+        let findings = checks::run(&spec);
+        assert!(
+            findings.is_empty(),
+            "{t}: {:?}",
+            findings.iter().map(|f| f.render(&spec)).collect::<Vec<_>>()
+        );
+        let model = Model::new(&spec, params()).unwrap_or_else(|e| panic!("{e}"));
+        let r = explore(&model, 2_000_000);
+        assert!(!r.truncated, "{t}: truncated at {} states", r.states);
+        assert!(r.violations.is_empty(), "{t}: {:?}", r.violations);
+        // Every node of the shipped tasks is ticked in some explored state.
+        assert!(
+            r.never_ticked.is_empty(),
+            "{t}: never ticked {:?}",
+            r.never_ticked
+        );
+        assert!(r.states > 100, "{t}: only {} states", r.states);
+    }
+}
+
+#[test]
+fn every_seeded_bug_is_caught_with_a_counterexample() {
+    let dir = root().join("tests/verify_mutants");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap_or_else(|e| panic!("{e}"))
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "ron"))
+        .collect();
+    files.sort();
+    assert!(files.len() >= 10, "only {} seeded bugs", files.len());
+    for f in &files {
+        let text = std::fs::read_to_string(f).unwrap_or_else(|e| panic!("{e}"));
+        let expect = text
+            .lines()
+            .find_map(|l| l.strip_prefix("// expect: "))
+            .unwrap_or_else(|| panic!("{}: no `// expect:` line", f.display()));
+        let mut want_static: Vec<&str> = Vec::new();
+        let mut want_model: Vec<Property> = Vec::new();
+        for item in expect.split(';').map(str::trim) {
+            match item.split_once(' ') {
+                Some(("static", c)) => want_static.push(c),
+                Some(("model", p)) => want_model.push(property(p)),
+                _ => panic!("{}: bad expectation `{item}`", f.display()),
+            }
+        }
+        let spec = load(f);
+        let findings = checks::run(&spec);
+        let mut got_static: Vec<&str> = findings.iter().map(|x| x.check).collect();
+        got_static.sort();
+        got_static.dedup();
+        want_static.sort();
+        assert_eq!(got_static, want_static, "{}: static findings", f.display());
+        for x in &findings {
+            // Every finding points into the file it is about.
+            assert!(
+                x.render(&spec).starts_with(&f.display().to_string()),
+                "{}",
+                x.render(&spec)
+            );
+            if x.check == "human_waits" || x.check == "unreachable" {
+                assert_eq!(x.severity, Severity::Warning);
+            }
+        }
+        let model = Model::new(&spec, params()).unwrap_or_else(|e| panic!("{e}"));
+        let r = explore(&model, 2_000_000);
+        assert!(!r.truncated, "{}", f.display());
+        let mut got: Vec<Property> = r.violations.iter().map(|c| c.property).collect();
+        got.sort();
+        want_model.sort();
+        assert_eq!(got, want_model, "{}: violated properties", f.display());
+        for cex in &r.violations {
+            match cex.property {
+                Property::CanComplete => assert!(cex.steps.is_empty()),
+                Property::CanAlwaysFinish => {
+                    // The state it leads to cannot reach the end: exploring from it finds no
+                    // finished state.
+                    let stuck = trace::stuck_state(&model, cex);
+                    assert!(!stuck.finished(), "{}", f.display());
+                }
+                _ => {
+                    assert!(!cex.steps.is_empty());
+                    assert!(
+                        trace::reproduces(&model, cex),
+                        "{}: the counterexample of {} does not replay",
+                        f.display(),
+                        cex.property.name()
+                    );
+                }
+            }
+            // The trace renders, and the scenario parses as a simulator scenario.
+            assert!(!trace::render(&model, cex).is_empty() || cex.steps.is_empty());
+            let base = mocaman_sim::Scenario::load(&root().join("tasks/co_carry.scenario.ron"))
+                .unwrap_or_else(|e| panic!("{e}"));
+            let sc = trace::scenario(&model, cex, &base, 2.0);
+            if let Err(e) = mocaman_sim::Scenario::parse("cex", &sc) {
+                panic!(
+                    "{}: the counterexample scenario does not load: {e}\n{sc}",
+                    f.display()
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn a_shortest_counterexample_for_the_missing_release() {
+    let spec = load(&root().join("tests/verify_mutants/missing_release.ron"));
+    let model = Model::new(&spec, params()).unwrap_or_else(|e| panic!("{e}"));
+    let r = explore(&model, 2_000_000);
+    let cex = r
+        .violations
+        .iter()
+        .find(|c| c.property == Property::NotHoldingAtSuccess)
+        .unwrap_or_else(|| panic!("not found"));
+    // The shortest: the switch closes (its debounce), the call, the clamp and the grasp cue, the
+    // hand closes with the carry cue, the release cue, the unclamp, the 3 s hold: 7 steps.
+    assert_eq!(cex.steps.len(), 7, "{}", trace::render(&model, cex));
+    let text = trace::render(&model, cex);
+    assert!(text.contains("task SUCCESS"), "{text}");
+    assert!(text.contains("t=    3.020 s"), "{text}");
+}

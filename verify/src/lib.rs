@@ -1,0 +1,19 @@
+//! mocaman-verify: static checks and exhaustive model checking of task trees.
+//!
+//! - [`checks`]: static checks on a loaded tree (one file per check), run by `mocaman check` and
+//!   `mocaman verify`.
+//! - [`model`] and [`search`]: the explicit-state model checker. It runs the engine's own tick
+//!   and the supervisor's own step, with abstract leaves that follow the contracts declared next to
+//!   each behaviour's manifest, over every environment event.
+//! - [`props`]: the properties, as a monitor of one step (also used on concrete simulated runs).
+//! - [`trace`]: counterexamples as tick-by-tick traces and as simulator scenarios.
+
+pub mod checks;
+pub mod model;
+pub mod props;
+pub mod search;
+pub mod trace;
+
+pub use model::{Model, State};
+pub use props::{Monitor, Observation, Property};
+pub use search::{Counterexample, Report, explore};

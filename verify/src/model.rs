@@ -1,0 +1,762 @@
+//! The model: a state is the tree's own [`TreeState`], the blackboard, the supervisor's own
+//! [`SupervisorState`], an abstract world and the task goal's discrete part; a step runs the
+//! supervisor's own `step` and the engine's own `tick`, with leaves that follow their contracts
+//! (`mocaman_behaviours::contract`).
+//!
+//! Each step the environment chooses: how far time advances (not at all, to one tree period before
+//! the earliest pending deadline, or to it), a gesture (any gesture a leaf of the tree waits for),
+//! whether the clamp switch changes, whether the FT sensor goes silent or comes back, whether the
+//! interaction force is above the clamp capacity (when it can matter: conjoined or asking to be),
+//! and whether a moving hand finishes. Each leaf ticked chooses any outcome its contract allows.
+//!
+//! Time is an abstraction of the real tree period: only the jumps to deadlines count. The steps
+//! between two deadlines take no time in the model, so any number of events, in any order, can
+//! happen between them (the real system spaces them by at least one 10 ms tick, a subset); a jump
+//! lands at a deadline or one period before it, so that an event can come just before a timeout,
+//! a hold's end, a debounce or a watchdog, or at it. Time is kept relative: a stored state is at
+//! [`BASE_NS`], every stored time shifted so, and times nothing reads any more are forgotten. The
+//! remaining times of the pending timers then take only values made of the tree's and the
+//! supervisor's constants, so the number of states does not grow with the lengths of the timeouts.
+
+use mocaman_behaviours::contract::{Command, Contract, Fact, Rule, Set, contract};
+use mocaman_behaviours::{HandCommand, ModeRequest};
+use mocaman_human::Gesture;
+use mocaman_safety::{
+    EndReason, Event as SupEvent, Mode, Priority, SensorSample, SupervisorInput, SupervisorParams,
+    SupervisorState, Verdict,
+};
+use mocaman_tree::{
+    BbType, Blackboard, HaltProgress, KeyId, Kind, LeafDriver, LeafStatus, Sink, Status, TreeSpec,
+    TreeState, Value,
+};
+
+use crate::props::{Monitor, Observation, commanders};
+
+/// The time of every stored state (ns): far from zero so that past times stay positive.
+pub const BASE_NS: u64 = 1 << 50;
+
+/// The SoftHand, abstractly.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Hand {
+    /// Open.
+    Open,
+    /// Closing (finishes when the environment says).
+    Closing,
+    /// Closed.
+    Closed,
+    /// Opening.
+    Opening,
+}
+
+/// The abstract world.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct World {
+    /// The clamp's switch (true = closed).
+    pub switch_closed: bool,
+    /// The FT sensor is silent.
+    pub ft_silent: bool,
+    /// The hand.
+    pub hand: Hand,
+    /// The hand holds an object (it closed on one).
+    pub holding: bool,
+    /// Why conjoined mode last ended.
+    pub conjoined_end: Option<EndReason>,
+}
+
+/// The discrete part of the task goal (what the supervisor and the world read).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct GoalState {
+    /// Mode request.
+    pub mode: ModeRequest,
+    /// Conjoined priority.
+    pub priority: Priority,
+    /// Hand command.
+    pub hand: HandCommand,
+}
+
+/// A blackboard entry, abstractly (only booleans and integers are read by leaves' contracts).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Slot {
+    /// Not set.
+    Unset,
+    /// A boolean.
+    Bool(bool),
+    /// An integer.
+    Int(i64),
+    /// Set, value abstracted (float, vector, pose).
+    Set,
+}
+
+/// A model state.
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+pub struct State {
+    /// The tree's run-time state.
+    pub tree: TreeState,
+    /// The blackboard.
+    pub bb: Vec<Slot>,
+    /// The supervisor.
+    pub sup: SupervisorState,
+    /// The world.
+    pub world: World,
+    /// The task goal.
+    pub goal: GoalState,
+    /// The property monitor's memory.
+    pub monitor: Monitor,
+    /// The root's status after the last step.
+    pub root: Status,
+}
+
+impl State {
+    /// The task has finished (success or failure): no step follows.
+    pub fn finished(&self) -> bool {
+        matches!(self.root, Status::Success | Status::Failure)
+    }
+}
+
+/// How far time advanced.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Advance {
+    /// The next tick; no time counted.
+    Next,
+    /// To one tree period before the earliest deadline.
+    Before,
+    /// To the earliest deadline.
+    Deadline,
+}
+
+/// What the environment did in a step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Env {
+    /// How time advanced.
+    pub advance: Advance,
+    /// By how much (ns).
+    pub dt_ns: u64,
+    /// The gesture made, if any.
+    pub gesture: Option<Gesture>,
+    /// The switch changed.
+    pub toggle_switch: bool,
+    /// The FT sensor went silent or came back.
+    pub toggle_ft: bool,
+    /// The force was above the clamp capacity.
+    pub force_over: bool,
+    /// A moving hand finished.
+    pub hand_done: bool,
+}
+
+impl Env {
+    fn quiet(&self) -> bool {
+        self.gesture.is_none()
+            && !self.toggle_switch
+            && !self.toggle_ft
+            && !self.force_over
+            && !self.hand_done
+    }
+}
+
+/// Makes the choices of one step from a prefix, recording each choice point's arity, so that
+/// every combination can be enumerated (an odometer over the choice points met).
+#[derive(Debug, Default)]
+pub struct Chooser {
+    prefix: Vec<u8>,
+    /// The choices made.
+    pub taken: Vec<u8>,
+    arity: Vec<u8>,
+}
+
+impl Chooser {
+    /// Start with `prefix` (missing choices are 0).
+    pub fn new(prefix: Vec<u8>) -> Self {
+        Self {
+            prefix,
+            taken: Vec::new(),
+            arity: Vec::new(),
+        }
+    }
+    /// Choose among `n` options (n >= 1).
+    pub fn choose(&mut self, n: usize) -> usize {
+        if n <= 1 {
+            return 0;
+        }
+        let i = self.taken.len();
+        let c = self.prefix.get(i).copied().unwrap_or(0).min(n as u8 - 1);
+        self.taken.push(c);
+        self.arity.push(n as u8);
+        c as usize
+    }
+    /// The prefix of the next combination, or `None` when all have been made.
+    pub fn next(&self) -> Option<Vec<u8>> {
+        let i = (0..self.taken.len())
+            .rev()
+            .find(|&i| self.taken[i] + 1 < self.arity[i])?;
+        let mut p = self.taken[..i].to_vec();
+        p.push(self.taken[i] + 1);
+        Some(p)
+    }
+}
+
+/// One leaf, resolved for the model.
+#[derive(Clone, Debug)]
+struct LeafInfo {
+    contract: &'static Contract,
+    gesture: Option<Gesture>,
+    priority: Priority,
+    unclamp_ok: bool,
+    key: Option<KeyId>,
+    out_port: Option<KeyId>,
+    expect: bool,
+    value: bool,
+    has_duration: bool,
+    halt_ticks: u32,
+}
+
+/// The model of one tree.
+pub struct Model<'a> {
+    /// The tree.
+    pub spec: &'a TreeSpec,
+    /// The supervisor's settings.
+    pub params: SupervisorParams,
+    /// The tree period (ns).
+    pub period_ns: u64,
+    leaves: Vec<LeafInfo>,
+    gestures: Vec<Gesture>,
+    externals: Vec<KeyId>,
+    key_types: Vec<BbType>,
+}
+
+/// The result of one step.
+#[derive(Clone, Debug)]
+pub struct Step {
+    /// The next state (canonical: at [`BASE_NS`]).
+    pub next: State,
+    /// What the environment did.
+    pub env: Env,
+    /// The supervisor's verdict.
+    pub verdict: Verdict,
+    /// What the monitor saw.
+    pub observation: Observation,
+    /// The properties violated in this step.
+    pub violations: Vec<(crate::Property, String)>,
+    /// The step changed nothing but time (pruned by the search when the environment was quiet).
+    pub idle: bool,
+}
+
+impl<'a> Model<'a> {
+    /// The model of `spec`; errors name a leaf without a contract.
+    pub fn new(spec: &'a TreeSpec, params: SupervisorParams) -> Result<Self, String> {
+        let mut leaves = Vec::with_capacity(spec.leaves.len());
+        let mut gestures = Vec::new();
+        for l in &spec.leaves {
+            let c = contract(l.manifest.name).ok_or_else(|| {
+                format!(
+                    "{}: leaf `{}` has no contract: the model checker cannot run it",
+                    spec.location(l.node),
+                    l.manifest.name
+                )
+            })?;
+            let gesture = l.choice("gesture").and_then(Gesture::parse);
+            if let Some(g) = gesture
+                && !gestures.contains(&g)
+            {
+                gestures.push(g);
+            }
+            let out_port = l
+                .manifest
+                .ports
+                .iter()
+                .enumerate()
+                .find(|(_, p)| p.dir == mocaman_tree::manifest::Direction::Out)
+                .and_then(|(i, _)| l.ports.get(i).copied().flatten());
+            leaves.push(LeafInfo {
+                contract: c,
+                gesture,
+                priority: if l.choice("priority") == Some("base") {
+                    Priority::Base
+                } else {
+                    Priority::Arm
+                },
+                unclamp_ok: l.choice("on_unclamp") == Some("success"),
+                key: l.port("key"),
+                out_port,
+                expect: l.bool("expect").unwrap_or(true),
+                value: l.bool("value").unwrap_or(false),
+                has_duration: l.float("duration_s").is_some(),
+                halt_ticks: l.manifest.halt_ticks,
+            });
+        }
+        gestures.sort();
+        let externals = spec
+            .keys
+            .iter()
+            .enumerate()
+            .filter(|(_, k)| k.external.is_some())
+            .map(|(i, _)| KeyId(i as u16))
+            .collect();
+        Ok(Self {
+            spec,
+            params,
+            period_ns: 10_000_000,
+            leaves,
+            gestures,
+            externals,
+            key_types: spec.key_types(),
+        })
+    }
+
+    /// The gestures the environment may make (those a leaf waits for).
+    pub fn gestures(&self) -> &[Gesture] {
+        &self.gestures
+    }
+
+    /// The initial state: tree idle, supervisor starting, clamp open, hand open.
+    pub fn initial(&self) -> State {
+        let bb = self.spec.blackboard();
+        State {
+            tree: TreeState::new(self.spec),
+            bb: self.slots(&bb),
+            sup: SupervisorState::new(),
+            world: World {
+                switch_closed: false,
+                ft_silent: false,
+                hand: Hand::Open,
+                holding: false,
+                conjoined_end: None,
+            },
+            goal: GoalState {
+                mode: ModeRequest::Hold,
+                priority: Priority::Arm,
+                hand: HandCommand::Open,
+            },
+            monitor: Monitor::default(),
+            root: Status::Idle,
+        }
+    }
+
+    fn slots(&self, bb: &Blackboard) -> Vec<Slot> {
+        (0..bb.len())
+            .map(|i| match bb.get(KeyId(i as u16)) {
+                None => Slot::Unset,
+                Some(Value::Bool(b)) => Slot::Bool(b),
+                Some(Value::Int(v)) => Slot::Int(v),
+                Some(_) => Slot::Set,
+            })
+            .collect()
+    }
+
+    fn blackboard(&self, slots: &[Slot]) -> Blackboard {
+        let types = &self.key_types;
+        let mut bb = Blackboard::new(types);
+        for (i, (s, t)) in slots.iter().zip(types).enumerate() {
+            let v = match s {
+                Slot::Unset => continue,
+                Slot::Bool(b) => Value::Bool(*b),
+                Slot::Int(v) => Value::Int(*v),
+                Slot::Set => Value::zero(*t),
+            };
+            bb.set(KeyId(i as u16), v);
+        }
+        bb
+    }
+
+    /// The earliest time after [`BASE_NS`] at which something pending happens by itself: a
+    /// timeout fires, a delay ends, the supervisor's hold ends (long timers), the switch's
+    /// debounce ends or the FT watchdog trips (short timers, tens of milliseconds). The flag is
+    /// true when the earliest is a short timer.
+    pub fn deadline(&self, s: &State) -> Option<(u64, bool)> {
+        let mut d: Option<(u64, bool)> = None;
+        let mut put = |t: u64, short: bool| {
+            if t > BASE_NS && d.is_none_or(|(x, _)| t < x) {
+                d = Some((t, short));
+            }
+        };
+        for (i, n) in self.spec.nodes.iter().enumerate() {
+            let ns = &s.tree.nodes[i];
+            if ns.status != Status::Running {
+                continue;
+            }
+            match n.kind {
+                // A timeout fires at the first tick after its deadline: one period after it.
+                Kind::Timeout { .. } => put(ns.time_ns.saturating_add(self.period_ns), false),
+                Kind::Delay { delay_ns } => put(ns.time_ns.saturating_add(delay_ns), false),
+                _ => {}
+            }
+        }
+        if s.sup.mode == Mode::Hold {
+            put(s.sup.hold_until_ns, false);
+        }
+        if s.world.switch_closed
+            && !s.sup.switch_closed
+            && let Some(t) = s.sup.switch_closed_since_ns
+        {
+            put(t.saturating_add(self.params.debounce_ns), true);
+        }
+        if s.world.ft_silent
+            && let Some(t) = s.sup.ft_stamp_ns
+        {
+            // The watchdog trips at the first tick after its timeout.
+            put(
+                t.saturating_add(self.params.ft_timeout_ns)
+                    .saturating_add(self.period_ns),
+                true,
+            );
+        }
+        d
+    }
+
+    /// One step from `s` with the choices of `ch`; events of the tree tick go to `sink`.
+    pub fn step<S: Sink>(&self, s: &State, ch: &mut Chooser, sink: &mut S) -> Step {
+        let mut st = s.clone();
+        // The environment.
+        let deadline = self.deadline(s).map(|(d, short)| (d - BASE_NS, short));
+        let mut advances = vec![(Advance::Next, 0, false)];
+        if let Some((d, short)) = deadline {
+            if !short && d > 2 * self.period_ns {
+                advances.push((Advance::Before, d - self.period_ns, false));
+            }
+            advances.push((Advance::Deadline, d, short));
+        }
+        let (advance, dt, short) = advances[ch.choose(advances.len())];
+        // A jump to a short timer's deadline does not age the long timers: tens of milliseconds
+        // are nothing to a timeout or a hold, and counting them would make the long timers'
+        // remaining times take a new value at every switch bounce.
+        let dt_long = if short { 0 } else { dt };
+        let now = BASE_NS + dt;
+        let g = ch.choose(self.gestures.len() + 1);
+        let gesture = (g > 0).then(|| self.gestures[g - 1]);
+        let toggle_switch = ch.choose(2) == 1;
+        // In a fault (which stays: no leaf asks for a reset) the FT sensor and the force no longer
+        // matter.
+        let faulted = matches!(s.sup.mode, Mode::Fault(_));
+        let toggle_ft = !faulted && ch.choose(2) == 1;
+        let force_can_matter =
+            !faulted && (s.sup.mode.is_conjoined() || s.goal.mode == ModeRequest::Conjoined);
+        let force_over = force_can_matter && ch.choose(2) == 1;
+        let moving = matches!(st.world.hand, Hand::Closing | Hand::Opening);
+        let hand_done = moving && ch.choose(2) == 1;
+        let env = Env {
+            advance,
+            dt_ns: dt,
+            gesture,
+            toggle_switch,
+            toggle_ft,
+            force_over,
+            hand_done,
+        };
+        let w = &mut st.world;
+        if toggle_switch {
+            w.switch_closed = !w.switch_closed;
+        }
+        if toggle_ft {
+            w.ft_silent = !w.ft_silent;
+        }
+        if hand_done {
+            match w.hand {
+                Hand::Closing => {
+                    w.hand = Hand::Closed;
+                    w.holding = true;
+                }
+                Hand::Opening => {
+                    w.hand = Hand::Open;
+                    w.holding = false;
+                }
+                _ => {}
+            }
+        }
+        // The supervisor's own step.
+        let fresh = SensorSample {
+            stamp_ns: now,
+            finite: true,
+        };
+        let over = self.params.force_limit_n * 1.5;
+        let input = SupervisorInput {
+            now_ns: now,
+            switch_closed: st.world.switch_closed,
+            ft_stamp_ns: if st.world.ft_silent {
+                st.sup.ft_stamp_ns.unwrap_or(0)
+            } else {
+                now
+            },
+            ft_raw: [0.0; 6],
+            wrench_sensor: if force_over {
+                [over, 0.0, 0.0, 0.0, 0.0, 0.0]
+            } else {
+                [0.0; 6]
+            },
+            joints: fresh,
+            human_pose: Some(fresh),
+            request: match st.goal.mode {
+                ModeRequest::Hold => mocaman_safety::Request::Hold,
+                ModeRequest::Autonomous { uses_human_pose } => {
+                    mocaman_safety::Request::Autonomous { uses_human_pose }
+                }
+                ModeRequest::Conjoined => mocaman_safety::Request::Conjoined(st.goal.priority),
+            },
+        };
+        let mode_before = st.sup.mode;
+        let verdict = st.sup.step(&self.params, &input);
+        if let Some(SupEvent::ConjoinedEnded(r)) = verdict.event {
+            st.world.conjoined_end = Some(r);
+        }
+        // The engine's own tick, with the contracts as leaves.
+        if !s.finished() {
+            let mut bb = self.blackboard(&st.bb);
+            for k in &self.externals {
+                if let Some(t) = self.spec.keys.get(k.0 as usize).map(|k| k.ty) {
+                    bb.set(*k, Value::zero(t));
+                }
+            }
+            let mut driver = AbstractLeaves {
+                model: self,
+                ch: &mut *ch,
+                world: st.world,
+                mode: verdict.mode,
+                clamp_closed: st.sup.switch_closed,
+                gesture,
+                goal: &mut st.goal,
+            };
+            let r = st.tree.tick(self.spec, &mut bb, &mut driver, now, sink);
+            st.root = r.status;
+            st.bb = self.slots(&bb);
+        }
+        // The hand follows its command.
+        match (st.goal.hand, st.world.hand) {
+            (HandCommand::Close, Hand::Open | Hand::Opening) => st.world.hand = Hand::Closing,
+            (HandCommand::Open, Hand::Closed | Hand::Closing) => st.world.hand = Hand::Opening,
+            _ => {}
+        }
+        let observation = Observation {
+            now_ns: now,
+            switch_closed: st.world.switch_closed,
+            mode_before,
+            mode_after: verdict.mode,
+            force_over,
+            motion: verdict.motion,
+            root: st.root,
+            holding: st.world.holding,
+            commanders: commanders(self.spec, &st.tree),
+        };
+        let violations = st.monitor.observe(&observation, self.params.hold_ns);
+        self.canonicalise(&mut st, dt, dt_long);
+        let idle = advance == Advance::Next && env.quiet() && timeless(&st) == timeless(s);
+        Step {
+            next: st,
+            env,
+            verdict,
+            observation,
+            violations,
+            idle,
+        }
+    }
+
+    /// Shift every stored time back by `dt` (the state is then at [`BASE_NS`] again), the long
+    /// timers' by `dt_long`, and forget times nothing reads any more.
+    fn canonicalise(&self, s: &mut State, dt: u64, dt_long: u64) {
+        let back = |t: u64| t.saturating_sub(dt);
+        let back_long = |t: u64| t.saturating_sub(dt_long);
+        for (i, n) in self.spec.nodes.iter().enumerate() {
+            let ns = &mut s.tree.nodes[i];
+            if ns.status == Status::Running {
+                if matches!(n.kind, Kind::Timeout { .. } | Kind::Delay { .. }) {
+                    ns.time_ns = back_long(ns.time_ns);
+                }
+            } else {
+                ns.time_ns = 0;
+                if matches!(n.kind, Kind::Retry { .. } | Kind::Repeat { .. }) {
+                    ns.count = 0;
+                }
+            }
+        }
+        let sup = &mut s.sup;
+        sup.last_now_ns = sup.last_now_ns.map(back);
+        sup.hold_until_ns = if sup.mode == Mode::Hold {
+            back_long(sup.hold_until_ns)
+        } else {
+            0
+        };
+        sup.switch_closed_since_ns = match sup.switch_closed_since_ns {
+            Some(_) if sup.switch_closed => Some(0),
+            t => t.map(back),
+        };
+        sup.ft_stamp_ns = sup.ft_stamp_ns.map(back);
+        sup.joint_stamp_ns = sup.joint_stamp_ns.map(back);
+        sup.human_stamp_ns = sup.human_stamp_ns.map(back);
+        if matches!(sup.mode, Mode::Fault(_)) {
+            // A fault stays (no leaf asks for a reset): the stamps no longer matter.
+            sup.ft_stamp_ns = Some(BASE_NS);
+        }
+        s.monitor.conjoined_ended_ns = s.monitor.conjoined_ended_ns.map(back_long);
+    }
+}
+
+/// The state with every time forgotten (to see whether a step changed anything but time).
+fn timeless(s: &State) -> State {
+    let mut t = s.clone();
+    for n in &mut t.tree.nodes {
+        n.time_ns = 0;
+    }
+    t.sup.last_now_ns = None;
+    t.sup.hold_until_ns = 0;
+    t.sup.switch_closed_since_ns = t.sup.switch_closed_since_ns.map(|_| 0);
+    t.sup.ft_stamp_ns = t.sup.ft_stamp_ns.map(|_| 0);
+    t.sup.joint_stamp_ns = t.sup.joint_stamp_ns.map(|_| 0);
+    t.sup.human_stamp_ns = t.sup.human_stamp_ns.map(|_| 0);
+    t.monitor.conjoined_ended_ns = t.monitor.conjoined_ended_ns.map(|_| 0);
+    t
+}
+
+/// The leaves, as their contracts: outcomes chosen by the [`Chooser`].
+struct AbstractLeaves<'m, 'a, 'c> {
+    model: &'m Model<'a>,
+    ch: &'c mut Chooser,
+    world: World,
+    mode: Mode,
+    clamp_closed: bool,
+    gesture: Option<Gesture>,
+    goal: &'c mut GoalState,
+}
+
+impl AbstractLeaves<'_, '_, '_> {
+    fn holds(&self, leaf: &LeafInfo, bb: &Blackboard, f: Fact) -> bool {
+        let conj = self.mode.is_conjoined();
+        match f {
+            Fact::Always => true,
+            Fact::GestureArrived => self.gesture.is_some() && self.gesture == leaf.gesture,
+            Fact::ClampClosed => self.clamp_closed,
+            Fact::ClampOpen => !self.clamp_closed,
+            Fact::Conjoined => conj,
+            Fact::NotConjoined => !conj,
+            Fact::Autonomous => self.mode == Mode::Autonomous,
+            Fact::Fault => matches!(self.mode, Mode::Fault(_)),
+            Fact::HandClosed => self.world.hand == Hand::Closed,
+            Fact::HandNotClosed => self.world.hand != Hand::Closed,
+            Fact::HandOpen => self.world.hand == Hand::Open,
+            Fact::HandNotOpen => self.world.hand != Hand::Open,
+            Fact::UnclampAccepted => {
+                leaf.unclamp_ok && self.world.conjoined_end == Some(EndReason::SwitchOpened)
+            }
+            Fact::KeyIsExpected => leaf.key.and_then(|k| bb.bool(k)) == Some(leaf.expect),
+            Fact::KeyIsNotExpected => leaf.key.and_then(|k| bb.bool(k)) != Some(leaf.expect),
+            Fact::HasDuration => leaf.has_duration,
+        }
+    }
+    fn all(&self, leaf: &LeafInfo, bb: &Blackboard, facts: &[Fact]) -> bool {
+        facts.iter().all(|f| self.holds(leaf, bb, *f))
+    }
+    fn apply(&mut self, leaf: &LeafInfo, bb: &mut Blackboard, cmds: &[Command]) {
+        for c in cmds {
+            if !self.all(leaf, bb, c.when) {
+                continue;
+            }
+            let g = &mut *self.goal;
+            match c.set {
+                Set::ModeHold => g.mode = ModeRequest::Hold,
+                Set::ModeAutonomous => {
+                    g.mode = ModeRequest::Autonomous {
+                        uses_human_pose: false,
+                    }
+                }
+                Set::ModeAutonomousHuman => {
+                    g.mode = ModeRequest::Autonomous {
+                        uses_human_pose: true,
+                    }
+                }
+                Set::ModeConjoined => g.mode = ModeRequest::Conjoined,
+                Set::PriorityFromParam => g.priority = leaf.priority,
+                Set::HandClose => g.hand = HandCommand::Close,
+                Set::HandOpen => g.hand = HandCommand::Open,
+                Set::ReferenceHold
+                | Set::ReferenceTrajectory
+                | Set::ReferenceFollow
+                | Set::StiffnessRamp
+                | Set::TareFt => {}
+                Set::PortFromParam => {
+                    if let Some(k) = leaf.key {
+                        bb.set(k, Value::Bool(leaf.value));
+                    }
+                }
+                Set::PortMeasured => {
+                    if let Some(k) = leaf.out_port {
+                        let ty = self
+                            .model
+                            .spec
+                            .keys
+                            .get(k.0 as usize)
+                            .map_or(BbType::Pose, |k| k.ty);
+                        bb.set(k, Value::zero(ty));
+                    }
+                }
+            }
+        }
+    }
+    fn rule(&self, leaf: &LeafInfo, bb: &Blackboard, rules: &[Rule], must: bool) -> bool {
+        rules.iter().any(|r| match r {
+            Rule::Must(f) => must && self.all(leaf, bb, f),
+            Rule::May(f) => !must && self.all(leaf, bb, f),
+        })
+    }
+}
+
+impl LeafDriver for AbstractLeaves<'_, '_, '_> {
+    fn start(&mut self, leaf: u16, bb: &Blackboard, _now_ns: u64) {
+        let Some(info) = self.model.leaves.get(leaf as usize).cloned() else {
+            return;
+        };
+        let mut b = bb.clone();
+        self.apply(&info, &mut b, info.contract.on_start);
+    }
+    fn tick(&mut self, leaf: u16, bb: &mut Blackboard, _now_ns: u64) -> LeafStatus {
+        let Some(info) = self.model.leaves.get(leaf as usize).cloned() else {
+            return LeafStatus::Failure("no contract");
+        };
+        let c = info.contract;
+        self.apply(&info, bb, c.on_tick);
+        let reason = self
+            .model
+            .spec
+            .leaves
+            .get(leaf as usize)
+            .and_then(|l| l.manifest.failure_reasons.first().copied())
+            .unwrap_or("failed");
+        if self.rule(&info, bb, c.success, true) {
+            return LeafStatus::Success;
+        }
+        if self.rule(&info, bb, c.failure, true) {
+            return LeafStatus::Failure(reason);
+        }
+        let running = self
+            .model
+            .spec
+            .leaves
+            .get(leaf as usize)
+            .is_some_and(|l| l.manifest.outcomes.running);
+        let mut options = [LeafStatus::Running; 3];
+        let mut n = 0;
+        if running {
+            n += 1;
+        }
+        if self.rule(&info, bb, c.success, false) {
+            options[n] = LeafStatus::Success;
+            n += 1;
+        }
+        if self.rule(&info, bb, c.failure, false) {
+            options[n] = LeafStatus::Failure(reason);
+            n += 1;
+        }
+        if n == 0 {
+            return LeafStatus::Failure("the contract allows no outcome here");
+        }
+        options[self.ch.choose(n)]
+    }
+    fn halt(&mut self, leaf: u16, bb: &mut Blackboard, _now_ns: u64) -> HaltProgress {
+        let Some(info) = self.model.leaves.get(leaf as usize).cloned() else {
+            return HaltProgress::Done;
+        };
+        self.apply(&info, bb, info.contract.on_halt);
+        // A leaf may take up to its manifest's bound to halt, and one tick longer (an overrun,
+        // which the engine reports).
+        if info.halt_ticks > 0 && self.ch.choose(2) == 1 {
+            HaltProgress::Pending
+        } else {
+            HaltProgress::Done
+        }
+    }
+}
