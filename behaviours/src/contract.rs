@@ -145,6 +145,146 @@ pub struct Contract {
     pub failure: &'static [Rule],
 }
 
+/// The world as a contract sees it at a tick (from a [`crate::Snapshot`] on the robot, from the
+/// abstract world in the model checker).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct World {
+    /// The gesture that arrived this tick.
+    pub gesture: Option<mocaman_human::Gesture>,
+    /// The supervisor's debounced switch.
+    pub clamp_closed: bool,
+    /// The supervisor's mode.
+    pub mode: mocaman_safety::Mode,
+    /// The hand reports closed.
+    pub hand_closed: bool,
+    /// The hand reports open.
+    pub hand_open: bool,
+    /// Why conjoined mode last ended.
+    pub conjoined_end: Option<mocaman_safety::EndReason>,
+}
+
+impl World {
+    /// From a leaf's snapshot (the hand's thresholds are Grasp's and Release's).
+    pub fn of(s: &crate::Snapshot) -> Self {
+        Self {
+            gesture: s.gesture,
+            clamp_closed: s.clamp_closed,
+            mode: s.mode,
+            hand_closed: s.hand_closure >= crate::grasp::CLOSED,
+            hand_open: s.hand_closure <= 1.0 - crate::grasp::CLOSED,
+            conjoined_end: s.conjoined_end,
+        }
+    }
+}
+
+/// A leaf's parameters and ports, as its contract's facts read them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LeafFacts {
+    /// The `gesture` parameter.
+    pub gesture: Option<mocaman_human::Gesture>,
+    /// `on_unclamp: success`.
+    pub unclamp_ok: bool,
+    /// The key bound to port `key`.
+    pub key: Option<mocaman_tree::KeyId>,
+    /// The `expect` parameter.
+    pub expect: bool,
+    /// `duration_s` is given.
+    pub has_duration: bool,
+}
+
+impl LeafFacts {
+    /// From a loaded leaf.
+    pub fn of(l: &mocaman_tree::LeafSpec) -> Self {
+        Self {
+            gesture: l.choice("gesture").and_then(mocaman_human::Gesture::parse),
+            unclamp_ok: l.choice("on_unclamp") == Some("success"),
+            key: l.port("key"),
+            expect: l.bool("expect").unwrap_or(true),
+            has_duration: l.float("duration_s").is_some(),
+        }
+    }
+}
+
+/// Whether fact `f` holds.
+pub fn holds(f: Fact, w: &World, l: &LeafFacts, bb: &mocaman_tree::Blackboard) -> bool {
+    let conj = w.mode.is_conjoined();
+    match f {
+        Fact::Always => true,
+        Fact::GestureArrived => w.gesture.is_some() && w.gesture == l.gesture,
+        Fact::ClampClosed => w.clamp_closed,
+        Fact::ClampOpen => !w.clamp_closed,
+        Fact::Conjoined => conj,
+        Fact::NotConjoined => !conj,
+        Fact::Autonomous => w.mode == mocaman_safety::Mode::Autonomous,
+        Fact::Fault => matches!(w.mode, mocaman_safety::Mode::Fault(_)),
+        Fact::HandClosed => w.hand_closed,
+        Fact::HandNotClosed => !w.hand_closed,
+        Fact::HandOpen => w.hand_open,
+        Fact::HandNotOpen => !w.hand_open,
+        Fact::UnclampAccepted => {
+            l.unclamp_ok && w.conjoined_end == Some(mocaman_safety::EndReason::SwitchOpened)
+        }
+        Fact::KeyIsExpected => l.key.and_then(|k| bb.bool(k)) == Some(l.expect),
+        Fact::KeyIsNotExpected => l.key.and_then(|k| bb.bool(k)) != Some(l.expect),
+        Fact::HasDuration => l.has_duration,
+    }
+}
+
+/// What a contract allows at a tick: the outcome forced by a `Must` rule, or the outcomes left
+/// to choose from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Allowed {
+    /// Forced: `Some(true)` success, `Some(false)` failure.
+    pub forced: Option<bool>,
+    /// Running allowed (when not forced).
+    pub running: bool,
+    /// Success allowed (when not forced).
+    pub success: bool,
+    /// Failure allowed (when not forced).
+    pub failure: bool,
+}
+
+impl Allowed {
+    /// Whether the contract allows a leaf status.
+    pub fn allows(&self, s: mocaman_tree::LeafStatus) -> bool {
+        use mocaman_tree::LeafStatus;
+        match (self.forced, s) {
+            (Some(true), LeafStatus::Success) | (Some(false), LeafStatus::Failure(_)) => true,
+            (Some(_), _) => false,
+            (None, LeafStatus::Running) => self.running,
+            (None, LeafStatus::Success) => self.success,
+            (None, LeafStatus::Failure(_)) => self.failure,
+        }
+    }
+}
+
+/// What contract `c` (of a leaf with `outcomes`) allows in world `w`. Call after its `on_tick`
+/// commands have been applied (they may write the blackboard).
+pub fn allowed(
+    c: &Contract,
+    outcomes: mocaman_tree::manifest::Outcomes,
+    w: &World,
+    l: &LeafFacts,
+    bb: &mocaman_tree::Blackboard,
+) -> Allowed {
+    let all = |f: &[Fact]| f.iter().all(|x| holds(*x, w, l, bb));
+    let must = |rules: &[Rule]| rules.iter().any(|r| matches!(r, Rule::Must(f) if all(f)));
+    let may = |rules: &[Rule]| rules.iter().any(|r| matches!(r, Rule::May(f) if all(f)));
+    let forced = if must(c.success) {
+        Some(true)
+    } else if must(c.failure) {
+        Some(false)
+    } else {
+        None
+    };
+    Allowed {
+        forced,
+        running: outcomes.running,
+        success: outcomes.success && may(c.success),
+        failure: outcomes.failure && may(c.failure),
+    }
+}
+
 /// Every contract, in the order of [`crate::MANIFESTS`].
 pub const CONTRACTS: &[&Contract] = &[
     &crate::wait_gesture::CONTRACT,
@@ -168,4 +308,84 @@ pub const CONTRACTS: &[&Contract] = &[
 /// The contract of the leaf called `name`.
 pub fn contract(name: &str) -> Option<&'static Contract> {
     CONTRACTS.iter().copied().find(|c| c.name == name)
+}
+
+fn snake(name: &str) -> String {
+    let mut out = String::new();
+    for (i, ch) in name.chars().enumerate() {
+        if ch.is_uppercase() {
+            if i > 0 {
+                out.push('_');
+            }
+            out.extend(ch.to_lowercase());
+        } else {
+            out.push(ch);
+        }
+    }
+    out
+}
+
+fn facts(f: &[Fact]) -> String {
+    if f.is_empty() || f == [Fact::Always] {
+        return "always".into();
+    }
+    f.iter()
+        .map(|x| snake(&format!("{x:?}")))
+        .collect::<Vec<_>>()
+        .join(" and ")
+}
+
+fn commands(c: &[Command]) -> String {
+    if c.is_empty() {
+        return "nothing".into();
+    }
+    c.iter()
+        .map(|x| {
+            let what = snake(&format!("{:?}", x.set));
+            if x.when.is_empty() {
+                what
+            } else {
+                format!("{what} when {}", facts(x.when))
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
+fn rules(r: &[Rule]) -> String {
+    if r.is_empty() {
+        return "never".into();
+    }
+    r.iter()
+        .map(|x| match x {
+            Rule::Must(f) if facts(f) == "always" => "at its first tick".to_string(),
+            Rule::May(f) if facts(f) == "always" => "at any tick".to_string(),
+            Rule::Must(f) => format!("at the first tick when {}", facts(f)),
+            Rule::May(f) => format!("at any tick when {}", facts(f)),
+        })
+        .collect::<Vec<_>>()
+        .join("; or ")
+}
+
+/// The contracts as a Markdown section of the node reference.
+pub fn markdown() -> String {
+    let mut s = String::from(
+        "## Contracts (the leaves of the model checker)\n\n\
+         `mocaman verify` runs each leaf as its contract (`behaviours/src/contract.rs`, declared next\n\
+         to the manifest): what it commands, and when it succeeds or fails, in discrete facts of the\n\
+         world. `verify/tests/monitor_in_sim.rs` checks every status the real behaviours return in\n\
+         simulated runs against these. See docs/verify.md.\n\n",
+    );
+    for c in CONTRACTS {
+        s.push_str(&format!(
+            "### {} (contract)\n\n- starts: {}\n- each tick: {}\n- halted: {}\n- succeeds: {}\n- fails: {}\n\n",
+            c.name,
+            commands(c.on_start),
+            commands(c.on_tick),
+            commands(c.on_halt),
+            rules(c.success),
+            rules(c.failure)
+        ));
+    }
+    s
 }

@@ -109,9 +109,12 @@ impl Catalogue for Registry {
     }
 }
 
-/// The node reference (Markdown) of every control node and shipped leaf.
+/// The node reference (Markdown) of every control node and shipped leaf, and the leaves'
+/// contracts.
 pub fn reference() -> String {
-    mocaman_tree::reference::markdown(MANIFESTS, EXTERNALS)
+    let mut s = mocaman_tree::reference::markdown(MANIFESTS, EXTERNALS);
+    s.push_str(&contract::markdown());
+    s
 }
 
 /// Make the behaviours of a loaded tree (one per leaf, in leaf order).
@@ -181,6 +184,46 @@ impl LeafDriver for Driver<'_> {
             Some(b) => b.halt(self.cx, bb, now_ns),
             None => HaltProgress::Done,
         }
+    }
+}
+
+/// One call of a leaf, as [`Recorder`] saw it (for checking the leaves against their contracts).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LeafCall {
+    /// The leaf.
+    pub leaf: u16,
+    /// The snapshot it was given.
+    pub snapshot: Snapshot,
+    /// What it returned (`None` for a start or a halt).
+    pub status: Option<LeafStatus>,
+}
+
+/// A [`LeafDriver`] that records every tick of the driver it wraps (tools and tests only: it
+/// allocates).
+pub struct Recorder<'a, D> {
+    /// The driver.
+    pub inner: D,
+    /// The calls.
+    pub calls: &'a mut Vec<LeafCall>,
+    /// The snapshot the leaves see.
+    pub snapshot: Snapshot,
+}
+
+impl<D: LeafDriver> LeafDriver for Recorder<'_, D> {
+    fn start(&mut self, leaf: u16, bb: &Blackboard, now_ns: u64) {
+        self.inner.start(leaf, bb, now_ns);
+    }
+    fn tick(&mut self, leaf: u16, bb: &mut Blackboard, now_ns: u64) -> LeafStatus {
+        let status = self.inner.tick(leaf, bb, now_ns);
+        self.calls.push(LeafCall {
+            leaf,
+            snapshot: self.snapshot,
+            status: Some(status),
+        });
+        status
+    }
+    fn halt(&mut self, leaf: u16, bb: &mut Blackboard, now_ns: u64) -> HaltProgress {
+        self.inner.halt(leaf, bb, now_ns)
     }
 }
 

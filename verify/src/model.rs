@@ -18,7 +18,9 @@
 //! remaining times of the pending timers then take only values made of the tree's and the
 //! supervisor's constants, so the number of states does not grow with the lengths of the timeouts.
 
-use mocaman_behaviours::contract::{Command, Contract, Fact, Rule, Set, contract};
+use mocaman_behaviours::contract::{
+    self as contract_mod, Command, Contract, LeafFacts, Set, contract,
+};
 use mocaman_behaviours::{HandCommand, ModeRequest};
 use mocaman_human::Gesture;
 use mocaman_safety::{
@@ -198,15 +200,14 @@ impl Chooser {
 #[derive(Clone, Debug)]
 struct LeafInfo {
     contract: &'static Contract,
-    gesture: Option<Gesture>,
+    outcomes: mocaman_tree::manifest::Outcomes,
+    facts: LeafFacts,
     priority: Priority,
-    unclamp_ok: bool,
     key: Option<KeyId>,
     out_port: Option<KeyId>,
-    expect: bool,
     value: bool,
-    has_duration: bool,
     halt_ticks: u32,
+    reason: &'static str,
 }
 
 /// The model of one tree.
@@ -268,19 +269,23 @@ impl<'a> Model<'a> {
                 .and_then(|(i, _)| l.ports.get(i).copied().flatten());
             leaves.push(LeafInfo {
                 contract: c,
-                gesture,
+                outcomes: l.manifest.outcomes,
+                facts: LeafFacts::of(l),
                 priority: if l.choice("priority") == Some("base") {
                     Priority::Base
                 } else {
                     Priority::Arm
                 },
-                unclamp_ok: l.choice("on_unclamp") == Some("success"),
                 key: l.port("key"),
                 out_port,
-                expect: l.bool("expect").unwrap_or(true),
                 value: l.bool("value").unwrap_or(false),
-                has_duration: l.float("duration_s").is_some(),
                 halt_ticks: l.manifest.halt_ticks,
+                reason: l
+                    .manifest
+                    .failure_reasons
+                    .first()
+                    .copied()
+                    .unwrap_or("failed"),
             });
         }
         gestures.sort();
@@ -507,10 +512,14 @@ impl<'a> Model<'a> {
             let mut driver = AbstractLeaves {
                 model: self,
                 ch: &mut *ch,
-                world: st.world,
-                mode: verdict.mode,
-                clamp_closed: st.sup.switch_closed,
-                gesture,
+                world: contract_mod::World {
+                    gesture,
+                    clamp_closed: st.sup.switch_closed,
+                    mode: verdict.mode,
+                    hand_closed: st.world.hand == Hand::Closed,
+                    hand_open: st.world.hand == Hand::Open,
+                    conjoined_end: st.world.conjoined_end,
+                },
                 goal: &mut st.goal,
             };
             let r = st.tree.tick(self.spec, &mut bb, &mut driver, now, sink);
@@ -559,10 +568,18 @@ impl<'a> Model<'a> {
                     ns.time_ns = back_long(ns.time_ns);
                 }
             } else {
+                // Read again only after a restart, which resets them (engine/tree/src/tick.rs).
                 ns.time_ns = 0;
                 if matches!(n.kind, Kind::Retry { .. } | Kind::Repeat { .. }) {
                     ns.count = 0;
                 }
+                if matches!(n.kind, Kind::Sequence { .. } | Kind::Fallback { .. }) {
+                    ns.current = 0;
+                }
+            }
+            // A reason is read only from a node that has just failed, or from a latched failure.
+            if ns.status != Status::Failure && ns.latched != Some(Status::Failure) {
+                ns.reason = None;
             }
         }
         let sup = &mut s.sup;
@@ -607,43 +624,18 @@ fn timeless(s: &State) -> State {
 struct AbstractLeaves<'m, 'a, 'c> {
     model: &'m Model<'a>,
     ch: &'c mut Chooser,
-    world: World,
-    mode: Mode,
-    clamp_closed: bool,
-    gesture: Option<Gesture>,
+    world: contract_mod::World,
     goal: &'c mut GoalState,
 }
 
 impl AbstractLeaves<'_, '_, '_> {
-    fn holds(&self, leaf: &LeafInfo, bb: &Blackboard, f: Fact) -> bool {
-        let conj = self.mode.is_conjoined();
-        match f {
-            Fact::Always => true,
-            Fact::GestureArrived => self.gesture.is_some() && self.gesture == leaf.gesture,
-            Fact::ClampClosed => self.clamp_closed,
-            Fact::ClampOpen => !self.clamp_closed,
-            Fact::Conjoined => conj,
-            Fact::NotConjoined => !conj,
-            Fact::Autonomous => self.mode == Mode::Autonomous,
-            Fact::Fault => matches!(self.mode, Mode::Fault(_)),
-            Fact::HandClosed => self.world.hand == Hand::Closed,
-            Fact::HandNotClosed => self.world.hand != Hand::Closed,
-            Fact::HandOpen => self.world.hand == Hand::Open,
-            Fact::HandNotOpen => self.world.hand != Hand::Open,
-            Fact::UnclampAccepted => {
-                leaf.unclamp_ok && self.world.conjoined_end == Some(EndReason::SwitchOpened)
-            }
-            Fact::KeyIsExpected => leaf.key.and_then(|k| bb.bool(k)) == Some(leaf.expect),
-            Fact::KeyIsNotExpected => leaf.key.and_then(|k| bb.bool(k)) != Some(leaf.expect),
-            Fact::HasDuration => leaf.has_duration,
-        }
-    }
-    fn all(&self, leaf: &LeafInfo, bb: &Blackboard, facts: &[Fact]) -> bool {
-        facts.iter().all(|f| self.holds(leaf, bb, *f))
-    }
     fn apply(&mut self, leaf: &LeafInfo, bb: &mut Blackboard, cmds: &[Command]) {
         for c in cmds {
-            if !self.all(leaf, bb, c.when) {
+            if !c
+                .when
+                .iter()
+                .all(|f| contract_mod::holds(*f, &self.world, &leaf.facts, bb))
+            {
                 continue;
             }
             let g = &mut *self.goal;
@@ -687,12 +679,6 @@ impl AbstractLeaves<'_, '_, '_> {
             }
         }
     }
-    fn rule(&self, leaf: &LeafInfo, bb: &Blackboard, rules: &[Rule], must: bool) -> bool {
-        rules.iter().any(|r| match r {
-            Rule::Must(f) => must && self.all(leaf, bb, f),
-            Rule::May(f) => !must && self.all(leaf, bb, f),
-        })
-    }
 }
 
 impl LeafDriver for AbstractLeaves<'_, '_, '_> {
@@ -707,39 +693,24 @@ impl LeafDriver for AbstractLeaves<'_, '_, '_> {
         let Some(info) = self.model.leaves.get(leaf as usize).cloned() else {
             return LeafStatus::Failure("no contract");
         };
-        let c = info.contract;
-        self.apply(&info, bb, c.on_tick);
-        let reason = self
-            .model
-            .spec
-            .leaves
-            .get(leaf as usize)
-            .and_then(|l| l.manifest.failure_reasons.first().copied())
-            .unwrap_or("failed");
-        if self.rule(&info, bb, c.success, true) {
-            return LeafStatus::Success;
+        self.apply(&info, bb, info.contract.on_tick);
+        let a = contract_mod::allowed(info.contract, info.outcomes, &self.world, &info.facts, bb);
+        match a.forced {
+            Some(true) => return LeafStatus::Success,
+            Some(false) => return LeafStatus::Failure(info.reason),
+            None => {}
         }
-        if self.rule(&info, bb, c.failure, true) {
-            return LeafStatus::Failure(reason);
-        }
-        let running = self
-            .model
-            .spec
-            .leaves
-            .get(leaf as usize)
-            .is_some_and(|l| l.manifest.outcomes.running);
         let mut options = [LeafStatus::Running; 3];
         let mut n = 0;
-        if running {
-            n += 1;
-        }
-        if self.rule(&info, bb, c.success, false) {
-            options[n] = LeafStatus::Success;
-            n += 1;
-        }
-        if self.rule(&info, bb, c.failure, false) {
-            options[n] = LeafStatus::Failure(reason);
-            n += 1;
+        for (ok, s) in [
+            (a.running, LeafStatus::Running),
+            (a.success, LeafStatus::Success),
+            (a.failure, LeafStatus::Failure(info.reason)),
+        ] {
+            if ok {
+                options[n] = s;
+                n += 1;
+            }
         }
         if n == 0 {
             return LeafStatus::Failure("the contract allows no outcome here");
@@ -751,8 +722,8 @@ impl LeafDriver for AbstractLeaves<'_, '_, '_> {
             return HaltProgress::Done;
         };
         self.apply(&info, bb, info.contract.on_halt);
-        // A leaf may take up to its manifest's bound to halt, and one tick longer (an overrun,
-        // which the engine reports).
+        // A leaf may take up to its manifest's bound to halt, and longer (an overrun, which the
+        // engine reports and drops).
         if info.halt_ticks > 0 && self.ch.choose(2) == 1 {
             HaltProgress::Pending
         } else {
