@@ -95,6 +95,14 @@ pub struct Tick {
     pub human_force_world: [f64; 3],
     /// The supervisor's verdict.
     pub verdict: Verdict,
+    /// The supervisor's mode before this step.
+    pub mode_before: Mode,
+    /// The clamp's switch as the sensors report it (true = closed).
+    pub switch_closed: bool,
+    /// The interaction wrench the supervisor read is over the clamp capacity.
+    pub force_over: bool,
+    /// The tree's status after this step.
+    pub tree_status: Status,
     /// The index of the root child running (the phase), if any.
     pub phase: Option<usize>,
     /// The deepest running leaf (node id), if any.
@@ -120,7 +128,8 @@ pub struct Tick {
 pub struct SimRun {
     /// The task.
     pub spec: TreeSpec,
-    state: TreeState,
+    /// The tree's run-time state.
+    pub state: TreeState,
     bb: Blackboard,
     leaves: Vec<Box<dyn Behaviour>>,
     cx: Ctx,
@@ -152,6 +161,8 @@ pub struct SimRun {
     last_gesture: Option<(f64, String)>,
     last_switch: bool,
     wrist_hist: [Option<nalgebra::Vector3<f64>>; 2],
+    /// When set, every leaf tick is recorded here (tests of the leaves against their contracts).
+    pub leaf_calls: Option<Vec<mocaman_behaviours::LeafCall>>,
 }
 
 fn read_model(opts: &RunOptions) -> Result<(RobotConfig, Model), RunError> {
@@ -262,6 +273,7 @@ impl SimRun {
             last_gesture: None,
             last_switch: false,
             wrist_hist: [None, None],
+            leaf_calls: None,
         })
     }
 
@@ -401,13 +413,27 @@ impl SimRun {
             if let Some(k) = self.ee_key {
                 self.bb.set(k, Value::Pose(pose_from_se3(&world_from_ee)));
             }
-            let mut d = Driver {
+            let snapshot = self.cx.snapshot;
+            let d = Driver {
                 leaves: &mut self.leaves,
                 cx: &mut self.cx,
             };
-            let r = self
-                .state
-                .tick(&self.spec, &mut self.bb, &mut d, now, &mut ());
+            let r = match &mut self.leaf_calls {
+                None => {
+                    let mut d = d;
+                    self.state
+                        .tick(&self.spec, &mut self.bb, &mut d, now, &mut ())
+                }
+                Some(calls) => {
+                    let mut rec = mocaman_behaviours::Recorder {
+                        inner: d,
+                        calls,
+                        snapshot,
+                    };
+                    self.state
+                        .tick(&self.spec, &mut self.bb, &mut rec, now, &mut ())
+                }
+            };
             if r.status != Status::Running {
                 self.status = r.status;
                 self.reason = r
@@ -539,6 +565,10 @@ impl SimRun {
                 -truth.coupling_world[2],
             ],
             verdict: v,
+            mode_before: was,
+            switch_closed: s.switch_closed,
+            force_over: SupervisorState::over_limit(&self.params, &wrench_sensor).is_some(),
+            tree_status: self.status,
             phase,
             active_leaf: self.active_leaf(),
             gesture: s.gesture,

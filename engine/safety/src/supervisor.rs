@@ -387,8 +387,9 @@ impl SupervisorState {
         None
     }
 
+    /// Whether an interaction wrench `[f; m]` is over the clamp capacity, and which limit.
     /// Fail-safe comparisons: a NaN counts as over the limit.
-    fn over_limit(p: &SupervisorParams, w: &[f64; 6]) -> Option<EndReason> {
+    pub fn over_limit(p: &SupervisorParams, w: &[f64; 6]) -> Option<EndReason> {
         let over = |value: f64, limit: f64| value.is_nan() || value > limit;
         if over(norm3(w[0], w[1], w[2]), p.force_limit_n) {
             Some(EndReason::ForceExceeded)

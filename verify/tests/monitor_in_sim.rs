@@ -1,0 +1,143 @@
+//! The concrete side of the model checker: the simulator runs co_carry (the real behaviours, the
+//! real supervisor, the controller and the physics) under random events, and
+//! - the same property monitor the model checker uses (`props::Monitor`) watches every 1 ms step;
+//! - every status a real behaviour returns is one its contract allows in the world it saw (the
+//!   contracts the model checker runs instead of the behaviours are sound for these runs).
+//!
+//! Proptest draws the events: a pull at the clamp (time, size, direction), the FT sensor going
+//! silent, the worker unclamping early (mid-carry) or late, the gestures' timing.
+
+use mocaman_behaviours::contract::{LeafFacts, World, allowed, contract};
+use mocaman_runtime::{RunOptions, SimRun};
+use mocaman_safety::SupervisorConfig;
+use mocaman_sim::Scenario;
+use mocaman_sim::scenario::PullAt;
+use mocaman_verify::props::{Monitor, Observation, commanders};
+use proptest::prelude::*;
+use std::path::Path;
+
+fn root() -> &'static Path {
+    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
+}
+
+#[derive(Clone, Debug)]
+struct Events {
+    pull: Option<(f64, f64, f64)>,
+    silent_from_s: Option<f64>,
+    unclamp_shift_s: f64,
+    gesture_jitter_s: f64,
+}
+
+fn run(ev: &Events) -> Result<(usize, usize), TestCaseError> {
+    let task = root().join("tasks/co_carry.ron");
+    let mut sc = Scenario::load(&root().join("tasks/co_carry.scenario.ron"))
+        .map_err(|e| TestCaseError::fail(e.to_string()))?;
+    if let Some((t, f, angle)) = ev.pull {
+        sc.pulls.push(PullAt {
+            t_s: t,
+            duration_s: 0.3,
+            force_n: [f * angle.cos(), f * angle.sin(), 0.0],
+        });
+    }
+    sc.ft.silent_from_s = ev.silent_from_s;
+    if let Some(last) = sc.clamp.last_mut() {
+        last.t_s = (last.t_s + ev.unclamp_shift_s).max(8.0);
+    }
+    for g in &mut sc.gestures {
+        g.t_s += ev.gesture_jitter_s;
+    }
+    let hold_ns = mocaman_safety::SupervisorParams::new(&SupervisorConfig::default())
+        .map_err(TestCaseError::fail)?
+        .hold_ns;
+    let mut r = SimRun::new(&task, sc, &RunOptions::moca(root()))
+        .map_err(|e| TestCaseError::fail(e.to_string()))?;
+    r.leaf_calls = Some(Vec::new());
+    let facts: Vec<LeafFacts> = r.spec.leaves.iter().map(LeafFacts::of).collect();
+    let mut monitor = Monitor::default();
+    let (mut steps, mut calls) = (0usize, 0usize);
+    while !r.done() {
+        let t = r.step();
+        steps += 1;
+        let o = Observation {
+            now_ns: t.now_ns,
+            switch_closed: t.switch_closed,
+            mode_before: t.mode_before,
+            mode_after: t.verdict.mode,
+            force_over: t.force_over,
+            motion: t.verdict.motion,
+            root: t.tree_status,
+            holding: t.holding,
+            commanders: commanders(&r.spec, &r.state),
+        };
+        let v = monitor.observe(&o, hold_ns);
+        prop_assert!(
+            v.is_empty(),
+            "{:.3} s: {:?} ({:?})",
+            t.now_ns as f64 * 1e-9,
+            v,
+            ev
+        );
+        let bb = r.spec.blackboard();
+        for c in r
+            .leaf_calls
+            .as_mut()
+            .map(std::mem::take)
+            .unwrap_or_default()
+        {
+            calls += 1;
+            let leaf = &r.spec.leaves[c.leaf as usize];
+            let Some(k) = contract(leaf.manifest.name) else {
+                return Err(TestCaseError::fail(format!(
+                    "no contract for {}",
+                    leaf.manifest.name
+                )));
+            };
+            let a = allowed(
+                k,
+                leaf.manifest.outcomes,
+                &World::of(&c.snapshot),
+                &facts[c.leaf as usize],
+                &bb,
+            );
+            let Some(status) = c.status else { continue };
+            prop_assert!(
+                a.allows(status),
+                "{:.3} s: `{}` returned {:?}, its contract allows {:?} in {:?}",
+                t.now_ns as f64 * 1e-9,
+                r.spec.node(leaf.node).name,
+                status,
+                a,
+                World::of(&c.snapshot)
+            );
+        }
+    }
+    Ok((steps, calls))
+}
+
+#[test]
+fn the_nominal_run_satisfies_the_monitor_and_the_contracts() {
+    let ev = Events {
+        pull: None,
+        silent_from_s: None,
+        unclamp_shift_s: 0.0,
+        gesture_jitter_s: 0.0,
+    };
+    let (steps, calls) = run(&ev).unwrap_or_else(|e| panic!("{e}"));
+    assert!(
+        steps > 30_000 && calls > 3_000,
+        "{steps} steps, {calls} leaf ticks"
+    );
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 6, failure_persistence: None, ..ProptestConfig::default() })]
+    #[test]
+    fn random_events_in_the_simulator_satisfy_the_monitor_and_the_contracts(
+        pull in prop::option::of((8.0..30.0f64, 20.0..90.0f64, 0.0..std::f64::consts::TAU)),
+        silent_from_s in prop::option::of(3.0..38.0f64),
+        unclamp_shift_s in -22.0..4.0f64,
+        gesture_jitter_s in -0.3..0.3f64,
+    ) {
+        run(&Events { pull, silent_from_s, unclamp_shift_s, gesture_jitter_s })?;
+    }
+}
