@@ -266,8 +266,10 @@ pub fn markdown(
     s.push_str("`engine/tree/src/reference.rs`; `tests/nodes_reference.rs` fails when this file is stale.\n");
     s.push_str("Regenerate with `cargo run --quiet -- nodes > docs/nodes.md`.\n\n");
     s.push_str(
-        "Every node takes an optional `name: \"...\"` (shown in traces, used by scripts).\n",
+        "Every node takes an optional `name: \"...\"` (shown in traces, used by scripts). Every leaf\n",
     );
+    s.push_str("also takes an optional `untimed: \"reason\"`: why it may wait on the worker without a timeout\n");
+    s.push_str("(the wait check of `mocaman check` and `mocaman verify` accepts it).\n");
     s.push_str("Statuses: RUNNING, SUCCESS, FAILURE; IDLE is a node not started or halted.\n\n");
     s.push_str("## Control nodes\n\n");
     for c in CONTROL {
