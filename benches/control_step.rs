@@ -113,7 +113,8 @@ fn run_with(
     let (mut q, mut qd) = (READY, [0.0; 10]);
     let mut times = Vec::with_capacity(4000);
     let mut limited = Vec::with_capacity(4000);
-    let (mut closed, mut qp, mut fallback) = (0, 0, 0);
+    let (mut closed, mut qp, mut active_set, mut fallback) = (0, 0, 0, 0);
+    let mut as_times: Vec<f64> = Vec::new();
     for k in 0..4000 {
         let t = (k as f64 * 1e-3 / 2.0).min(1.0);
         let mut goal = Goal {
@@ -158,6 +159,10 @@ fn run_with(
         match cmd.status {
             StepStatus::ClosedForm => closed += 1,
             StepStatus::Qp { .. } => qp += 1,
+            StepStatus::ActiveSet { .. } => {
+                active_set += 1;
+                as_times.push(dt_ns);
+            }
             StepStatus::Fallback(_) => fallback += 1,
         }
         // Ideal plant: the base follows its twist, the arm its planned acceleration.
@@ -181,8 +186,9 @@ fn run_with(
     };
     let (median, p999) = stats(&mut times);
     let (lim_median, lim_p999) = stats(&mut limited);
+    let (as_median, as_p999) = stats(&mut as_times);
     println!(
-        "{{\"sequence\": \"{name}\", \"ticks\": {}, \"median_ns\": {median:.0}, \"p99_9_ns\": {p999:.0}, \"closed_form\": {closed}, \"qp\": {qp}, \"fallback\": {fallback}, \"limited_ticks\": {}, \"limited_median_ns\": {lim_median:.0}, \"limited_p99_9_ns\": {lim_p999:.0}}}",
+        "{{\"sequence\": \"{name}\", \"ticks\": {}, \"median_ns\": {median:.0}, \"p99_9_ns\": {p999:.0}, \"closed_form\": {closed}, \"qp\": {qp}, \"active_set\": {active_set}, \"fallback\": {fallback}, \"limited_ticks\": {}, \"limited_median_ns\": {lim_median:.0}, \"limited_p99_9_ns\": {lim_p999:.0}, \"active_set_median_ns\": {as_median:.0}, \"active_set_p99_9_ns\": {as_p999:.0}}}",
         times.len(),
         limited.len()
     );

@@ -123,6 +123,12 @@ pub enum StepStatus {
         /// Solver iterations.
         iterations: u32,
     },
+    /// A few linear limits bounded the command: the QP solved by the active-set path, its
+    /// optimality checked (`TaskQp::solve_active_set`).
+    ActiveSet {
+        /// Active-set iterations.
+        iterations: u32,
+    },
     /// The safe fallback: arm damping only (rate-limited), zero base twist.
     Fallback(FallbackReason),
 }
@@ -207,6 +213,7 @@ pub struct WholeBodyController {
     qp: TaskQp,
     state: MotionState,
     force_qp: bool,
+    cross_check: Option<f64>,
 }
 
 /// What the controller carries from tick to tick.
@@ -357,6 +364,7 @@ impl WholeBodyController {
             },
             config,
             force_qp: false,
+            cross_check: None,
         })
     }
 
@@ -370,7 +378,20 @@ impl WholeBodyController {
         self.ee
     }
 
-    /// Skip the closed-form fast path and always call the solver (for tests and benchmarks).
+    /// Cross-check every active-set solve against clarabel (tests: allocates); the largest
+    /// difference seen is in [`WholeBodyController::active_set_error`].
+    pub fn set_cross_check(&mut self, on: bool) {
+        self.cross_check = on.then_some(0.0);
+    }
+
+    /// The largest relative difference between the active-set path and clarabel since
+    /// [`WholeBodyController::set_cross_check`], if checking.
+    pub fn active_set_error(&self) -> Option<f64> {
+        self.cross_check
+    }
+
+    /// Skip the closed-form and active-set paths and always call clarabel (for tests and
+    /// benchmarks).
     pub fn set_force_qp(&mut self, on: bool) {
         self.force_qp = on;
     }
@@ -757,7 +778,22 @@ impl WholeBodyController {
             for r3 in 0..3 {
                 qp.b[ROW_EE_SOC + 1 + r3] = v_ee0[r3];
             }
-            match qp.solve() {
+            let fast = if self.force_qp {
+                None
+            } else {
+                qp.solve_active_set(rho)
+            };
+            if fast.is_some()
+                && let Some(worst) = self.cross_check
+                && let Some(e) = qp.cross_check()
+            {
+                self.cross_check = Some(worst.max(e));
+            }
+            let outcome = match fast {
+                Some(_) => QpOutcome::Solved,
+                None => qp.solve(),
+            };
+            match outcome {
                 QpOutcome::Solved => {
                     let sol = qp.solution();
                     let x = VecN::from_column_slice(&sol[..NV]);
@@ -770,13 +806,13 @@ impl WholeBodyController {
                     active.task_relaxed = slack > 1e-6 * (1.0 + b.amax());
                     active.joint |= joint_slack > 1e-6;
                     active.ee_speed |= sol[VAR_EE_SLACK].abs() > 1e-6;
-                    (
-                        x,
-                        StepStatus::Qp {
+                    let status = match fast {
+                        Some(iterations) => StepStatus::ActiveSet { iterations },
+                        None => StepStatus::Qp {
                             iterations: qp.iterations(),
                         },
-                        active,
-                    )
+                    };
+                    (x, status, active)
                 }
                 QpOutcome::Failed(_) => {
                     return self.fallback(FallbackReason::SolverFailed, qd, Some(&g_r));

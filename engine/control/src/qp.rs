@@ -101,8 +101,18 @@ impl Pattern {
     }
 }
 
+/// Most linear limits the active-set path keeps active at once (beyond it: clarabel).
+const MAX_ACTIVE: usize = 10;
+/// Rows of the equality systems of the active-set path: the task and the active limits.
+const MAX_EQ: usize = 6 + MAX_ACTIVE;
+/// The linear limit rows (torque, joint box, base acceleration, yaw): `ROW_TAU..ROW_JOINT_SLACK`.
+const N_LIN: usize = ROW_JOINT_SLACK - ROW_TAU;
+
 /// The QP's data, written by the controller each tick.
 pub struct TaskQp {
+    /// The active-set path's solution, when the last solve took it.
+    fast: Option<[f64; N_VARS]>,
+    fast_iterations: u32,
     solver: Option<DefaultSolver<f64>>,
     cones: [SupportedConeT<f64>; 4],
     p: Pattern,
@@ -223,6 +233,8 @@ impl TaskQp {
         // The structure is checked now; the solver that is kept is built from the first real data.
         DefaultSolver::new(&p.matrix, &q, &a.matrix, &b, &cones, settings()).ok()?;
         Some(Self {
+            fast: None,
+            fast_iterations: 0,
             solver: None,
             cones,
             p,
@@ -251,6 +263,7 @@ impl TaskQp {
     /// The first call builds the solver from this data (its equilibration then fits real values, a
     /// one-time allocation at the first solve); later calls update the values in place.
     pub fn solve(&mut self) -> QpOutcome {
+        self.fast = None;
         let solver = match self.solver.as_mut() {
             Some(solver) => {
                 let updated = solver
@@ -286,10 +299,162 @@ impl TaskQp {
 
     /// The last solution (30).
     pub fn solution(&self) -> &[f64] {
+        if let Some(x) = &self.fast {
+            return x;
+        }
         self.solver
             .as_ref()
             .map(|s| s.solution.x.as_slice())
             .unwrap_or(&[])
+    }
+
+    /// The same QP solved exactly when only a few linear limits bind: a primal-dual active-set
+    /// iteration on the task equality and the linear limits (torque, joint box, base
+    /// acceleration, yaw), with every slack at zero, the cones left out; then the full QP's
+    /// optimality conditions are checked: every limit met, the cones strictly inside (their
+    /// multipliers zero), the active limits' multipliers non-negative, the task's below `rho` and
+    /// the joint rows' below their slack's `10 rho` (so zero slack is optimal for the exact
+    /// penalties). Those conditions hold only at the unique optimum (the problem is strictly
+    /// convex in `x`, and zero slack is then optimal), so a `Some` is the QP's solution; `None` when
+    /// the iteration does not settle within its bounds, or a condition fails: then call
+    /// [`TaskQp::solve`]. `rho` is the task slack's price written into `q`. Allocates nothing.
+    pub fn solve_active_set(&mut self, rho: f64) -> Option<u32> {
+        use nalgebra::{SMatrix, SVector};
+        self.fast = None;
+        // Dense P (10 x 10), x0 = -P^-1 q, the task rows and the linear limit rows.
+        let mut p = SMatrix::<f64, 10, 10>::zeros();
+        for c in 0..10 {
+            for r in 0..=c {
+                let v = self.p.index[c * self.p.rows + r].map_or(0.0, |i| self.p.matrix.nzval[i]);
+                p[(r, c)] = v;
+                p[(c, r)] = v;
+            }
+        }
+        let chol = p.cholesky()?;
+        let p_inv = chol.inverse();
+        let q = SVector::<f64, 10>::from_fn(|i, _| self.q[i]);
+        let x0 = -(p_inv * q);
+        let a_at = |r: usize, c: usize| -> f64 {
+            self.a.index[c * self.a.rows + r].map_or(0.0, |i| self.a.matrix.nzval[i])
+        };
+        let mut g = [[0.0f64; 10]; N_LIN];
+        let mut h = [0.0f64; N_LIN];
+        for (k, row) in g.iter_mut().enumerate() {
+            for (c, v) in row.iter_mut().enumerate() {
+                *v = a_at(ROW_TAU + k, c);
+            }
+            h[k] = self.b[ROW_TAU + k];
+        }
+        let mut task = [[0.0f64; 10]; 6];
+        for (r, row) in task.iter_mut().enumerate() {
+            for (c, v) in row.iter_mut().enumerate() {
+                *v = a_at(ROW_TASK + r, c);
+            }
+        }
+        let mut active = [0usize; MAX_ACTIVE];
+        let mut n_active = 0usize;
+        let mut mu = [0.0f64; MAX_EQ];
+        for it in 1..=3 * MAX_ACTIVE as u32 {
+            // The equality-constrained QP with E = [task; active rows]: mu = K^-1 (E x0 - e),
+            // K = E P^-1 E^T, x = x0 - P^-1 E^T mu.
+            let m = 6 + n_active;
+            let row = |i: usize| -> ([f64; 10], f64) {
+                if i < 6 {
+                    (task[i], self.b[ROW_TASK + i])
+                } else {
+                    (g[active[i - 6]], h[active[i - 6]])
+                }
+            };
+            let mut y = [[0.0f64; 10]; MAX_EQ]; // P^-1 E^T, by row of E
+            let mut rhs = [0.0f64; MAX_EQ];
+            for (i, yi) in y.iter_mut().enumerate().take(m) {
+                let (e, ei) = row(i);
+                let ev = SVector::<f64, 10>::from_column_slice(&e);
+                let v = p_inv * ev;
+                yi.copy_from_slice(v.as_slice());
+                rhs[i] = ev.dot(&x0) - ei;
+            }
+            let mut k = [[0.0f64; MAX_EQ]; MAX_EQ];
+            for i in 0..m {
+                let (ei, _) = row(i);
+                for j in 0..m {
+                    k[i][j] = (0..10).map(|c| ei[c] * y[j][c]).sum();
+                }
+            }
+            if !cholesky_solve(&mut k, &mut rhs, m) {
+                return None;
+            }
+            mu[..m].copy_from_slice(&rhs[..m]);
+            let mut x = x0;
+            for i in 0..m {
+                for c in 0..10 {
+                    x[c] -= y[i][c] * mu[i];
+                }
+            }
+            // Drop the active limit with the most negative multiplier.
+            let worst = (0..n_active)
+                .filter(|&a| mu[6 + a] < -1e-12 * (1.0 + mu[6 + a].abs()))
+                .min_by(|&a, &b| mu[6 + a].total_cmp(&mu[6 + b]));
+            if let Some(a) = worst {
+                active.copy_within(a + 1..n_active, a);
+                n_active -= 1;
+                continue;
+            }
+            // Add the most violated limit.
+            let mut most: Option<(usize, f64)> = None;
+            for (kk, gk) in g.iter().enumerate() {
+                if active[..n_active].contains(&kk) {
+                    continue;
+                }
+                let v: f64 = (0..10).map(|c| gk[c] * x[c]).sum::<f64>() - h[kk];
+                if v > 1e-9 * (1.0 + h[kk].abs()) && most.is_none_or(|(_, w)| v > w) {
+                    most = Some((kk, v));
+                }
+            }
+            match most {
+                Some((kk, _)) => {
+                    // More rows than variables: the task cannot hold exactly (the QP relaxes it).
+                    if n_active == MAX_ACTIVE || 6 + n_active + 1 > 10 {
+                        return None;
+                    }
+                    active[n_active] = kk;
+                    n_active += 1;
+                }
+                None => {
+                    // Optimality of the full QP.
+                    if mu[..6].iter().any(|v| v.abs() >= rho) {
+                        return None;
+                    }
+                    for a in 0..n_active {
+                        let r = ROW_TAU + active[a];
+                        if (ROW_JOINT..ROW_BASE_ACC).contains(&r) && mu[6 + a] >= 10.0 * rho {
+                            return None;
+                        }
+                    }
+                    // The cones strictly inside: s = b - A z, ||s[1..]|| < s[0].
+                    for (r0, n) in [(ROW_BASE_SOC, 3usize), (ROW_EE_SOC, 4usize)] {
+                        let s0 = self.b[r0];
+                        let mut norm2 = 0.0;
+                        for r in r0 + 1..r0 + n {
+                            let ax: f64 = (0..10).map(|c| a_at(r, c) * x[c]).sum();
+                            norm2 += (self.b[r] - ax).powi(2);
+                        }
+                        if norm2.sqrt() >= s0 * (1.0 - 1e-9) {
+                            return None;
+                        }
+                    }
+                    if !x.iter().all(|v| v.is_finite()) {
+                        return None;
+                    }
+                    let mut z = [0.0; N_VARS];
+                    z[..10].copy_from_slice(x.as_slice());
+                    self.fast = Some(z);
+                    self.fast_iterations = it;
+                    return Some(it);
+                }
+            }
+        }
+        None
     }
 
     /// The problem data as dense row-major matrices, for exporting it to another solver (allocates):
@@ -314,11 +479,77 @@ impl TaskQp {
         (p, self.q.clone(), dense_of(&self.a, N_VARS), self.b.clone())
     }
 
+    /// When the last solve took the active-set path: solve the same data with clarabel too and
+    /// return the largest difference of the accelerations `x` (relative to `max(|x|, 1)`); the
+    /// active-set solution stays the one in [`TaskQp::solution`]. For tests (allocates).
+    pub fn cross_check(&mut self) -> Option<f64> {
+        let fast = self.fast?;
+        let it = self.fast_iterations;
+        if self.solve() != QpOutcome::Solved {
+            self.fast = Some(fast);
+            return Some(f64::INFINITY);
+        }
+        let slow = self.solution().to_vec();
+        self.fast = Some(fast);
+        self.fast_iterations = it;
+        Some(
+            (0..10)
+                .map(|i| (fast[i] - slow[i]).abs() / slow[i].abs().max(1.0))
+                .fold(0.0, f64::max),
+        )
+    }
+
     /// Iterations of the last solve.
     pub fn iterations(&self) -> u32 {
+        if self.fast.is_some() {
+            return self.fast_iterations;
+        }
         self.solver
             .as_ref()
             .map(|s| s.solution.iterations)
             .unwrap_or(0)
     }
+}
+
+/// Solve `K v = rhs` in place for the leading `m x m` block of an SPD `K` (Cholesky); false when
+/// `K` is not positive definite (the active rows are dependent).
+fn cholesky_solve(k: &mut [[f64; MAX_EQ]; MAX_EQ], rhs: &mut [f64; MAX_EQ], m: usize) -> bool {
+    let scale = (0..m)
+        .map(|i| k[i][i].abs())
+        .fold(0.0, f64::max)
+        .max(1e-300);
+    for j in 0..m {
+        let mut d = k[j][j];
+        for p in 0..j {
+            d -= k[j][p] * k[j][p];
+        }
+        if d.is_nan() || d <= 1e-12 * scale {
+            return false;
+        }
+        let d = d.sqrt();
+        k[j][j] = d;
+        for i in j + 1..m {
+            let mut v = k[i][j];
+            for p in 0..j {
+                v -= k[i][p] * k[j][p];
+            }
+            k[i][j] = v / d;
+        }
+    }
+    // L y = rhs, then L^T v = y.
+    for i in 0..m {
+        let mut v = rhs[i];
+        for p in 0..i {
+            v -= k[i][p] * rhs[p];
+        }
+        rhs[i] = v / k[i][i];
+    }
+    for i in (0..m).rev() {
+        let mut v = rhs[i];
+        for p in i + 1..m {
+            v -= k[p][i] * rhs[p];
+        }
+        rhs[i] = v / k[i][i];
+    }
+    true
 }

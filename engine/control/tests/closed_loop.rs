@@ -168,3 +168,48 @@ fn arm_priority_moves_the_arm_and_base_priority_the_base() {
         "base priority should move mostly the base: base {base_b} arm {arm_b}"
     );
 }
+
+/// The active-set path against clarabel on the states a base-priority move reaches (the base's
+/// acceleration and the joints' limits binding, as in the carry), and the torque-rate limit after
+/// a jump in the previous torque: wherever it answers, clarabel solving the same QP agrees to
+/// within its own accuracy; and it answers on a good share of the limited ticks. (Measured:
+/// the largest difference is 3e-5 relative, on ticks where both find the same active limits with
+/// multipliers equal to 1e-6: the interior-point solution's accuracy at clarabel's default
+/// tolerances, not a different optimum.)
+#[test]
+fn the_active_set_path_equals_clarabel_on_the_ticks_it_answers() {
+    let mut c = controller();
+    c.set_cross_check(true);
+    let mut plant = Plant::new(READY);
+    let ee = c.ee_frame();
+    let mut target = ee_pose(&c, &READY);
+    target.trans += Vector3::new(1.0, 0.4, 0.0);
+    target.rot =
+        mocaman_robot::spatial::rot_about_axis(&Vector3::new(0.0, 0.0, 1.0), 0.4) * target.rot;
+    let goal = goal_at(target, Preset::BasePriority);
+    let (mut fast, mut qp) = (0, 0);
+    for k in 0..4000 {
+        if k % 500 == 250 {
+            // A torque jump: the rate limit binds for a few ticks.
+            c.set_previous_torque([3.0, -3.0, 3.0, -3.0, 1.0, -1.0, 1.0]);
+        }
+        let cmd = c.step(&input(plant.q, plant.qd, goal));
+        match cmd.status {
+            StepStatus::ActiveSet { .. } => fast += 1,
+            StepStatus::Qp { .. } => qp += 1,
+            StepStatus::Fallback(f) => panic!("fallback {f:?}"),
+            StepStatus::ClosedForm => {}
+        }
+        plant.step(&cmd, ee, &[0.0; 6]);
+    }
+    let err = c.active_set_error().unwrap_or(f64::INFINITY);
+    println!("active set {fast} ticks, clarabel {qp}, largest difference {err:e}");
+    assert!(
+        err < 1e-4,
+        "the active-set path differs from clarabel by {err:e}"
+    );
+    assert!(
+        fast >= 100,
+        "the active-set path answered {fast} ticks (clarabel {qp})"
+    );
+}

@@ -51,3 +51,39 @@ fn step_allocations() {
         "{per_solve} allocations per QP step (measured: 1)"
     );
 }
+
+/// Along a base-priority move (the base's acceleration and joint limits binding), the only
+/// allocations are clarabel's, one per tick it solves: the active-set path allocates nothing.
+#[test]
+fn the_active_set_path_allocates_nothing() {
+    let mut c = controller();
+    let mut plant = Plant::new(READY);
+    let ee = c.ee_frame();
+    let mut target = ee_pose(&c, &READY);
+    target.trans += nalgebra::Vector3::new(1.0, 0.4, 0.0);
+    let goal = goal_at(target, Preset::BasePriority);
+    for _ in 0..200 {
+        let cmd = c.step(&input(plant.q, plant.qd, goal));
+        plant.step(&cmd, ee, &[0.0; 6]);
+    }
+    let (mut fast, mut qp, mut allocations) = (0usize, 0usize, 0u64);
+    for _ in 0..2000 {
+        let inp = input(plant.q, plant.qd, goal);
+        let mut cmd = None;
+        // Only the controller's step is counted (the test plant allocates).
+        allocations += allocations_during(|| cmd = Some(c.step(&inp))) as u64;
+        let Some(cmd) = cmd else { continue };
+        match cmd.status {
+            StepStatus::ActiveSet { .. } => fast += 1,
+            StepStatus::Qp { .. } => qp += 1,
+            _ => {}
+        }
+        plant.step(&cmd, ee, &[0.0; 6]);
+    }
+    println!("active set {fast}, clarabel {qp}, allocations {allocations}");
+    assert!(fast >= 100, "the active-set path answered {fast} ticks");
+    assert!(
+        allocations as usize <= qp,
+        "{allocations} allocations in 2000 ticks with {qp} clarabel solves"
+    );
+}
