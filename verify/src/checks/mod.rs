@@ -6,6 +6,7 @@
 //! children of a `Parallel`) and what can finish (from the manifests and contracts, see
 //! [`outcomes`]); the model checker decides the rest exactly.
 
+pub mod condition_checked_once;
 pub mod conjoined_after_clamp;
 pub mod grasp_release;
 pub mod human_waits;
@@ -69,6 +70,7 @@ pub fn run(spec: &TreeSpec) -> Vec<Finding> {
     out.extend(conjoined_after_clamp::check(spec));
     out.extend(human_waits::check(spec));
     out.extend(unreachable::check(spec));
+    out.extend(condition_checked_once::check(spec));
     out.sort_by_key(|f| (std::cmp::Reverse(f.severity), f.node));
     out
 }
