@@ -161,6 +161,7 @@ struct Limits {
     base_accel: f64,
     yaw_rate: f64,
     yaw_accel: f64,
+    base_lag_s: f64,
     m_adm: [f64; 3],
     d_adm: [f64; 3],
 }
@@ -311,6 +312,7 @@ impl WholeBodyController {
             base_speed: 0.0,
             base_accel: 0.0,
             yaw_rate: 0.0,
+            base_lag_s: 0.0,
             yaw_accel: 0.0,
             m_adm: robot.base_admittance.inertia,
             d_adm: robot.base_admittance.damping,
@@ -338,6 +340,7 @@ impl WholeBodyController {
             limits.base_accel = b.max_accel_m_per_s2;
             limits.yaw_rate = b.max_yaw_rate_rad_per_s;
             limits.yaw_accel = b.max_yaw_accel_rad_per_s2;
+            limits.base_lag_s = b.velocity_lag_s;
         }
         let qp = TaskQp::new().ok_or("clarabel refused the QP structure")?;
         let data = Data::new(&model);
@@ -853,8 +856,22 @@ impl WholeBodyController {
         if holding {
             v_next = Vector3::zeros();
         }
-        let body = rot.transpose() * Vector2::new(v_next.x, v_next.y);
-        let twist = [body.x, body.y, v_next.z];
+        // The base's velocity loop lags the command (first order, `base_lag_s`): lead the command
+        // by the planned acceleration so that the base's velocity follows `v_next`, within the
+        // speed and yaw-rate limits.
+        let mut v_cmd =
+            v_next + (v_next - self.state.base_velocity) * (self.limits.base_lag_s / dt);
+        let n_cmd = Vector2::new(v_cmd.x, v_cmd.y).norm();
+        if n_cmd > self.limits.base_speed {
+            v_cmd.x *= self.limits.base_speed / n_cmd;
+            v_cmd.y *= self.limits.base_speed / n_cmd;
+        }
+        v_cmd.z = v_cmd.z.clamp(-self.limits.yaw_rate, self.limits.yaw_rate);
+        if holding {
+            v_cmd = Vector3::zeros();
+        }
+        let body = rot.transpose() * Vector2::new(v_cmd.x, v_cmd.y);
+        let twist = [body.x, body.y, v_cmd.z];
         if !(finite(&tau) && finite(&twist)) {
             return self.fallback(FallbackReason::NonFiniteOutput, qd, Some(&g_r));
         }

@@ -47,6 +47,10 @@ pub struct MobileBaseConfig {
     pub max_yaw_accel_rad_per_s2: f64,
     /// The base driver's command watchdog (s): without a new twist it stops.
     pub command_watchdog_s: f64,
+    /// Time constant of the base's velocity loop (s): its velocity follows the commanded twist as
+    /// a first-order lag. The controller leads its command by it; 0 (the default): no lead.
+    #[serde(default)]
+    pub velocity_lag_s: f64,
 }
 
 impl MobileBaseConfig {
@@ -178,6 +182,12 @@ impl RobotConfig {
             positive("base.max_yaw_rate_rad_per_s", b.max_yaw_rate_rad_per_s)?;
             positive("base.max_yaw_accel_rad_per_s2", b.max_yaw_accel_rad_per_s2)?;
             positive("base.command_watchdog_s", b.command_watchdog_s)?;
+            if !(b.velocity_lag_s.is_finite() && (0.0..=1.0).contains(&b.velocity_lag_s)) {
+                return Err(bad(
+                    "base.velocity_lag_s",
+                    &format!("{} must be in [0, 1] s", b.velocity_lag_s),
+                ));
+            }
             let finite = b
                 .mount_xyz_m
                 .iter()

@@ -65,11 +65,10 @@ fn a_pull_above_the_clamp_capacity_ends_conjoined_mode_and_holds_3_s() {
     assert!((8.5e9..9.0e9).contains(&(e as f64)), "ended at {e} ns");
     let summary = run.summary();
     assert_eq!(summary.status, "FAILURE", "{}", summary.text());
+    // The supervisor's 36.54 N limit ends conjoined mode before the magnets' 39.06 N let go, and
+    // the conjoined leaf fails with that reason (the run then ends with the tree).
     assert!(
-        summary
-            .clamp_events
-            .iter()
-            .any(|(_, e)| e.contains("pulled off")),
+        summary.text().contains("clamp force exceeded"),
         "{}",
         summary.text()
     );

@@ -76,8 +76,9 @@ pub fn input(q: [f64; 10], qd: [f64; 10], goal: Goal) -> ControlInput {
     }
 }
 
-/// The plant: the base tracks its commanded twist exactly (velocity-controlled); the arm follows the
-/// full rigid-body dynamics on the moving base, `M_rr qdd_r = tau + g_r (added by the robot) +
+/// The plant: the base's velocity follows its commanded twist as a first-order lag with the robot
+/// configuration's `velocity_lag_s` (velocity-controlled, as the simulator's base); the arm follows
+/// the full rigid-body dynamics on the moving base, `M_rr qdd_r = tau + g_r (added by the robot) +
 /// J_r^T F - c_r - M_rv qdd_v`. Semi-implicit Euler at dt.
 pub struct Plant {
     pub model: Model,
@@ -85,11 +86,13 @@ pub struct Plant {
     pub q: [f64; 10],
     pub qd: [f64; 10],
     pub dt: f64,
+    /// The base's velocity lag (s).
+    pub lag_s: f64,
 }
 
 impl Plant {
     pub fn new(q: [f64; 10]) -> Self {
-        let (_, model) = robot();
+        let (cfg, model) = robot();
         let data = Data::new(&model);
         Self {
             model,
@@ -97,6 +100,7 @@ impl Plant {
             q,
             qd: [0.0; 10],
             dt: 1e-3,
+            lag_s: cfg.base.map_or(0.0, |b| b.velocity_lag_s),
         }
     }
 
@@ -106,10 +110,12 @@ impl Plant {
         let yaw = self.q[2];
         let (s, c) = yaw.sin_cos();
         let t = cmd.base_twist;
-        let v_world = [c * t[0] - s * t[1], s * t[0] + c * t[1], t[2]];
+        let target = [c * t[0] - s * t[1], s * t[0] + c * t[1], t[2]];
         let mut qdd_v = [0.0; 3];
+        let mut v_world = [0.0; 3];
         for i in 0..3 {
-            qdd_v[i] = (v_world[i] - self.qd[i]) / self.dt;
+            qdd_v[i] = (target[i] - self.qd[i]) / (self.lag_s + self.dt);
+            v_world[i] = self.qd[i] + self.dt * qdd_v[i];
         }
         mocaman_robot::forward_kinematics(model, data, &self.q);
         mocaman_robot::frame_jacobian(model, data, ee);
