@@ -23,7 +23,7 @@ stage pytrees "$python" tests/semantics/pytrees_crosscheck.py target/debug/mocam
 stage tasks cargo run --quiet -- check tasks/co_carry.ron tasks/co_drill.ron tasks/co_carry_recover.ron
 stage verify cargo run --quiet -- verify tasks/
 bag="$log/co_carry_bag"
-stage recording bash -c "cargo run --quiet -- run tasks/co_carry.ron --out '$bag' && '$python' tests/recording/read_bag.py '$bag' --expect-success"
+stage recording bash -c "cargo run --quiet -- run tasks/co_carry.ron --out '$bag' && '$python' tests/recording/read_bag.py '$bag' --expect-success && '$python' tests/recording/read_mcap.py '$bag'"
 stage crash bash tests/recording/crash.sh target/debug/mocaman "$python" "$log/killed_bag"
 
 # Count tests: nextest's summary line, and one per cross-checked model.
