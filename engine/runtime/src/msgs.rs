@@ -1,10 +1,10 @@
 //! The standard ROS 2 messages the recording uses, as serde structs for CDR, with their `ros2msg`
 //! definitions (field for field the `.msg` files of ROS 2 Jazzy; comments and constants omitted).
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// builtin_interfaces/msg/Time.
-#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Time {
     /// Seconds.
     pub sec: i32,
@@ -23,7 +23,7 @@ impl Time {
 }
 
 /// std_msgs/msg/Header.
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Header {
     /// Stamp.
     pub stamp: Time,
@@ -32,7 +32,7 @@ pub struct Header {
 }
 
 /// sensor_msgs/msg/JointState.
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct JointState {
     /// Header.
     pub header: Header,
@@ -47,7 +47,7 @@ pub struct JointState {
 }
 
 /// geometry_msgs/msg/Vector3 (also Point).
-#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Vector3 {
     /// x.
     pub x: f64,
@@ -58,7 +58,7 @@ pub struct Vector3 {
 }
 
 /// geometry_msgs/msg/Quaternion.
-#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Quaternion {
     /// x.
     pub x: f64,
@@ -71,7 +71,7 @@ pub struct Quaternion {
 }
 
 /// geometry_msgs/msg/Wrench.
-#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Wrench {
     /// Force (N).
     pub force: Vector3,
@@ -80,7 +80,7 @@ pub struct Wrench {
 }
 
 /// geometry_msgs/msg/WrenchStamped.
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct WrenchStamped {
     /// Header.
     pub header: Header,
@@ -89,7 +89,7 @@ pub struct WrenchStamped {
 }
 
 /// geometry_msgs/msg/Twist.
-#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Twist {
     /// m/s.
     pub linear: Vector3,
@@ -98,7 +98,7 @@ pub struct Twist {
 }
 
 /// geometry_msgs/msg/Pose.
-#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Pose {
     /// m.
     pub position: Vector3,
@@ -107,7 +107,7 @@ pub struct Pose {
 }
 
 /// geometry_msgs/msg/PoseStamped.
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct PoseStamped {
     /// Header.
     pub header: Header,
@@ -116,7 +116,7 @@ pub struct PoseStamped {
 }
 
 /// std_msgs/msg/MultiArrayDimension.
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct MultiArrayDimension {
     /// Label.
     pub label: String,
@@ -127,7 +127,7 @@ pub struct MultiArrayDimension {
 }
 
 /// std_msgs/msg/MultiArrayLayout.
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct MultiArrayLayout {
     /// Dimensions.
     pub dim: Vec<MultiArrayDimension>,
@@ -136,7 +136,7 @@ pub struct MultiArrayLayout {
 }
 
 /// std_msgs/msg/Float64MultiArray.
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Float64MultiArray {
     /// Layout.
     pub layout: MultiArrayLayout,
@@ -144,8 +144,53 @@ pub struct Float64MultiArray {
     pub data: Vec<f64>,
 }
 
+/// std_msgs/msg/Bool.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
+pub struct BoolMsg {
+    /// Value.
+    pub data: bool,
+}
+
+/// std_msgs/msg/Float64.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Float64Msg {
+    /// Value.
+    pub data: f64,
+}
+
+/// geometry_msgs/msg/PoseWithCovariance.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct PoseWithCovariance {
+    /// Pose.
+    pub pose: Pose,
+    /// Row-major 6 x 6 covariance (a fixed array of 36 on the wire: nested arrays, no length).
+    pub covariance: [[f64; 6]; 6],
+}
+
+/// geometry_msgs/msg/TwistWithCovariance.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct TwistWithCovariance {
+    /// Twist.
+    pub twist: Twist,
+    /// Row-major 6 x 6 covariance.
+    pub covariance: [[f64; 6]; 6],
+}
+
+/// nav_msgs/msg/Odometry.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Odometry {
+    /// Header (`frame_id`: the odometry frame).
+    pub header: Header,
+    /// The body frame of the twist.
+    pub child_frame_id: String,
+    /// `odom_from_base`.
+    pub pose: PoseWithCovariance,
+    /// The velocity in `child_frame_id`.
+    pub twist: TwistWithCovariance,
+}
+
 /// std_msgs/msg/String.
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct StringMsg {
     /// Text.
     pub data: String,
