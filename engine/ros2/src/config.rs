@@ -1,0 +1,383 @@
+//! The ROS 2 configuration (RON): topics, types, QoS, domain, joint names, gesture codes.
+//! Defaults match the drivers of MOCA's parts (franka_ros2, the Robotnik SUMMIT-XL driver, an ATI
+//! FT driver, a Myo gesture node, an Optitrack bridge); every field can be overridden.
+
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// DDS reliability.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+pub enum Reliability {
+    /// Reliable.
+    Reliable,
+    /// Best effort (sensor streams).
+    BestEffort,
+}
+
+/// DDS durability.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+pub enum Durability {
+    /// Volatile.
+    Volatile,
+    /// Transient local (latched).
+    TransientLocal,
+}
+
+/// A topic's QoS.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(deny_unknown_fields)]
+pub struct Qos {
+    /// Reliability.
+    pub reliability: Reliability,
+    /// Durability.
+    pub durability: Durability,
+    /// History depth (keep last).
+    pub depth: u32,
+}
+
+impl Qos {
+    /// Reliable, volatile, depth 10 (rclcpp's default).
+    pub const RELIABLE: Qos = Qos {
+        reliability: Reliability::Reliable,
+        durability: Durability::Volatile,
+        depth: 10,
+    };
+    /// Best effort, volatile, depth 5 (rclcpp's sensor-data profile).
+    pub const SENSOR: Qos = Qos {
+        reliability: Reliability::BestEffort,
+        durability: Durability::Volatile,
+        depth: 5,
+    };
+}
+
+/// A topic: its name and QoS (the type is fixed by the role).
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct TopicConfig {
+    /// Fully qualified ROS name (`/franka/joint_states`).
+    pub name: String,
+    /// QoS.
+    pub qos: Qos,
+}
+
+fn topic(name: &str, qos: Qos) -> TopicConfig {
+    TopicConfig {
+        name: name.to_string(),
+        qos,
+    }
+}
+
+/// Every topic of the link, by role; the type of each is in [`Topics::types`].
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Topics {
+    /// Arm joint state (sensor_msgs/JointState), mapped by joint name.
+    pub joint_states: TopicConfig,
+    /// Base odometry (nav_msgs/Odometry).
+    pub odometry: TopicConfig,
+    /// The FT sensor (geometry_msgs/WrenchStamped).
+    pub wrench: TopicConfig,
+    /// The clamp switch (std_msgs/Bool, true = closed).
+    pub clamp_switch: TopicConfig,
+    /// Gestures (std_msgs/String: a gesture name or a driver code, see `gesture_codes`).
+    pub gestures: TopicConfig,
+    /// The worker's wrist from motion capture (geometry_msgs/PoseStamped).
+    pub human_pose: TopicConfig,
+    /// Arm torques (std_msgs/Float64MultiArray, as a ros2_control effort controller takes them).
+    pub arm_torque: TopicConfig,
+    /// Base twist, body frame (geometry_msgs/Twist).
+    pub base_twist: TopicConfig,
+    /// Hand closure 0..1 (std_msgs/Float64).
+    pub hand: TopicConfig,
+    /// Status: mode, active node, faults (std_msgs/String).
+    pub status: TopicConfig,
+}
+
+impl Default for Topics {
+    fn default() -> Self {
+        Self {
+            joint_states: topic("/franka/joint_states", Qos::SENSOR),
+            odometry: topic("/robot/robotnik_base_control/odom", Qos::SENSOR),
+            wrench: topic("/ft_sensor/wrench", Qos::SENSOR),
+            clamp_switch: topic("/moca/clamp_switch", Qos::RELIABLE),
+            gestures: topic("/myo/gesture", Qos::RELIABLE),
+            human_pose: topic("/optitrack/wrist/pose", Qos::SENSOR),
+            arm_torque: topic("/effort_controller/commands", Qos::RELIABLE),
+            base_twist: topic("/robot/robotnik_base_control/cmd_vel", Qos::RELIABLE),
+            hand: topic("/softhand/closure", Qos::RELIABLE),
+            status: topic("/mocaman/status", Qos::RELIABLE),
+        }
+    }
+}
+
+impl Topics {
+    /// (role, topic, ROS type) of every topic, inputs first.
+    pub fn all(&self) -> [(&'static str, &TopicConfig, &'static str); 10] {
+        [
+            (
+                "joint_states",
+                &self.joint_states,
+                "sensor_msgs/msg/JointState",
+            ),
+            ("odometry", &self.odometry, "nav_msgs/msg/Odometry"),
+            ("wrench", &self.wrench, "geometry_msgs/msg/WrenchStamped"),
+            ("clamp_switch", &self.clamp_switch, "std_msgs/msg/Bool"),
+            ("gestures", &self.gestures, "std_msgs/msg/String"),
+            (
+                "human_pose",
+                &self.human_pose,
+                "geometry_msgs/msg/PoseStamped",
+            ),
+            (
+                "arm_torque",
+                &self.arm_torque,
+                "std_msgs/msg/Float64MultiArray",
+            ),
+            ("base_twist", &self.base_twist, "geometry_msgs/msg/Twist"),
+            ("hand", &self.hand, "std_msgs/msg/Float64"),
+            ("status", &self.status, "std_msgs/msg/String"),
+        ]
+    }
+}
+
+/// How old a sample may be before motion stops (s).
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Staleness {
+    /// Joint states (the Panda streams at 1 kHz).
+    pub joint_states_s: f64,
+    /// Odometry (the SUMMIT-XL publishes at about 50 Hz).
+    pub odometry_s: f64,
+    /// The FT sensor.
+    pub wrench_s: f64,
+    /// Motion capture.
+    pub human_pose_s: f64,
+}
+
+impl Default for Staleness {
+    fn default() -> Self {
+        Self {
+            joint_states_s: 0.005,
+            odometry_s: 0.1,
+            wrench_s: 0.01,
+            human_pose_s: 0.1,
+        }
+    }
+}
+
+/// The link's configuration.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default, rename = "Ros2Config")]
+pub struct Ros2Config {
+    /// DDS domain; `None`: `ROS_DOMAIN_ID` from the environment, else 0.
+    pub domain_id: Option<u16>,
+    /// The node's name.
+    pub node_name: String,
+    /// The topics.
+    pub topics: Topics,
+    /// The arm's joint names, in the model's order (joint states are mapped by these names).
+    pub arm_joint_names: [String; 7],
+    /// Driver codes for gestures: code -> gesture name (`"3": "fist"`); names are accepted as is.
+    pub gesture_codes: BTreeMap<String, String>,
+    /// Watchdogs.
+    pub staleness: Staleness,
+}
+
+impl Default for Ros2Config {
+    fn default() -> Self {
+        Self {
+            domain_id: None,
+            node_name: "mocaman".into(),
+            topics: Topics::default(),
+            arm_joint_names: std::array::from_fn(|i| format!("panda_joint{}", i + 1)),
+            gesture_codes: BTreeMap::new(),
+            staleness: Staleness::default(),
+        }
+    }
+}
+
+/// A configuration error: where and what.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum ConfigError {
+    /// The file could not be read.
+    #[error("{path}: {message}")]
+    Io {
+        /// File.
+        path: String,
+        /// What.
+        message: String,
+    },
+    /// RON syntax or a field of the wrong type, with line:col.
+    #[error("{path}:{line}:{col}: {message}")]
+    Parse {
+        /// File.
+        path: String,
+        /// Line.
+        line: usize,
+        /// Column.
+        col: usize,
+        /// What.
+        message: String,
+    },
+    /// A value out of range.
+    #[error("{path}: field `{field}`: {message}")]
+    Invalid {
+        /// File.
+        path: String,
+        /// The field.
+        field: String,
+        /// What.
+        message: String,
+    },
+}
+
+impl Ros2Config {
+    /// Load and check a file.
+    pub fn load(path: &Path) -> Result<Self, ConfigError> {
+        let text = std::fs::read_to_string(path).map_err(|e| ConfigError::Io {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+        Self::parse(&path.display().to_string(), &text)
+    }
+
+    /// Parse and check a text (`path` names it in errors).
+    pub fn parse(path: &str, text: &str) -> Result<Self, ConfigError> {
+        let c: Ros2Config = ron::from_str(text).map_err(|e| ConfigError::Parse {
+            path: path.to_string(),
+            line: e.span.start.line,
+            col: e.span.start.col,
+            message: e.code.to_string(),
+        })?;
+        c.validate(path)?;
+        Ok(c)
+    }
+
+    /// Check every value.
+    pub fn validate(&self, path: &str) -> Result<(), ConfigError> {
+        let bad = |field: String, message: String| ConfigError::Invalid {
+            path: path.to_string(),
+            field,
+            message,
+        };
+        for (role, t, _) in self.topics.all() {
+            if !valid_topic_name(&t.name) {
+                return Err(bad(
+                    format!("topics.{role}.name"),
+                    format!(
+                        "`{}` is not a ROS topic name (/a/b, letters, digits, _)",
+                        t.name
+                    ),
+                ));
+            }
+            if t.qos.depth == 0 || t.qos.depth > 1000 {
+                return Err(bad(
+                    format!("topics.{role}.qos.depth"),
+                    format!("{} must be in 1..=1000", t.qos.depth),
+                ));
+            }
+        }
+        let mut names: Vec<&String> = self.arm_joint_names.iter().collect();
+        names.sort();
+        names.dedup();
+        if names.len() != 7 || self.arm_joint_names.iter().any(|n| n.is_empty()) {
+            return Err(bad(
+                "arm_joint_names".into(),
+                "seven distinct, non-empty names".into(),
+            ));
+        }
+        for (code, g) in &self.gesture_codes {
+            if mocaman_human::Gesture::parse(g).is_none() {
+                return Err(bad(
+                    format!("gesture_codes.{code}"),
+                    format!(
+                        "`{g}` is not a gesture (double_tap, wave_in, wave_out, fist, fingers_spread, rest)"
+                    ),
+                ));
+            }
+        }
+        let s = &self.staleness;
+        for (f, v) in [
+            ("joint_states_s", s.joint_states_s),
+            ("odometry_s", s.odometry_s),
+            ("wrench_s", s.wrench_s),
+            ("human_pose_s", s.human_pose_s),
+        ] {
+            if !(v.is_finite() && v > 0.0 && v <= 0.5) {
+                return Err(bad(
+                    format!("staleness.{f}"),
+                    format!("{v} s must be in (0, 0.5] (the base's own watchdog is 0.5 s)"),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The domain: the configuration's, else `ROS_DOMAIN_ID` (an error names a bad value), else 0.
+    pub fn domain(&self, env: Option<&str>) -> Result<u16, String> {
+        if let Some(d) = self.domain_id {
+            return Ok(d);
+        }
+        match env.map(str::trim).filter(|s| !s.is_empty()) {
+            None => Ok(0),
+            Some(s) => match s.parse::<u16>() {
+                Ok(d) if d <= 232 => Ok(d),
+                _ => Err(format!("ROS_DOMAIN_ID=`{s}` is not a domain id (0..=232)")),
+            },
+        }
+    }
+}
+
+fn valid_topic_name(n: &str) -> bool {
+    n.starts_with('/')
+        && n.len() > 1
+        && !n.ends_with('/')
+        && !n.contains("//")
+        && n[1..].split('/').all(|part| {
+            part.chars()
+                .next()
+                .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
+                && part.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+        })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_valid_and_errors_name_the_place() {
+        assert_eq!(Ros2Config::default().validate("x"), Ok(()));
+        let e = Ros2Config::parse("r.ron", "Ros2Config(node_name: 3)").unwrap_err();
+        assert!(matches!(e, ConfigError::Parse { line: 1, .. }), "{e}");
+        let e = Ros2Config::parse(
+            "r.ron",
+            "Ros2Config(topics: (wrench: (name: \"ft sensor\", qos: (reliability: BestEffort, durability: Volatile, depth: 5))))",
+        )
+        .unwrap_err();
+        assert_eq!(
+            e.to_string().split(':').nth(1),
+            Some(" field `topics.wrench.name`")
+        );
+        let e =
+            Ros2Config::parse("r.ron", "Ros2Config(gesture_codes: {\"3\": \"fst\"})").unwrap_err();
+        assert!(e.to_string().contains("gesture_codes.3"), "{e}");
+        let e = Ros2Config::parse("r.ron", "Ros2Config(staleness: (wrench_s: 0.0))").unwrap_err();
+        assert!(e.to_string().contains("staleness.wrench_s"), "{e}");
+    }
+
+    #[test]
+    fn the_domain_honours_ros_domain_id() {
+        let c = Ros2Config::default();
+        assert_eq!(c.domain(None), Ok(0));
+        assert_eq!(c.domain(Some("42")), Ok(42));
+        assert!(c.domain(Some("abc")).is_err());
+        assert!(c.domain(Some("300")).is_err());
+        let c = Ros2Config {
+            domain_id: Some(7),
+            ..Ros2Config::default()
+        };
+        assert_eq!(c.domain(Some("42")), Ok(7));
+    }
+}

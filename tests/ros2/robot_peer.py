@@ -1,0 +1,255 @@
+#!/usr/bin/env python3
+"""A peer playing MOCA's drivers over DDS with PyPI `cyclonedds` (an independent DDS: Eclipse
+Cyclone DDS, the default RMW of several ROS 2 releases), with ROS 2's type names
+(`pkg::msg::dds_::Type_`), topic mangling (`rt/...`) and XCDR1: it publishes joint states,
+odometry, the FT wrench, the clamp switch, gestures (as a driver code, mapped in the
+configuration, and by name) and the wrist pose at 100 Hz, mixing in malformed messages (wrong
+array lengths, an unknown joint, NaN, old and out-of-order stamps, a stamp from the future, an
+unknown gesture, a non-unit quaternion); it subscribes to the torque, twist, hand and status
+topics and checks what arrives. Exit status 1 when a check fails.
+
+Usage: robot_peer.py [--seconds S]
+"""
+import math
+import sys
+import time
+from dataclasses import dataclass, field
+
+from cyclonedds.core import Policy, Qos
+from cyclonedds.domain import DomainParticipant
+from cyclonedds.idl import IdlStruct
+from cyclonedds.idl.types import array, float64, int32, sequence, uint32
+from cyclonedds.pub import DataWriter
+from cyclonedds.sub import DataReader
+from cyclonedds.topic import Topic
+from cyclonedds.util import duration
+
+
+@dataclass
+class Time(IdlStruct, typename="builtin_interfaces::msg::dds_::Time_"):
+    sec: int32 = 0
+    nanosec: uint32 = 0
+
+
+@dataclass
+class Header(IdlStruct, typename="std_msgs::msg::dds_::Header_"):
+    stamp: Time = field(default_factory=Time)
+    frame_id: str = ""
+
+
+@dataclass
+class JointState(IdlStruct, typename="sensor_msgs::msg::dds_::JointState_"):
+    header: Header = field(default_factory=Header)
+    name: sequence[str] = field(default_factory=list)
+    position: sequence[float64] = field(default_factory=list)
+    velocity: sequence[float64] = field(default_factory=list)
+    effort: sequence[float64] = field(default_factory=list)
+
+
+@dataclass
+class Vector3(IdlStruct, typename="geometry_msgs::msg::dds_::Vector3_"):
+    x: float64 = 0.0
+    y: float64 = 0.0
+    z: float64 = 0.0
+
+
+@dataclass
+class Point(IdlStruct, typename="geometry_msgs::msg::dds_::Point_"):
+    x: float64 = 0.0
+    y: float64 = 0.0
+    z: float64 = 0.0
+
+
+@dataclass
+class Quaternion(IdlStruct, typename="geometry_msgs::msg::dds_::Quaternion_"):
+    x: float64 = 0.0
+    y: float64 = 0.0
+    z: float64 = 0.0
+    w: float64 = 1.0
+
+
+@dataclass
+class Pose(IdlStruct, typename="geometry_msgs::msg::dds_::Pose_"):
+    position: Point = field(default_factory=Point)
+    orientation: Quaternion = field(default_factory=Quaternion)
+
+
+@dataclass
+class PoseStamped(IdlStruct, typename="geometry_msgs::msg::dds_::PoseStamped_"):
+    header: Header = field(default_factory=Header)
+    pose: Pose = field(default_factory=Pose)
+
+
+@dataclass
+class Twist(IdlStruct, typename="geometry_msgs::msg::dds_::Twist_"):
+    linear: Vector3 = field(default_factory=Vector3)
+    angular: Vector3 = field(default_factory=Vector3)
+
+
+@dataclass
+class PoseWithCovariance(IdlStruct, typename="geometry_msgs::msg::dds_::PoseWithCovariance_"):
+    pose: Pose = field(default_factory=Pose)
+    covariance: array[float64, 36] = field(default_factory=lambda: [0.0] * 36)
+
+
+@dataclass
+class TwistWithCovariance(IdlStruct, typename="geometry_msgs::msg::dds_::TwistWithCovariance_"):
+    twist: Twist = field(default_factory=Twist)
+    covariance: array[float64, 36] = field(default_factory=lambda: [0.0] * 36)
+
+
+@dataclass
+class Odometry(IdlStruct, typename="nav_msgs::msg::dds_::Odometry_"):
+    header: Header = field(default_factory=Header)
+    child_frame_id: str = ""
+    pose: PoseWithCovariance = field(default_factory=PoseWithCovariance)
+    twist: TwistWithCovariance = field(default_factory=TwistWithCovariance)
+
+
+@dataclass
+class Wrench(IdlStruct, typename="geometry_msgs::msg::dds_::Wrench_"):
+    force: Vector3 = field(default_factory=Vector3)
+    torque: Vector3 = field(default_factory=Vector3)
+
+
+@dataclass
+class WrenchStamped(IdlStruct, typename="geometry_msgs::msg::dds_::WrenchStamped_"):
+    header: Header = field(default_factory=Header)
+    wrench: Wrench = field(default_factory=Wrench)
+
+
+@dataclass
+class Bool(IdlStruct, typename="std_msgs::msg::dds_::Bool_"):
+    data: bool = False
+
+
+@dataclass
+class String(IdlStruct, typename="std_msgs::msg::dds_::String_"):
+    data: str = ""
+
+
+@dataclass
+class Float64(IdlStruct, typename="std_msgs::msg::dds_::Float64_"):
+    data: float64 = 0.0
+
+
+@dataclass
+class MultiArrayDimension(IdlStruct, typename="std_msgs::msg::dds_::MultiArrayDimension_"):
+    label: str = ""
+    size: uint32 = 0
+    stride: uint32 = 0
+
+
+@dataclass
+class MultiArrayLayout(IdlStruct, typename="std_msgs::msg::dds_::MultiArrayLayout_"):
+    dim: sequence[MultiArrayDimension] = field(default_factory=list)
+    data_offset: uint32 = 0
+
+
+@dataclass
+class Float64MultiArray(IdlStruct, typename="std_msgs::msg::dds_::Float64MultiArray_"):
+    layout: MultiArrayLayout = field(default_factory=MultiArrayLayout)
+    data: sequence[float64] = field(default_factory=list)
+
+
+def stamp(ns):
+    return Header(stamp=Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000), frame_id="")
+
+
+def main():
+    seconds = float(sys.argv[sys.argv.index("--seconds") + 1]) if "--seconds" in sys.argv else 6.0
+    reliable = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.Durability.Volatile, Policy.History.KeepLast(10))
+    sensor = Qos(Policy.Reliability.BestEffort, Policy.Durability.Volatile, Policy.History.KeepLast(5))
+    dp = DomainParticipant(0)
+
+    def writer(name, ty, qos):
+        return DataWriter(dp, Topic(dp, "rt" + name, ty, qos=qos), qos=qos)
+
+    def reader(name, ty):
+        return DataReader(dp, Topic(dp, "rt" + name, ty, qos=reliable), qos=reliable)
+
+    w_js = writer("/franka/joint_states", JointState, sensor)
+    w_odom = writer("/robot/robotnik_base_control/odom", Odometry, sensor)
+    w_ft = writer("/ft_sensor/wrench", WrenchStamped, sensor)
+    w_clamp = writer("/moca/clamp_switch", Bool, reliable)
+    w_gest = writer("/myo/gesture", String, reliable)
+    w_pose = writer("/optitrack/wrist/pose", PoseStamped, sensor)
+    r_tau = reader("/effort_controller/commands", Float64MultiArray)
+    r_twist = reader("/robot/robotnik_base_control/cmd_vel", Twist)
+    r_hand = reader("/softhand/closure", Float64)
+    r_status = reader("/mocaman/status", String)
+
+    names = [f"panda_joint{i}" for i in range(1, 8)]
+    got = {"tau": 0, "twist": 0, "hand": 0, "status": 0}
+    bad = []
+    t0 = time.time()
+    k = 0
+    # Let discovery finish before the malformed messages (best-effort ones sent earlier are lost).
+    while time.time() - t0 < seconds:
+        k += 1
+        now = time.time_ns()
+        js = JointState(header=stamp(now), name=names + ["panda_finger_joint1"],
+                        position=[0.1 * i for i in range(8)], velocity=[0.0] * 8, effort=[0.0] * 8)
+        odom = Odometry(header=stamp(now), child_frame_id="base_link")
+        odom.pose.pose.position.x = 0.01 * k
+        ft = WrenchStamped(header=stamp(now))
+        ft.wrench.force.z = -4.6
+        pose = PoseStamped(header=stamp(now))
+        pose.pose.position.x = 0.6
+        phase = k % 50
+        if k > 100 and phase == 10:
+            js = JointState(header=stamp(now), name=names, position=[0.0] * 7, velocity=[0.0] * 6)
+        elif k > 100 and phase == 20:
+            js = JointState(header=stamp(now), name=names[:6] + ["panda_joint9"], position=[0.0] * 7, velocity=[0.0] * 7)
+        elif k > 100 and phase == 30:
+            js.position[2] = math.nan
+            ft.wrench.torque.x = math.inf
+        elif k > 100 and phase == 40:
+            js.header = stamp(now - 50_000_000)  # older than the last: out of order
+            odom.header = stamp(now + 500_000_000)  # from the future
+            pose.pose.orientation.w = 2.0  # not a unit quaternion
+        elif k > 100 and phase == 45:
+            # After a 40 ms pause: newer than the last accepted, older than the 5 ms watchdog.
+            js.header = stamp(now - 20_000_000)
+        if not (k > 100 and 41 <= phase <= 44):
+            w_js.write(js)
+        w_odom.write(odom)
+        w_ft.write(ft)
+        w_pose.write(pose)
+        if k % 20 == 0:
+            w_clamp.write(Bool(data=True))
+        if k > 100 and k % 60 == 0:
+            w_gest.write(String(data="3"))  # a driver code: fist in the configuration
+            w_gest.write(String(data="fist"))
+            w_gest.write(String(data="thumbs_up"))  # unknown
+        for s in r_tau.take(N=100):
+            if not isinstance(s, Float64MultiArray):
+                continue  # the writer's end (an invalid sample carrying no data)
+            got["tau"] += 1
+            if len(s.data) != 7 or not all(math.isfinite(v) for v in s.data):
+                bad.append(f"torque {s.data}")
+        for s in r_twist.take(N=100):
+            if not isinstance(s, Twist):
+                continue
+            got["twist"] += 1
+            if abs(s.linear.x - 0.1) > 1e-12:
+                bad.append(f"twist {s}")
+        for s in r_hand.take(N=100):
+            if not isinstance(s, Float64):
+                continue
+            got["hand"] += 1
+        for s in r_status.take(N=100):
+            if not isinstance(s, String):
+                continue
+            got["status"] += 1
+            if not s.data.startswith("mode="):
+                bad.append(f"status {s.data}")
+        time.sleep(0.01)
+    print(f"robot peer (cyclonedds): received {got}")
+    if bad or min(got.values()) < 50:
+        print(f"FAILED: {bad[:5]} {got}", file=sys.stderr)
+        sys.exit(1)
+
+
+if __name__ == "__main__":
+    main()
