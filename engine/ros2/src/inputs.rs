@@ -26,11 +26,13 @@ pub enum Reject {
     UnknownGesture,
     /// An orientation that is not a unit quaternion (|q| off 1 by more than 1e-3).
     NotUnitQuaternion,
+    /// The bytes did not decode as the topic's type.
+    Undecodable,
 }
 
 impl Reject {
     /// Every reason, in counter order.
-    pub const ALL: [Reject; 9] = [
+    pub const ALL: [Reject; 10] = [
         Reject::WrongLength,
         Reject::UnknownJoint,
         Reject::MissingJoint,
@@ -40,6 +42,7 @@ impl Reject {
         Reject::Stale,
         Reject::UnknownGesture,
         Reject::NotUnitQuaternion,
+        Reject::Undecodable,
     ];
 }
 

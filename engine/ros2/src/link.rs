@@ -82,8 +82,6 @@ pub struct Link {
     pub counters: Counters,
     /// The latest good samples.
     pub latest: Latest,
-    /// Messages that did not decode, by topic role.
-    pub undecodable: Counters,
 }
 
 fn ns(s: f64) -> u64 {
@@ -163,7 +161,6 @@ impl Link {
             ],
             counters: Counters::default(),
             latest: Latest::default(),
-            undecodable: Counters::default(),
         })
     }
 
@@ -180,7 +177,7 @@ impl Link {
                             self.counters.count($role, &r);
                         }
                         Ok(None) => break,
-                        Err(_) => self.undecodable.count::<()>($role, &Err(Reject::NonFinite)),
+                        Err(_) => self.counters.count::<()>($role, &Err(Reject::Undecodable)),
                     }
                 }
             };
