@@ -135,6 +135,41 @@ pub fn concurrent_pairs(spec: &TreeSpec) -> Vec<(NodeId, NodeId, NodeId)> {
     out
 }
 
+/// One finding for each item (a resource commanded, a key written) that two leaves able to run at
+/// the same time (see [`concurrent_pairs`]) share: `items` lists a leaf's items, `verb` says what
+/// both do with it ("command", "write key").
+pub fn concurrent_conflicts(
+    spec: &TreeSpec,
+    check: &'static str,
+    items: impl Fn(&mocaman_tree::LeafSpec) -> Vec<String>,
+    verb: &str,
+    help: &str,
+) -> Vec<Finding> {
+    let mut out = Vec::new();
+    for (par, a, b) in concurrent_pairs(spec) {
+        let (Some(la), Some(lb)) = (leaf(spec, a), leaf(spec, b)) else {
+            continue;
+        };
+        let ib = items(lb);
+        for item in items(la).into_iter().filter(|i| ib.contains(i)) {
+            out.push(Finding {
+                check,
+                severity: Severity::Error,
+                node: b,
+                message: format!(
+                    "`{}` and `{}` (at {}) can run at the same time under parallel `{}` and both {verb} `{item}`",
+                    spec.node(b).name,
+                    spec.node(a).name,
+                    spec.location(a),
+                    spec.node(par).name
+                ),
+                help: Some(help.to_string()),
+            });
+        }
+    }
+    out
+}
+
 /// Whether `earlier` is ordered before `later` under a sequence: their nearest common ancestor is
 /// a `Sequence` and `earlier`'s branch comes first.
 pub fn sequenced_before(spec: &TreeSpec, earlier: NodeId, later: NodeId) -> bool {
