@@ -203,7 +203,6 @@ struct LeafInfo {
     outcomes: mocaman_tree::manifest::Outcomes,
     facts: LeafFacts,
     priority: Priority,
-    key: Option<KeyId>,
     out_port: Option<KeyId>,
     value: bool,
     halt_ticks: u32,
@@ -254,8 +253,8 @@ impl<'a> Model<'a> {
                     l.manifest.name
                 )
             })?;
-            let gesture = l.choice("gesture").and_then(Gesture::parse);
-            if let Some(g) = gesture
+            let facts = LeafFacts::of(l);
+            if let Some(g) = facts.gesture
                 && !gestures.contains(&g)
             {
                 gestures.push(g);
@@ -270,13 +269,12 @@ impl<'a> Model<'a> {
             leaves.push(LeafInfo {
                 contract: c,
                 outcomes: l.manifest.outcomes,
-                facts: LeafFacts::of(l),
+                facts,
                 priority: if l.choice("priority") == Some("base") {
                     Priority::Base
                 } else {
                     Priority::Arm
                 },
-                key: l.port("key"),
                 out_port,
                 value: l.bool("value").unwrap_or(false),
                 halt_ticks: l.manifest.halt_ticks,
@@ -661,7 +659,7 @@ impl AbstractLeaves<'_, '_, '_> {
                 | Set::StiffnessRamp
                 | Set::TareFt => {}
                 Set::PortFromParam => {
-                    if let Some(k) = leaf.key {
+                    if let Some(k) = leaf.facts.key {
                         bb.set(k, Value::Bool(leaf.value));
                     }
                 }

@@ -190,8 +190,8 @@ pub fn reproduces(model: &Model, cex: &Counterexample) -> bool {
     step.violations.iter().any(|(p, _)| *p == cex.property)
 }
 
-/// Whether a reachability counterexample leads to a state from which the task cannot finish
-/// (checked by exploring from the state it reaches).
+/// The state a reachability counterexample leads to (the caller checks that the task cannot
+/// finish from it).
 pub fn stuck_state(model: &Model, cex: &Counterexample) -> State {
     let mut s = model.initial();
     for c in &cex.steps {

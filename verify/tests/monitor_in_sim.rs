@@ -53,6 +53,9 @@ fn run(ev: &Events) -> Result<(usize, usize), TestCaseError> {
         .map_err(|e| TestCaseError::fail(e.to_string()))?;
     r.leaf_calls = Some(Vec::new());
     let facts: Vec<LeafFacts> = r.spec.leaves.iter().map(LeafFacts::of).collect();
+    // The contracts' blackboard facts (CheckBool's key) read the tree's initial blackboard:
+    // co_carry has no such leaf.
+    let bb = r.spec.blackboard();
     let mut monitor = Monitor::default();
     let (mut steps, mut calls) = (0usize, 0usize);
     while !r.done() {
@@ -77,7 +80,6 @@ fn run(ev: &Events) -> Result<(usize, usize), TestCaseError> {
             v,
             ev
         );
-        let bb = r.spec.blackboard();
         for c in r
             .leaf_calls
             .as_mut()
