@@ -73,7 +73,7 @@ pub fn run(
         )
         .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
-    bar.set_message(run.spec.name.clone());
+    bar.set_message(run.spec().name.clone());
     // Ctrl-C ends the loop; the recording and the plots are then closed as for a normal end.
     let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
     let flag = stop.clone();
@@ -90,10 +90,10 @@ pub fn run(
         if t.phase != last_phase {
             last_phase = t.phase;
             if let Some(p) = t.phase {
-                let name = run.spec.nodes[0]
+                let name = run.spec().nodes[0]
                     .children
                     .get(p)
-                    .map(|c| run.spec.node(*c).name.clone())
+                    .map(|c| run.spec().node(*c).name.clone())
                     .unwrap_or_default();
                 let g = last_gesture
                     .as_ref()
@@ -111,7 +111,7 @@ pub fn run(
             let mode = format!("{:?}", t.verdict.mode);
             let node = t
                 .active_leaf
-                .map(|n| run.spec.node(mocaman_tree::NodeId(n)).name.clone())
+                .map(|n| run.spec().node(mocaman_tree::NodeId(n)).name.clone())
                 .unwrap_or_default();
             rec.record(&t, &mode, &node)?;
         }
@@ -120,7 +120,7 @@ pub fn run(
     let dir = rec.finish()?;
     let title = format!(
         "{} ({}, seed {seed}{})",
-        run.spec.name,
+        run.spec().name,
         scen_path.display(),
         if no_stiffness_raise {
             ", no stiffness raise"

@@ -51,11 +51,8 @@ fn run(ev: &Events) -> Result<(usize, usize), TestCaseError> {
         .hold_ns;
     let mut r = SimRun::new(&task, sc, &RunOptions::moca(root()))
         .map_err(|e| TestCaseError::fail(e.to_string()))?;
-    r.leaf_calls = Some(Vec::new());
-    let facts: Vec<LeafFacts> = r.spec.leaves.iter().map(LeafFacts::of).collect();
-    // The contracts' blackboard facts (CheckBool's key) read the tree's initial blackboard:
-    // co_carry has no such leaf.
-    let bb = r.spec.blackboard();
+    r.tree.leaf_calls = Some(Vec::new());
+    let facts: Vec<LeafFacts> = r.tree.spec.leaves.iter().map(LeafFacts::of).collect();
     let mut monitor = Monitor::default();
     let (mut steps, mut calls) = (0usize, 0usize);
     while !r.done() {
@@ -70,7 +67,7 @@ fn run(ev: &Events) -> Result<(usize, usize), TestCaseError> {
             motion: t.verdict.motion,
             root: t.tree_status,
             holding: t.holding,
-            commanders: commanders(&r.spec, &r.state),
+            commanders: commanders(&r.tree.spec, &r.tree.state),
         };
         let v = monitor.observe(&o, hold_ns);
         prop_assert!(
@@ -81,32 +78,35 @@ fn run(ev: &Events) -> Result<(usize, usize), TestCaseError> {
             ev
         );
         for c in r
+            .tree
             .leaf_calls
             .as_mut()
             .map(std::mem::take)
             .unwrap_or_default()
         {
             calls += 1;
-            let leaf = &r.spec.leaves[c.leaf as usize];
+            let leaf = &r.tree.spec.leaves[c.leaf as usize];
             let Some(k) = contract(leaf.manifest.name) else {
                 return Err(TestCaseError::fail(format!(
                     "no contract for {}",
                     leaf.manifest.name
                 )));
             };
+            // The contracts' blackboard facts (CheckBool's key) read the run's blackboard as the
+            // tick left it.
             let a = allowed(
                 k,
                 leaf.manifest.outcomes,
                 &World::of(&c.snapshot),
                 &facts[c.leaf as usize],
-                &bb,
+                &r.tree.bb,
             );
             let Some(status) = c.status else { continue };
             prop_assert!(
                 a.allows(status),
                 "{:.3} s: `{}` returned {:?}, its contract allows {:?} in {:?}",
                 t.now_ns as f64 * 1e-9,
-                r.spec.node(leaf.node).name,
+                r.tree.spec.node(leaf.node).name,
                 status,
                 a,
                 World::of(&c.snapshot)

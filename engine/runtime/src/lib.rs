@@ -7,6 +7,7 @@ pub mod msgs;
 pub mod plot;
 pub mod record;
 pub mod sim_run;
+pub mod software;
 pub mod summary;
 
 pub use sim_run::{RunError, RunOptions, SimRun, Tick};

@@ -1,26 +1,21 @@
 //! Run a task tree in the simulator: one thread, fixed 1 ms steps, the tree every 10 ms.
 //!
-//! Per step: the sensors; the admittance interface (compensated wrench, desired pose); the safety
-//! supervisor (mode, permission); on conjoined-mode edges the admittance interface starts or stops
-//! (tared when the Clamp leaf asks); every 10 ms the tree; the goal to a controller `Goal`; the
-//! whole-body controller; the actuation to the world. Deterministic: no clock, no threads.
+//! Per step: the world's sensors as [`Measurements`]; [`ControlLoop::sense`] (kinematics, the
+//! admittance interface, the supervisor); every 10 ms [`TaskRunner::tick`]; [`ControlLoop::act`]
+//! (the whole-body controller); the actuation to the world. The robot's software is the same as
+//! on the robot ([`crate::software`]); only the world and the statistics of its ground truth are
+//! the simulator's. Deterministic: no clock, no threads.
 
+use crate::software::{
+    Acted, ControlLoop, Measurements, Sensed, SoftwareOptions, TaskRunner, load_task,
+};
 use crate::summary::{AxisStats, PhaseSummary, RunSummary};
-use mocaman_behaviours::{
-    Behaviour, Ctx, Driver, HandCommand, MotionGoal, Registry, Snapshot, TaskGoal, build,
-    pose_from_se3,
-};
-use mocaman_control::{
-    ControlInput, ControllerConfig, Goal, Preset, Reference, StepStatus, WholeBodyController,
-};
-use mocaman_human::{AdmittanceConfig, AdmittanceInterface};
-use mocaman_robot::{Data, Model, RobotConfig, Se3, forward_kinematics, update_frame_placement};
-use mocaman_safety::{
-    Event, Mode, Priority, SensorSample, SupervisorConfig, SupervisorInput, SupervisorParams,
-    SupervisorState, Verdict,
-};
+use mocaman_control::{ControllerConfig, StepStatus};
+use mocaman_human::AdmittanceConfig;
+use mocaman_robot::{Model, RobotConfig, Se3};
+use mocaman_safety::{Mode, SupervisorParams, SupervisorState, Verdict};
 use mocaman_sim::{Actuation, Scenario, SimSettings, World};
-use mocaman_tree::{Blackboard, KeyId, Kind, Status, TreeSpec, TreeState, Value};
+use mocaman_tree::{Status, TreeSpec};
 use std::path::{Path, PathBuf};
 
 /// Ticks of the 1 kHz loop per tree tick (100 Hz).
@@ -124,34 +119,62 @@ pub struct Tick {
     pub solve: mocaman_control::StepStatus,
 }
 
+impl Tick {
+    /// The software's part of a tick; the world's ground truth left empty (NaN, none), and the
+    /// tree's fields to be filled by the caller.
+    pub fn from_software(
+        m: &Measurements,
+        s: &Sensed,
+        a: &Acted,
+        params: &SupervisorParams,
+    ) -> Self {
+        let arm_base_from_world = s.world_from_arm_base.inverse();
+        let ws = s.wrench_sensor;
+        let f_world = s.world_from_sensor.rot * nalgebra::Vector3::new(ws[0], ws[1], ws[2]);
+        let cmd = &a.command;
+        Tick {
+            now_ns: m.now_ns,
+            q: m.q,
+            qd: m.qd,
+            arm_torque_nm: cmd.arm_torque_nm,
+            base_twist: cmd.base_twist,
+            world_from_ee: s.world_from_ee,
+            world_from_ee_desired: a.reference.world_from_ee,
+            arm_base_from_ee: arm_base_from_world.mul(&s.world_from_ee),
+            arm_base_from_ee_desired: arm_base_from_world.mul(&a.reference.world_from_ee),
+            ft_raw: m.ft_raw,
+            force_world: [f_world.x, f_world.y, f_world.z],
+            world_from_wrist: m.wrist.map(|w| w.0).unwrap_or(Se3 {
+                rot: nalgebra::Matrix3::from_element(f64::NAN),
+                trans: nalgebra::Vector3::from_element(f64::NAN),
+            }),
+            human_force_world: [f64::NAN; 3],
+            verdict: s.verdict,
+            mode_before: s.mode_before,
+            switch_closed: m.switch_closed,
+            force_over: SupervisorState::over_limit(params, &s.wrench_sensor).is_some(),
+            tree_status: Status::Running,
+            phase: None,
+            active_leaf: None,
+            gesture: m.gesture,
+            stiffness_z_n_per_m: a.stiffness_z_n_per_m,
+            holding: false,
+            effort_with_robot_n: None,
+            effort_alone_n: None,
+            active: cmd.active,
+            solve: cmd.status,
+        }
+    }
+}
+
 /// A task running in the simulator.
 pub struct SimRun {
-    /// The task.
-    pub spec: TreeSpec,
-    /// The tree's run-time state.
-    pub state: TreeState,
-    bb: Blackboard,
-    leaves: Vec<Box<dyn Behaviour>>,
-    cx: Ctx,
+    /// The task tree.
+    pub tree: TaskRunner,
     /// The world.
     pub world: World,
-    controller: WholeBodyController,
-    admittance: AdmittanceInterface,
-    sup: SupervisorState,
-    params: SupervisorParams,
-    model: Model,
-    data: Data,
-    ee: usize,
-    sensor: usize,
-    arm_base: usize,
-    presets: ControllerConfig,
-    wrist_key: Option<KeyId>,
-    ee_key: Option<KeyId>,
-    sensor_from_ee: Se3,
-    gesture_latch: Option<mocaman_human::Gesture>,
-    last_verdict: Verdict,
-    last_tau: [f64; 7],
-    no_stiffness_raise: bool,
+    control: ControlLoop,
+    last_refused: Option<mocaman_safety::Refusal>,
     /// Tree status after the last tree tick.
     pub status: Status,
     /// The failure reason, if it failed.
@@ -161,44 +184,29 @@ pub struct SimRun {
     last_gesture: Option<(f64, String)>,
     last_switch: bool,
     wrist_hist: [Option<nalgebra::Vector3<f64>>; 2],
-    /// When set, every leaf tick is recorded here (tests of the leaves against their contracts).
-    pub leaf_calls: Option<Vec<mocaman_behaviours::LeafCall>>,
 }
 
-fn read_model(opts: &RunOptions) -> Result<(RobotConfig, Model), RunError> {
+/// The robot description, its configuration and the controller settings of `opts`.
+pub fn read_robot(opts: &RunOptions) -> Result<(RobotConfig, Model, ControllerConfig), RunError> {
     let cfg =
         RobotConfig::from_file(&opts.robot_config).map_err(|e| RunError::Robot(e.to_string()))?;
     let model = cfg
         .load_model(&opts.urdf)
         .map_err(|e| RunError::Robot(e.to_string()))?;
-    Ok((cfg, model))
+    let settings = ControllerConfig::from_file(&opts.controller_config).map_err(RunError::Robot)?;
+    Ok((cfg, model, settings))
 }
 
 impl SimRun {
     /// Load the task and the scenario, build the world and the robot's software.
     pub fn new(task: &Path, scenario: Scenario, opts: &RunOptions) -> Result<Self, RunError> {
-        let spec = mocaman_tree::load_file(task, &Registry).map_err(|ds| {
-            RunError::Task(
-                ds.iter()
-                    .map(|d| d.to_string())
-                    .collect::<Vec<_>>()
-                    .join("\n\n"),
-            )
-        })?;
-        let leaves = build(&spec).map_err(|e| RunError::Task(e.join("\n")))?;
-        let (cfg, model) = read_model(opts)?;
-        let settings =
-            ControllerConfig::from_file(&opts.controller_config).map_err(RunError::Robot)?;
+        let spec = load_task(task).map_err(RunError::Task)?;
+        let (cfg, model, settings) = read_robot(opts)?;
         let ee = model
             .frame_id(&cfg.frames.end_effector)
             .map_err(|e| RunError::Robot(e.to_string()))?;
         let sensor = model
             .frame_id(&cfg.frames.ft_sensor)
-            .map_err(|e| RunError::Robot(e.to_string()))?;
-        let arm_base = model
-            .frame_id(&cfg.frames.arm_base)
-            .map_err(|e| RunError::Robot(e.to_string()))?;
-        let controller = WholeBodyController::new(model.clone(), &cfg, settings.clone(), 1e-3)
             .map_err(|e| RunError::Robot(e.to_string()))?;
         let adm_cfg = AdmittanceConfig::default();
         let sim_settings = SimSettings {
@@ -206,75 +214,39 @@ impl SimRun {
             interface_com_m: adm_cfg.payload_com_m,
             ..SimSettings::default()
         };
-        let no_stiffness_raise = scenario.no_stiffness_raise;
+        let opts = SoftwareOptions {
+            no_stiffness_raise: scenario.no_stiffness_raise,
+        };
         let world = World::new(scenario, sim_settings, model.clone(), ee, sensor);
-        let params =
-            SupervisorParams::new(&SupervisorConfig::default()).map_err(RunError::Robot)?;
-        let mut data = Data::new(&model);
-        forward_kinematics(&model, &mut data, &world.q);
-        let world_from_ee = update_frame_placement(&model, &mut data, ee);
-        let world_from_sensor = update_frame_placement(&model, &mut data, sensor);
-        let sensor_from_ee = world_from_sensor.inverse().mul(&world_from_ee);
-        let k0 = settings.presets.autonomous.stiffness_n_per_m[2];
-        let state = TreeState::new(&spec);
-        let bb = spec.blackboard();
-        let wrist_key = spec
-            .keys
-            .iter()
-            .position(|k| k.external == Some("human_wrist"))
-            .map(|i| KeyId(i as u16));
-        let ee_key = spec
-            .keys
-            .iter()
-            .position(|k| k.external == Some("ee_pose"))
-            .map(|i| KeyId(i as u16));
+        let mut control =
+            ControlLoop::new(model, &cfg, settings, &world.q, opts).map_err(RunError::Robot)?;
+        let world_from_ee = control.world_from_ee(&world.q);
+        let k0 = control.initial_stiffness_z_n_per_m();
+        let tree = TaskRunner::new(spec, world_from_ee, k0).map_err(RunError::Task)?;
         let summary = RunSummary {
-            task: spec.name.clone(),
+            task: tree.spec.name.clone(),
             status: "RUNNING".into(),
             clamp_held: true,
             ..RunSummary::default()
         };
         Ok(Self {
-            state,
-            bb,
-            leaves,
-            cx: Ctx {
-                snapshot: Snapshot::at_rest(world_from_ee),
-                goal: TaskGoal::initial(world_from_ee, k0),
-            },
+            tree,
             world,
-            controller,
-            admittance: AdmittanceInterface::new(adm_cfg),
-            sup: SupervisorState::new(),
-            params,
-            model,
-            data,
-            ee,
-            sensor,
-            arm_base,
-            presets: settings,
-            wrist_key,
-            ee_key,
-            sensor_from_ee,
-            gesture_latch: None,
-            last_verdict: Verdict {
-                mode: Mode::Startup,
-                motion: mocaman_safety::MotionPermission::Stop,
-                event: None,
-                refused: None,
-            },
-            last_tau: [0.0; 7],
-            no_stiffness_raise,
+            control,
+            last_refused: None,
             status: Status::Running,
             reason: None,
-            spec,
             summary,
             phase_open: None,
             last_gesture: None,
             last_switch: false,
             wrist_hist: [None, None],
-            leaf_calls: None,
         })
+    }
+
+    /// The task.
+    pub fn spec(&self) -> &TreeSpec {
+        &self.tree.spec
     }
 
     /// True once the tree has completed or the scenario's duration has passed.
@@ -283,85 +255,39 @@ impl SimRun {
             || self.world.now_ns() as f64 * 1e-9 >= self.world.scenario.duration_s
     }
 
-    fn phase_of(&self) -> Option<usize> {
-        let root = &self.spec.nodes[0];
-        if matches!(root.kind, Kind::Leaf(_)) {
-            return None;
-        }
-        root.children
-            .iter()
-            .position(|c| self.state.status(*c) == Status::Running)
-    }
-
-    fn active_leaf(&self) -> Option<u16> {
-        (0..self.spec.nodes.len())
-            .rev()
-            .find(|i| {
-                matches!(self.spec.nodes[*i].kind, Kind::Leaf(_))
-                    && self.state.nodes[*i].status == Status::Running
-            })
-            .map(|i| i as u16)
-    }
-
     /// One 1 ms step.
     pub fn step(&mut self) -> Tick {
         let now = self.world.now_ns();
         let t_s = now as f64 * 1e-9;
         let s = self.world.sensors();
         if let Some(g) = s.gesture {
-            self.gesture_latch = Some(g);
             self.last_gesture = Some((t_s, g.name().to_string()));
         }
-        forward_kinematics(&self.model, &mut self.data, &s.q);
-        let world_from_ee = update_frame_placement(&self.model, &mut self.data, self.ee);
-        let world_from_sensor = update_frame_placement(&self.model, &mut self.data, self.sensor);
-        let world_from_arm_base =
-            update_frame_placement(&self.model, &mut self.data, self.arm_base);
-        // Admittance interface: compensated wrench (and, when active, the desired pose).
-        let (wrench_sensor, wrench_ee_world) =
-            match self.admittance.step(&s.ft_raw, &world_from_ee, 1e-3) {
-                Ok(o) => {
-                    let w = o.wrench_sensor;
-                    let e = o.wrench_ee_world;
-                    (
-                        [w[0], w[1], w[2], w[3], w[4], w[5]],
-                        [e[0], e[1], e[2], e[3], e[4], e[5]],
-                    )
-                }
-                Err(_) => ([f64::NAN; 6], [0.0; 6]),
-            };
-        let fresh = SensorSample {
-            stamp_ns: now,
-            finite: s.q.iter().chain(s.qd.iter()).all(|v| v.is_finite()),
-        };
-        let input = SupervisorInput {
+        let m = Measurements {
             now_ns: now,
-            switch_closed: s.switch_closed,
-            ft_stamp_ns: s.ft_stamp_ns,
+            q: s.q,
+            qd: s.qd,
+            joints_stamp_ns: now,
             ft_raw: s.ft_raw,
-            wrench_sensor,
-            joints: fresh,
-            human_pose: s.wrist.map(|(p, stamp)| SensorSample {
-                stamp_ns: stamp,
-                finite: p.trans.iter().all(|v| v.is_finite()),
-            }),
-            request: self.cx.goal.request(),
+            ft_stamp_ns: s.ft_stamp_ns,
+            switch_closed: s.switch_closed,
+            wrist: s.wrist,
+            gesture: s.gesture,
+            hand_closure: s.hand_closure,
         };
-        let was = self.sup.mode;
-        let v = self.sup.step(&self.params, &input);
+        let sensed = self.control.sense(&m, &self.tree.out);
+        let v = sensed.verdict;
         if let Some(e) = v.event {
             self.summary.supervisor.push((t_s, format!("{e:?}")));
-            if let Event::ConjoinedEnded(r) = e {
-                self.cx.snapshot.conjoined_end = Some(r);
-            }
         }
         if let Some(r) = v.refused
-            && self.last_verdict.refused != Some(r)
+            && self.last_refused != Some(r)
         {
             self.summary
                 .supervisor
                 .push((t_s, format!("refused {r:?}")));
         }
+        self.last_refused = v.refused;
         if self.world.truth().clamp_detached {
             self.summary
                 .clamp_events
@@ -381,119 +307,17 @@ impl SimRun {
                 ));
             }
         }
-        // Conjoined-mode edges drive the admittance interface (tared on the Clamp leaf's request).
-        if self.cx.goal.tare_ft {
-            let _ = self.admittance.tare(&s.ft_raw, &world_from_ee);
-            self.cx.goal.tare_ft = false;
-        }
-        if v.mode.is_conjoined() && !was.is_conjoined() {
-            self.admittance.start(&world_from_ee);
-        } else if !v.mode.is_conjoined() && self.admittance.is_active() {
-            self.admittance.stop();
-        }
-        self.last_verdict = v;
         // The tree at 100 Hz.
         if now.is_multiple_of(TREE_EVERY * DT_NS) && self.status == Status::Running {
-            self.cx.snapshot.world_from_ee = world_from_ee;
-            self.cx.snapshot.gesture = self.gesture_latch.take();
-            self.cx.snapshot.clamp_closed = self.sup.switch_closed;
-            self.cx.snapshot.mode = v.mode;
-            self.cx.snapshot.hand_closure = s.hand_closure;
-            if let Some(k) = self.wrist_key {
-                match s.wrist {
-                    Some((p, stamp))
-                        if now.saturating_sub(stamp) <= self.params.human_timeout_ns =>
-                    {
-                        self.bb
-                            .set(k, Value::Pose(pose_from_se3(&p.mul(&self.sensor_from_ee))));
-                    }
-                    _ => self.bb.clear(k),
-                }
-            }
-            if let Some(k) = self.ee_key {
-                self.bb.set(k, Value::Pose(pose_from_se3(&world_from_ee)));
-            }
-            let snapshot = self.cx.snapshot;
-            let d = Driver {
-                leaves: &mut self.leaves,
-                cx: &mut self.cx,
-            };
-            let r = match &mut self.leaf_calls {
-                None => {
-                    let mut d = d;
-                    self.state
-                        .tick(&self.spec, &mut self.bb, &mut d, now, &mut ())
-                }
-                Some(calls) => {
-                    let mut rec = mocaman_behaviours::Recorder {
-                        inner: d,
-                        calls,
-                        snapshot,
-                    };
-                    self.state
-                        .tick(&self.spec, &mut self.bb, &mut rec, now, &mut ())
-                }
-            };
-            if r.status != Status::Running {
-                self.status = r.status;
-                self.reason = r
-                    .reason
-                    .map(|x| format!("{}: {}", self.spec.node(x.node).name, x.text));
+            let out = self.tree.tick(&sensed.tree_input);
+            if out.status != Status::Running {
+                self.status = out.status;
+                self.reason = self.tree.reason.clone();
             }
         }
-        // The goal for the controller.
-        let preset = match v.mode {
-            Mode::Conjoined(Priority::Arm) => Preset::ArmPriority,
-            Mode::Conjoined(Priority::Base) => Preset::BasePriority,
-            _ => Preset::Autonomous,
-        };
-        let reference = match self.cx.goal.motion {
-            MotionGoal::Hold(p) => Reference {
-                world_from_ee: p,
-                twist: [0.0; 6],
-                accel: [0.0; 6],
-            },
-            MotionGoal::Trajectory(q) => q.sample(now),
-            MotionGoal::Follow => {
-                let o = self.admittance.output();
-                let (tw, ac) = (o.twist, o.accel);
-                Reference {
-                    world_from_ee: o.world_from_ee_desired,
-                    twist: [tw[0], tw[1], tw[2], tw[3], tw[4], tw[5]],
-                    accel: [ac[0], ac[1], ac[2], ac[3], ac[4], ac[5]],
-                }
-            }
-        };
-        let p = match preset {
-            Preset::Autonomous => self.presets.presets.autonomous.clone(),
-            Preset::ArmPriority => self.presets.presets.arm_priority.clone(),
-            Preset::BasePriority => self.presets.presets.base_priority.clone(),
-        };
-        let mut k = [
-            p.stiffness_n_per_m[0],
-            p.stiffness_n_per_m[1],
-            p.stiffness_n_per_m[2],
-            p.stiffness_nm_per_rad[0],
-            p.stiffness_nm_per_rad[1],
-            p.stiffness_nm_per_rad[2],
-        ];
-        let kz = self.cx.goal.stiffness_z_n_per_m.at(now);
-        if !self.no_stiffness_raise {
-            k[2] = kz;
-        }
-        let goal = Goal {
-            reference,
-            preset,
-            weights: None,
-            stiffness: Some(k),
-        };
-        let cmd = self.controller.step(&ControlInput {
-            q: s.q,
-            qd: s.qd,
-            external_wrench: wrench_ee_world,
-            goal,
-            permission: v.motion,
-        });
+        let out = self.tree.out;
+        let acted = self.control.act(&m, &sensed, &out);
+        let cmd = acted.command;
         let a = cmd.active;
         for (i, on) in [
             a.torque,
@@ -511,17 +335,16 @@ impl SimRun {
         if matches!(cmd.status, StepStatus::Fallback(_)) {
             self.summary.fallbacks += 1;
         }
-        self.last_tau = cmd.arm_torque_nm;
         self.world.step(&Actuation {
             arm_torque_nm: cmd.arm_torque_nm,
             base_twist: cmd.base_twist,
-            hand_close: self.cx.goal.hand == HandCommand::Close,
+            hand_close: acted.hand_close,
         });
         // Statistics.
-        let f_world = world_from_sensor.rot
-            * nalgebra::Vector3::new(wrench_sensor[0], wrench_sensor[1], wrench_sensor[2]);
+        let ws = sensed.wrench_sensor;
+        let f_world = sensed.world_from_sensor.rot * nalgebra::Vector3::new(ws[0], ws[1], ws[2]);
         let truth = *self.world.truth();
-        let phase = self.phase_of();
+        let phase = self.tree.phase();
         self.track_phase(phase, t_s, &f_world);
         let w = truth.world_from_wrist.trans;
         let wrist_accel = match self.wrist_hist {
@@ -539,60 +362,36 @@ impl SimRun {
             self.summary.force_with_robot.add(with);
             effort.0 = Some(with);
             if let (Some(a), Some(o)) = (wrist_accel, self.world.scenario.objects.get(i)) {
-                let g = self.model.gravity;
+                let g = self.control.model().gravity;
                 let alone = ((a - g) * o.mass_kg).norm();
                 self.summary.force_alone.add(alone);
                 effort.1 = Some(alone);
             }
         }
-        let arm_base_from_world = world_from_arm_base.inverse();
-        Tick {
-            now_ns: now,
-            q: s.q,
-            qd: s.qd,
-            arm_torque_nm: cmd.arm_torque_nm,
-            base_twist: cmd.base_twist,
-            world_from_ee,
-            world_from_ee_desired: reference.world_from_ee,
-            arm_base_from_ee: arm_base_from_world.mul(&world_from_ee),
-            arm_base_from_ee_desired: arm_base_from_world.mul(&reference.world_from_ee),
-            ft_raw: s.ft_raw,
-            force_world: [f_world.x, f_world.y, f_world.z],
-            world_from_wrist: truth.world_from_wrist,
-            human_force_world: [
-                -truth.coupling_world[0],
-                -truth.coupling_world[1],
-                -truth.coupling_world[2],
-            ],
-            verdict: v,
-            mode_before: was,
-            switch_closed: s.switch_closed,
-            force_over: SupervisorState::over_limit(&self.params, &wrench_sensor).is_some(),
-            tree_status: self.status,
-            phase,
-            active_leaf: self.active_leaf(),
-            gesture: s.gesture,
-            stiffness_z_n_per_m: if self.no_stiffness_raise {
-                p.stiffness_n_per_m[2]
-            } else {
-                kz
-            },
-            holding: truth.held.is_some(),
-            effort_with_robot_n: effort.0,
-            effort_alone_n: effort.1,
-            active: cmd.active,
-            solve: cmd.status,
-        }
+        let mut tick = Tick::from_software(&m, &sensed, &acted, &self.control.params);
+        tick.tree_status = self.status;
+        tick.phase = phase;
+        tick.active_leaf = self.tree.active_leaf();
+        tick.world_from_wrist = truth.world_from_wrist;
+        tick.human_force_world = [
+            -truth.coupling_world[0],
+            -truth.coupling_world[1],
+            -truth.coupling_world[2],
+        ];
+        tick.holding = truth.held.is_some();
+        tick.effort_with_robot_n = effort.0;
+        tick.effort_alone_n = effort.1;
+        tick
     }
 
     fn track_phase(&mut self, phase: Option<usize>, t_s: f64, f: &nalgebra::Vector3<f64>) {
         let open = self.phase_open.map(|p| p.0);
         if open != phase {
             if let Some((i, _)) = self.phase_open {
-                let outcome = self.spec.nodes[0]
+                let outcome = self.tree.spec.nodes[0]
                     .children
                     .get(i)
-                    .map(|c| self.state.status(*c).name())
+                    .map(|c| self.tree.state.status(*c).name())
                     .unwrap_or("?");
                 if let Some(p) = self.summary.phases.last_mut() {
                     p.outcome = if outcome == "RUNNING" || outcome == "IDLE" {
@@ -603,10 +402,10 @@ impl SimRun {
                 }
             }
             if let Some(i) = phase {
-                let name = self.spec.nodes[0]
+                let name = self.tree.spec.nodes[0]
                     .children
                     .get(i)
-                    .map(|c| self.spec.node(*c).name.clone())
+                    .map(|c| self.tree.spec.node(*c).name.clone())
                     .unwrap_or_default();
                 let gesture = self
                     .last_gesture
@@ -639,10 +438,10 @@ impl SimRun {
         s.reason = self.reason.clone();
         s.sim_time_s = self.world.now_ns() as f64 * 1e-9;
         if let (Some(p), Some((i, _))) = (s.phases.last_mut(), self.phase_open) {
-            let st = self.spec.nodes[0]
+            let st = self.tree.spec.nodes[0]
                 .children
                 .get(i)
-                .map(|c| self.state.status(*c).name())
+                .map(|c| self.tree.state.status(*c).name())
                 .unwrap_or("?");
             p.outcome = if self.status == Status::Running {
                 "RUNNING".into()

@@ -1,0 +1,551 @@
+//! The robot's software, apart from any world: the same code runs against the simulator
+//! ([`crate::sim_run`]) and against the robot (the ROS 2 backend, `mocaman-ros2`).
+//!
+//! Two parts, so that the backend can run them on two threads:
+//! - [`ControlLoop`], every 1 ms: the admittance interface, the safety supervisor, the whole-body
+//!   controller. [`ControlLoop::sense`] reads the [`Measurements`] and gives the [`TreeInput`];
+//!   [`ControlLoop::act`] turns the tree's latest [`TreeOutput`] into the actuation.
+//! - [`TaskRunner`], every 10 ms: the task tree, reading the latest [`TreeInput`] and writing a
+//!   [`TreeOutput`].
+//!
+//! Both hand-off types are `Copy`, so a backend can pass them through wait-free buffers. One-shot
+//! events cross as sequence numbers (a gesture, a tare request), so that a reader that sees the
+//! same value twice, or misses one, can tell.
+
+use mocaman_behaviours::{
+    Behaviour, Ctx, Driver, HandCommand, LeafCall, MotionGoal, Registry, Snapshot, TaskGoal, build,
+    pose_from_se3,
+};
+use mocaman_control::{
+    Command, ControlInput, ControllerConfig, Goal, Preset, Reference, WholeBodyController,
+};
+use mocaman_human::{AdmittanceConfig, AdmittanceInterface, Gesture};
+use mocaman_robot::{Data, Model, RobotConfig, Se3, forward_kinematics, update_frame_placement};
+use mocaman_safety::{
+    EndReason, Event, Mode, MotionPermission, Priority, SensorSample, SupervisorConfig,
+    SupervisorInput, SupervisorParams, SupervisorState, Verdict,
+};
+use mocaman_tree::{Blackboard, KeyId, Kind, NodeId, Status, TreeSpec, TreeState, Value};
+use std::path::Path;
+
+/// What the robot's sensors report for one control cycle. Times are the robot's clock (ns), the
+/// clock of the messages' stamps.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Measurements {
+    /// The cycle's time (ns).
+    pub now_ns: u64,
+    /// Base `[x (m), y (m), yaw (rad)]` in the world frame, then the 7 arm joints (rad).
+    pub q: [f64; 10],
+    /// Their rates: base in world axes (m/s, rad/s), arm (rad/s).
+    pub qd: [f64; 10],
+    /// When the joint state (arm and base) was measured (ns); 0 when it is stale or missing.
+    pub joints_stamp_ns: u64,
+    /// Raw FT reading in the sensor frame, `[f (N); m (N m)]`.
+    pub ft_raw: [f64; 6],
+    /// When it was measured (ns).
+    pub ft_stamp_ns: u64,
+    /// The clamp's switch (true = closed).
+    pub switch_closed: bool,
+    /// The worker's wrist pose `world_from_wrist` and its stamp (ns), if any arrived.
+    pub wrist: Option<(Se3, u64)>,
+    /// A gesture recognised since the previous cycle.
+    pub gesture: Option<Gesture>,
+    /// SoftHand closure, 0 (open) to 1 (closed).
+    pub hand_closure: f64,
+}
+
+/// What the control loop hands the tree each cycle.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TreeInput {
+    /// The cycle's time (ns).
+    pub now_ns: u64,
+    /// The snapshot the leaves read (its `gesture` is the latest one, see `gesture_seq`).
+    pub snapshot: Snapshot,
+    /// Counts the gestures so far: the tree delivers `snapshot.gesture` once per new value.
+    pub gesture_seq: u32,
+    /// The worker's wrist in the EE's convention (`world_from_wrist * sensor_from_ee`), when its
+    /// latest sample is within the supervisor's human-pose watchdog.
+    pub wrist_fresh: Option<Se3>,
+}
+
+/// What the tree hands the control loop after each tick.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TreeOutput {
+    /// The goal the leaves wrote (its `tare_ft` is always false: see `tare_seq`).
+    pub goal: TaskGoal,
+    /// Counts the tare requests so far: the control loop tares once per new value.
+    pub tare_seq: u32,
+    /// The tree's status after the tick.
+    pub status: Status,
+    /// The deepest running leaf, if any.
+    pub active_leaf: Option<u16>,
+    /// The root child running (the phase), if any.
+    pub phase: Option<usize>,
+}
+
+/// What [`ControlLoop::sense`] found this cycle.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sensed {
+    /// The EE, the FT sensor and the arm's base in the world frame (forward kinematics).
+    pub world_from_ee: Se3,
+    /// See above.
+    pub world_from_sensor: Se3,
+    /// See above.
+    pub world_from_arm_base: Se3,
+    /// The compensated interaction wrench in the sensor frame (NaN when the interface refused
+    /// the reading) and at the EE in world axes, `[f (N); m (N m)]`.
+    pub wrench_sensor: [f64; 6],
+    /// See above.
+    pub wrench_ee_world: [f64; 6],
+    /// The supervisor's verdict and its mode before this cycle.
+    pub verdict: Verdict,
+    /// See above.
+    pub mode_before: Mode,
+    /// What the tree reads.
+    pub tree_input: TreeInput,
+}
+
+/// What [`ControlLoop::act`] commanded this cycle.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Acted {
+    /// The controller's command (arm torque, body-frame base twist, status, active limits).
+    pub command: Command,
+    /// The reference the controller was given.
+    pub reference: Reference,
+    /// K_z in effect (N/m).
+    pub stiffness_z_n_per_m: f64,
+    /// Close the hand.
+    pub hand_close: bool,
+}
+
+/// Setup of the robot's software.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SoftwareOptions {
+    /// Keep the preset's K_z instead of the task's (the paper's ablation).
+    pub no_stiffness_raise: bool,
+}
+
+/// The 1 kHz part: admittance interface, supervisor, controller. Owns no world and no clock.
+pub struct ControlLoop {
+    controller: WholeBodyController,
+    admittance: AdmittanceInterface,
+    sup: SupervisorState,
+    /// The supervisor's parameters.
+    pub params: SupervisorParams,
+    model: Model,
+    data: Data,
+    ee: usize,
+    sensor: usize,
+    arm_base: usize,
+    presets: ControllerConfig,
+    sensor_from_ee: Se3,
+    no_stiffness_raise: bool,
+    tare_seen: u32,
+    gesture_seq: u32,
+    last_gesture: Option<Gesture>,
+    conjoined_end: Option<EndReason>,
+}
+
+impl ControlLoop {
+    /// The software for `model` (loaded with `cfg`), the EE at `q0` at the start.
+    pub fn new(
+        model: Model,
+        cfg: &RobotConfig,
+        settings: ControllerConfig,
+        q0: &[f64; 10],
+        opts: SoftwareOptions,
+    ) -> Result<Self, String> {
+        let ee = model
+            .frame_id(&cfg.frames.end_effector)
+            .map_err(|e| e.to_string())?;
+        let sensor = model
+            .frame_id(&cfg.frames.ft_sensor)
+            .map_err(|e| e.to_string())?;
+        let arm_base = model
+            .frame_id(&cfg.frames.arm_base)
+            .map_err(|e| e.to_string())?;
+        let controller = WholeBodyController::new(model.clone(), cfg, settings.clone(), 1e-3)
+            .map_err(|e| e.to_string())?;
+        let params = SupervisorParams::new(&SupervisorConfig::default())?;
+        let mut data = Data::new(&model);
+        forward_kinematics(&model, &mut data, q0);
+        let world_from_ee = update_frame_placement(&model, &mut data, ee);
+        let world_from_sensor = update_frame_placement(&model, &mut data, sensor);
+        Ok(Self {
+            controller,
+            admittance: AdmittanceInterface::new(AdmittanceConfig::default()),
+            sup: SupervisorState::new(),
+            params,
+            model,
+            data,
+            ee,
+            sensor,
+            arm_base,
+            presets: settings,
+            sensor_from_ee: world_from_sensor.inverse().mul(&world_from_ee),
+            no_stiffness_raise: opts.no_stiffness_raise,
+            tare_seen: 0,
+            gesture_seq: 0,
+            last_gesture: None,
+            conjoined_end: None,
+        })
+    }
+
+    /// The EE pose at `q` (forward kinematics), for the first snapshot.
+    pub fn world_from_ee(&mut self, q: &[f64; 10]) -> Se3 {
+        forward_kinematics(&self.model, &mut self.data, q);
+        update_frame_placement(&self.model, &mut self.data, self.ee)
+    }
+
+    /// The autonomous preset's K_z (N/m): the tree's initial stiffness.
+    pub fn initial_stiffness_z_n_per_m(&self) -> f64 {
+        self.presets.presets.autonomous.stiffness_n_per_m[2]
+    }
+
+    /// The robot model.
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    /// The supervisor's state.
+    pub fn supervisor(&self) -> &SupervisorState {
+        &self.sup
+    }
+
+    /// First half of a cycle: kinematics, the admittance interface, the supervisor (with the
+    /// request of the tree's latest `out`), a tare the tree asked for, the interface started or
+    /// stopped on conjoined-mode edges.
+    pub fn sense(&mut self, m: &Measurements, out: &TreeOutput) -> Sensed {
+        let now = m.now_ns;
+        if let Some(g) = m.gesture {
+            self.gesture_seq = self.gesture_seq.wrapping_add(1);
+            self.last_gesture = Some(g);
+        }
+        forward_kinematics(&self.model, &mut self.data, &m.q);
+        let world_from_ee = update_frame_placement(&self.model, &mut self.data, self.ee);
+        let world_from_sensor = update_frame_placement(&self.model, &mut self.data, self.sensor);
+        let world_from_arm_base =
+            update_frame_placement(&self.model, &mut self.data, self.arm_base);
+        let (wrench_sensor, wrench_ee_world) =
+            match self.admittance.step(&m.ft_raw, &world_from_ee, 1e-3) {
+                Ok(o) => {
+                    let w = o.wrench_sensor;
+                    let e = o.wrench_ee_world;
+                    (
+                        [w[0], w[1], w[2], w[3], w[4], w[5]],
+                        [e[0], e[1], e[2], e[3], e[4], e[5]],
+                    )
+                }
+                Err(_) => ([f64::NAN; 6], [0.0; 6]),
+            };
+        let input = SupervisorInput {
+            now_ns: now,
+            switch_closed: m.switch_closed,
+            ft_stamp_ns: m.ft_stamp_ns,
+            ft_raw: m.ft_raw,
+            wrench_sensor,
+            joints: SensorSample {
+                stamp_ns: m.joints_stamp_ns,
+                finite: m.q.iter().chain(m.qd.iter()).all(|v| v.is_finite()),
+            },
+            human_pose: m.wrist.map(|(p, stamp)| SensorSample {
+                stamp_ns: stamp,
+                finite: p.trans.iter().all(|v| v.is_finite()),
+            }),
+            request: out.goal.request(),
+        };
+        let was = self.sup.mode;
+        let v = self.sup.step(&self.params, &input);
+        if let Some(Event::ConjoinedEnded(r)) = v.event {
+            self.conjoined_end = Some(r);
+        }
+        if out.tare_seq != self.tare_seen {
+            self.tare_seen = out.tare_seq;
+            let _ = self.admittance.tare(&m.ft_raw, &world_from_ee);
+        }
+        if v.mode.is_conjoined() && !was.is_conjoined() {
+            self.admittance.start(&world_from_ee);
+        } else if !v.mode.is_conjoined() && self.admittance.is_active() {
+            self.admittance.stop();
+        }
+        let wrist_fresh = match m.wrist {
+            Some((p, stamp)) if now.saturating_sub(stamp) <= self.params.human_timeout_ns => {
+                Some(p.mul(&self.sensor_from_ee))
+            }
+            _ => None,
+        };
+        Sensed {
+            world_from_ee,
+            world_from_sensor,
+            world_from_arm_base,
+            wrench_sensor,
+            wrench_ee_world,
+            verdict: v,
+            mode_before: was,
+            tree_input: TreeInput {
+                now_ns: now,
+                snapshot: Snapshot {
+                    world_from_ee,
+                    gesture: self.last_gesture,
+                    clamp_closed: self.sup.switch_closed,
+                    mode: v.mode,
+                    conjoined_end: self.conjoined_end,
+                    hand_closure: m.hand_closure,
+                },
+                gesture_seq: self.gesture_seq,
+                wrist_fresh,
+            },
+        }
+    }
+
+    /// Second half of a cycle: the goal of the tree's latest `out` to the controller.
+    pub fn act(&mut self, m: &Measurements, s: &Sensed, out: &TreeOutput) -> Acted {
+        let now = m.now_ns;
+        let v = s.verdict;
+        let preset = match v.mode {
+            Mode::Conjoined(Priority::Arm) => Preset::ArmPriority,
+            Mode::Conjoined(Priority::Base) => Preset::BasePriority,
+            _ => Preset::Autonomous,
+        };
+        let reference = match out.goal.motion {
+            MotionGoal::Hold(p) => Reference {
+                world_from_ee: p,
+                twist: [0.0; 6],
+                accel: [0.0; 6],
+            },
+            MotionGoal::Trajectory(q) => q.sample(now),
+            MotionGoal::Follow => {
+                let o = self.admittance.output();
+                let (tw, ac) = (o.twist, o.accel);
+                Reference {
+                    world_from_ee: o.world_from_ee_desired,
+                    twist: [tw[0], tw[1], tw[2], tw[3], tw[4], tw[5]],
+                    accel: [ac[0], ac[1], ac[2], ac[3], ac[4], ac[5]],
+                }
+            }
+        };
+        let p = match preset {
+            Preset::Autonomous => &self.presets.presets.autonomous,
+            Preset::ArmPriority => &self.presets.presets.arm_priority,
+            Preset::BasePriority => &self.presets.presets.base_priority,
+        };
+        let mut k = [
+            p.stiffness_n_per_m[0],
+            p.stiffness_n_per_m[1],
+            p.stiffness_n_per_m[2],
+            p.stiffness_nm_per_rad[0],
+            p.stiffness_nm_per_rad[1],
+            p.stiffness_nm_per_rad[2],
+        ];
+        let preset_kz = p.stiffness_n_per_m[2];
+        let kz = out.goal.stiffness_z_n_per_m.at(now);
+        if !self.no_stiffness_raise {
+            k[2] = kz;
+        }
+        let goal = Goal {
+            reference,
+            preset,
+            weights: None,
+            stiffness: Some(k),
+        };
+        let command = self.controller.step(&ControlInput {
+            q: m.q,
+            qd: m.qd,
+            external_wrench: s.wrench_ee_world,
+            goal,
+            permission: v.motion,
+        });
+        Acted {
+            command,
+            reference,
+            stiffness_z_n_per_m: if self.no_stiffness_raise {
+                preset_kz
+            } else {
+                kz
+            },
+            hand_close: out.goal.hand == HandCommand::Close,
+        }
+    }
+
+    /// The command that stops the robot now: zero base twist, damped arm (no goal, no QP).
+    pub fn stop(&mut self, m: &Measurements) -> Command {
+        self.controller.step(&ControlInput {
+            q: m.q,
+            qd: m.qd,
+            external_wrench: [0.0; 6],
+            goal: Goal {
+                reference: Reference {
+                    world_from_ee: Se3::identity(),
+                    twist: [0.0; 6],
+                    accel: [0.0; 6],
+                },
+                preset: Preset::Autonomous,
+                weights: None,
+                stiffness: None,
+            },
+            permission: MotionPermission::Stop,
+        })
+    }
+}
+
+/// The 100 Hz part: the task tree and its leaves.
+pub struct TaskRunner {
+    /// The task.
+    pub spec: TreeSpec,
+    /// The tree's run-time state.
+    pub state: TreeState,
+    /// The blackboard.
+    pub bb: Blackboard,
+    leaves: Vec<Box<dyn Behaviour>>,
+    cx: Ctx,
+    wrist_key: Option<KeyId>,
+    ee_key: Option<KeyId>,
+    gesture_seen: u32,
+    tare_seq: u32,
+    /// The last output.
+    pub out: TreeOutput,
+    /// The failure reason, once it failed: `node: text`.
+    pub reason: Option<String>,
+    /// When set, every leaf tick is recorded here (tests of the leaves against their contracts).
+    pub leaf_calls: Option<Vec<LeafCall>>,
+}
+
+/// Load and check a task file; its diagnostics joined when it does not load.
+pub fn load_task(task: &Path) -> Result<TreeSpec, String> {
+    mocaman_tree::load_file(task, &Registry).map_err(|ds| {
+        ds.iter()
+            .map(|d| d.to_string())
+            .collect::<Vec<_>>()
+            .join("\n\n")
+    })
+}
+
+impl TaskRunner {
+    /// The tree of `spec`, its goal holding at `world_from_ee` with K_z `k0_n_per_m`.
+    pub fn new(spec: TreeSpec, world_from_ee: Se3, k0_n_per_m: f64) -> Result<Self, String> {
+        let leaves = build(&spec).map_err(|e| e.join("\n"))?;
+        let key = |name: &str| {
+            spec.keys
+                .iter()
+                .position(|k| k.external == Some(name))
+                .map(|i| KeyId(i as u16))
+        };
+        let (wrist_key, ee_key) = (key("human_wrist"), key("ee_pose"));
+        let goal = TaskGoal::initial(world_from_ee, k0_n_per_m);
+        Ok(Self {
+            state: TreeState::new(&spec),
+            bb: spec.blackboard(),
+            leaves,
+            cx: Ctx {
+                snapshot: Snapshot::at_rest(world_from_ee),
+                goal,
+            },
+            wrist_key,
+            ee_key,
+            gesture_seen: 0,
+            tare_seq: 0,
+            out: TreeOutput {
+                goal,
+                tare_seq: 0,
+                status: Status::Running,
+                active_leaf: None,
+                phase: None,
+            },
+            reason: None,
+            leaf_calls: None,
+            spec,
+        })
+    }
+
+    /// One tick at `input.now_ns`; a completed tree is not ticked again.
+    pub fn tick(&mut self, input: &TreeInput) -> TreeOutput {
+        if self.out.status != Status::Running {
+            return self.out;
+        }
+        let now = input.now_ns;
+        self.cx.snapshot = input.snapshot;
+        self.cx.snapshot.gesture = if input.gesture_seq != self.gesture_seen {
+            self.gesture_seen = input.gesture_seq;
+            input.snapshot.gesture
+        } else {
+            None
+        };
+        if let Some(k) = self.wrist_key {
+            match input.wrist_fresh {
+                Some(p) => {
+                    self.bb.set(k, Value::Pose(pose_from_se3(&p)));
+                }
+                None => self.bb.clear(k),
+            }
+        }
+        if let Some(k) = self.ee_key {
+            self.bb
+                .set(k, Value::Pose(pose_from_se3(&input.snapshot.world_from_ee)));
+        }
+        let snapshot = self.cx.snapshot;
+        let d = Driver {
+            leaves: &mut self.leaves,
+            cx: &mut self.cx,
+        };
+        let r = match &mut self.leaf_calls {
+            None => {
+                let mut d = d;
+                self.state
+                    .tick(&self.spec, &mut self.bb, &mut d, now, &mut ())
+            }
+            Some(calls) => {
+                let mut rec = mocaman_behaviours::Recorder {
+                    inner: d,
+                    calls,
+                    snapshot,
+                };
+                self.state
+                    .tick(&self.spec, &mut self.bb, &mut rec, now, &mut ())
+            }
+        };
+        if r.status != Status::Running {
+            self.reason = r
+                .reason
+                .map(|x| format!("{}: {}", self.spec.node(x.node).name, x.text));
+        }
+        if self.cx.goal.tare_ft {
+            self.cx.goal.tare_ft = false;
+            self.tare_seq = self.tare_seq.wrapping_add(1);
+        }
+        self.out = TreeOutput {
+            goal: self.cx.goal,
+            tare_seq: self.tare_seq,
+            status: r.status,
+            active_leaf: self.active_leaf(),
+            phase: self.phase(),
+        };
+        self.out
+    }
+
+    /// The root child running (the phase), if any.
+    pub fn phase(&self) -> Option<usize> {
+        let root = &self.spec.nodes[0];
+        if matches!(root.kind, Kind::Leaf(_)) {
+            return None;
+        }
+        root.children
+            .iter()
+            .position(|c| self.state.status(*c) == Status::Running)
+    }
+
+    /// The deepest running leaf (node id), if any.
+    pub fn active_leaf(&self) -> Option<u16> {
+        (0..self.spec.nodes.len())
+            .rev()
+            .find(|i| {
+                matches!(self.spec.nodes[*i].kind, Kind::Leaf(_))
+                    && self.state.nodes[*i].status == Status::Running
+            })
+            .map(|i| i as u16)
+    }
+
+    /// The name of node `id`.
+    pub fn node_name(&self, id: u16) -> &str {
+        &self.spec.node(NodeId(id)).name
+    }
+}
