@@ -24,7 +24,7 @@ stage tasks cargo run --quiet -- check tasks/co_carry.ron tasks/co_drill.ron tas
 stage verify cargo run --quiet -- verify tasks/
 bag="$log/co_carry_bag"
 stage recording bash -c "cargo run --quiet -- run tasks/co_carry.ron --out '$bag' && '$python' tests/recording/read_bag.py '$bag' --expect-success && '$python' tests/recording/read_mcap.py '$bag'"
-stage ros2 bash -c "cargo build --quiet -p mocaman-ros2 --example link_check && bash tests/ros2/interop.sh target/debug/examples/link_check '$python'"
+stage ros2 bash -c "cargo build --quiet --bin mocaman -p mocaman -p mocaman-ros2 --examples && bash tests/ros2/interop.sh target/debug '$python' '$log/ros2'"
 stage crash bash tests/recording/crash.sh target/debug/mocaman "$python" "$log/killed_bag"
 
 # Count tests: nextest's summary line, and one per cross-checked model.

@@ -1,11 +1,12 @@
 //! The `mocaman` command line. Thin: each verb parses its arguments, calls the library, prints.
 
 mod inspect;
+mod ros2_cmd;
 mod run_cmd;
 mod tree_cmds;
 mod verify_cmd;
 
-use clap::{Parser, Subcommand};
+use clap::{Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -15,6 +16,15 @@ use std::process::ExitCode;
 struct Cli {
     #[command(subcommand)]
     command: Command,
+}
+
+/// Where `mocaman run` runs the task.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum Backend {
+    /// The built-in simulator.
+    Sim,
+    /// The robot, through ROS 2.
+    Ros2,
 }
 
 #[derive(Subcommand)]
@@ -65,14 +75,25 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// Run a task end to end in the built-in simulator and print the summary.
+    /// Run a task end to end, in the built-in simulator (the default) or on the robot through
+    /// ROS 2 (`--backend ros2`), and print the summary.
     Run {
         /// The task file.
         task: PathBuf,
-        /// The scenario (RON); default: `TASK.scenario.ron` next to the task.
+        /// Where the task runs: `sim` (the built-in simulator) or `ros2` (the robot's topics).
+        #[arg(long, value_enum, default_value = "sim")]
+        backend: Backend,
+        /// The scenario (RON, `sim` only); default: `TASK.scenario.ron` next to the task.
         #[arg(long)]
         scenario: Option<PathBuf>,
-        /// The recording folder (a rosbag2 bag); default `out/TASK-seedN/`.
+        /// The ROS 2 configuration (RON, `ros2` only): topics, QoS, domain, joint names, gesture
+        /// codes, watchdogs, the control trigger; default: the drivers' defaults.
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// End after this much robot time (s) if the tree has not completed (`ros2` only).
+        #[arg(long)]
+        duration_s: Option<f64>,
+        /// The recording folder (a rosbag2 bag); default `out/TASK-seedN/` (`out/TASK-ros2/`).
         #[arg(long)]
         out: Option<PathBuf>,
         /// Keep K_z at the preset's value when grasping (to see what the worker would feel).
@@ -150,7 +171,10 @@ fn main() -> ExitCode {
         Command::Replay { dir } => run_cmd::replay(&dir),
         Command::Run {
             task,
+            backend: Backend::Sim,
             scenario,
+            config: None,
+            duration_s: None,
             out,
             no_stiffness_raise,
         } => run_cmd::run(
@@ -159,6 +183,29 @@ fn main() -> ExitCode {
             out.as_deref(),
             no_stiffness_raise,
         ),
+        Command::Run {
+            backend: Backend::Sim,
+            ..
+        } => Err("--config and --duration-s are for --backend ros2".into()),
+        Command::Run {
+            task,
+            backend: Backend::Ros2,
+            scenario: None,
+            config,
+            duration_s,
+            out,
+            no_stiffness_raise,
+        } => ros2_cmd::run_ros2(
+            &task,
+            config.as_deref(),
+            out.as_deref(),
+            duration_s,
+            no_stiffness_raise,
+        ),
+        Command::Run {
+            backend: Backend::Ros2,
+            ..
+        } => Err("--scenario is for --backend sim: on the robot the world is real".into()),
     };
     match result {
         Ok(text) => {

@@ -1,17 +1,50 @@
 #!/usr/bin/env bash
-# The ROS 2 link against an independent DDS (Cyclone DDS via PyPI cyclonedds) in a private network
-# namespace: no DDS traffic leaves the machine. Usage: interop.sh LINK_CHECK_BINARY PYTHON
+# The ROS 2 backend against an independent DDS (Cyclone DDS via PyPI cyclonedds) in a private network
+# namespace: no DDS traffic leaves the machine. Three runs:
+#  1. the link: good and malformed messages on every input, a QoS mismatch, every output received;
+#  2. co_carry to success over DDS, the peer running the simulator's physics in lock-step
+#     (sim_peer.py + the sim_bridge example), and its recording read back by the MCAP readers;
+#  3. the same task with the peer going silent at 20 s (the watchdog must stop the base within
+#     0.5 s), then Ctrl-C (the robot left commanded to stop, the recording closed).
+# Usage: interop.sh TARGET_DIR PYTHON OUT_DIR  (TARGET_DIR holds mocaman and examples/)
 set -euo pipefail
-bin="$1"; python="$2"; here=$(cd "$(dirname "$0")" && pwd)
+bin=$(cd "$1" && pwd); python="$2"; out="$3"; here=$(cd "$(dirname "$0")" && pwd)
+root=$(cd "$here/../.." && pwd)
+mkdir -p "$out"
 run() {
+  set -euo pipefail
   ip link set lo up multicast on
+  cd "$root"
+  echo "--- 1. the link (link_check against robot_peer.py)"
   "$python" "$here/robot_peer.py" --seconds 7 & peer=$!
-  "$bin" --seconds 6 --config "$here/link.ron" & link=$!
+  "$bin/examples/link_check" --seconds 6 --config "$here/link.ron" & link=$!
   rc=0
   wait "$link" || rc=1
   wait "$peer" || rc=1
-  exit $rc
+  [ $rc = 0 ] || { echo "FAILED: the link"; exit 1; }
+
+  echo "--- 2. co_carry over DDS, the simulator's physics in the peer"
+  "$python" "$here/sim_peer.py" --bridge "$bin/examples/sim_bridge" \
+    --scenario tasks/co_carry.scenario.ron --codes & peer=$!
+  "$bin/mocaman" run tasks/co_carry.ron --backend ros2 --config "$here/carry.ron" --out "$out/carry_bag" || rc=1
+  wait "$peer" || rc=1
+  [ $rc = 0 ] || { echo "FAILED: co_carry over DDS"; exit 1; }
+  "$python" "$root/tests/recording/read_bag.py" "$out/carry_bag" --expect-success
+  "$python" "$root/tests/recording/read_mcap.py" "$out/carry_bag"
+
+  echo "--- 3. the peer goes silent at 20 s, then Ctrl-C"
+  "$bin/mocaman" run tasks/co_carry.ron --backend ros2 --config "$here/carry.ron" --out "$out/stall_bag" \
+    > "$out/stall.txt" 2>&1 & m=$!
+  "$python" "$here/sim_peer.py" --bridge "$bin/examples/sim_bridge" \
+    --scenario tasks/co_carry.scenario.ron --codes --stall-at 20 --interrupt $m || rc=1
+  wait "$m" && { echo "FAILED: an interrupted run must not exit 0"; rc=1; }
+  cat "$out/stall.txt"
+  grep -q "interrupted: Ctrl-C" "$out/stall.txt" || { echo "FAILED: no interruption reported"; rc=1; }
+  grep -qE "watchdog stops: [1-9]" "$out/stall.txt" || { echo "FAILED: the watchdog did not stop the base"; rc=1; }
+  "$python" "$root/tests/recording/read_mcap.py" "$out/stall_bag" || rc=1
+  [ $rc = 0 ] || { echo "FAILED: silence and Ctrl-C"; exit 1; }
+  echo "ros2 interop: the link, co_carry over DDS, the watchdog and Ctrl-C: all passed"
 }
 export -f run
-export bin python here
+export bin python here root out
 exec unshare -n bash -c run

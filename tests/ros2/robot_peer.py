@@ -5,7 +5,8 @@ Cyclone DDS, the default RMW of several ROS 2 releases), with ROS 2's type names
 odometry, the FT wrench, the clamp switch, gestures (as a driver code, mapped in the
 configuration, and by name) and the wrist pose at 100 Hz, mixing in malformed messages (wrong
 array lengths, an unknown joint, NaN, old and out-of-order stamps, a stamp from the future, an
-unknown gesture, a non-unit quaternion); it subscribes to the torque, twist, hand and status
+unknown gesture, a non-unit quaternion) and a second clamp-switch writer with a QoS the
+configuration does not accept; it subscribes to the torque, twist, hand and status
 topics and checks what arrives. Exit status 1 when a check fails.
 
 Usage: robot_peer.py [--seconds S]
@@ -13,153 +14,19 @@ Usage: robot_peer.py [--seconds S]
 import math
 import sys
 import time
-from dataclasses import dataclass, field
 
-from cyclonedds.core import Policy, Qos
 from cyclonedds.domain import DomainParticipant
-from cyclonedds.idl import IdlStruct
-from cyclonedds.idl.types import array, float64, int32, sequence, uint32
 from cyclonedds.pub import DataWriter
 from cyclonedds.sub import DataReader
 from cyclonedds.topic import Topic
-from cyclonedds.util import duration
 
-
-@dataclass
-class Time(IdlStruct, typename="builtin_interfaces::msg::dds_::Time_"):
-    sec: int32 = 0
-    nanosec: uint32 = 0
-
-
-@dataclass
-class Header(IdlStruct, typename="std_msgs::msg::dds_::Header_"):
-    stamp: Time = field(default_factory=Time)
-    frame_id: str = ""
-
-
-@dataclass
-class JointState(IdlStruct, typename="sensor_msgs::msg::dds_::JointState_"):
-    header: Header = field(default_factory=Header)
-    name: sequence[str] = field(default_factory=list)
-    position: sequence[float64] = field(default_factory=list)
-    velocity: sequence[float64] = field(default_factory=list)
-    effort: sequence[float64] = field(default_factory=list)
-
-
-@dataclass
-class Vector3(IdlStruct, typename="geometry_msgs::msg::dds_::Vector3_"):
-    x: float64 = 0.0
-    y: float64 = 0.0
-    z: float64 = 0.0
-
-
-@dataclass
-class Point(IdlStruct, typename="geometry_msgs::msg::dds_::Point_"):
-    x: float64 = 0.0
-    y: float64 = 0.0
-    z: float64 = 0.0
-
-
-@dataclass
-class Quaternion(IdlStruct, typename="geometry_msgs::msg::dds_::Quaternion_"):
-    x: float64 = 0.0
-    y: float64 = 0.0
-    z: float64 = 0.0
-    w: float64 = 1.0
-
-
-@dataclass
-class Pose(IdlStruct, typename="geometry_msgs::msg::dds_::Pose_"):
-    position: Point = field(default_factory=Point)
-    orientation: Quaternion = field(default_factory=Quaternion)
-
-
-@dataclass
-class PoseStamped(IdlStruct, typename="geometry_msgs::msg::dds_::PoseStamped_"):
-    header: Header = field(default_factory=Header)
-    pose: Pose = field(default_factory=Pose)
-
-
-@dataclass
-class Twist(IdlStruct, typename="geometry_msgs::msg::dds_::Twist_"):
-    linear: Vector3 = field(default_factory=Vector3)
-    angular: Vector3 = field(default_factory=Vector3)
-
-
-@dataclass
-class PoseWithCovariance(IdlStruct, typename="geometry_msgs::msg::dds_::PoseWithCovariance_"):
-    pose: Pose = field(default_factory=Pose)
-    covariance: array[float64, 36] = field(default_factory=lambda: [0.0] * 36)
-
-
-@dataclass
-class TwistWithCovariance(IdlStruct, typename="geometry_msgs::msg::dds_::TwistWithCovariance_"):
-    twist: Twist = field(default_factory=Twist)
-    covariance: array[float64, 36] = field(default_factory=lambda: [0.0] * 36)
-
-
-@dataclass
-class Odometry(IdlStruct, typename="nav_msgs::msg::dds_::Odometry_"):
-    header: Header = field(default_factory=Header)
-    child_frame_id: str = ""
-    pose: PoseWithCovariance = field(default_factory=PoseWithCovariance)
-    twist: TwistWithCovariance = field(default_factory=TwistWithCovariance)
-
-
-@dataclass
-class Wrench(IdlStruct, typename="geometry_msgs::msg::dds_::Wrench_"):
-    force: Vector3 = field(default_factory=Vector3)
-    torque: Vector3 = field(default_factory=Vector3)
-
-
-@dataclass
-class WrenchStamped(IdlStruct, typename="geometry_msgs::msg::dds_::WrenchStamped_"):
-    header: Header = field(default_factory=Header)
-    wrench: Wrench = field(default_factory=Wrench)
-
-
-@dataclass
-class Bool(IdlStruct, typename="std_msgs::msg::dds_::Bool_"):
-    data: bool = False
-
-
-@dataclass
-class String(IdlStruct, typename="std_msgs::msg::dds_::String_"):
-    data: str = ""
-
-
-@dataclass
-class Float64(IdlStruct, typename="std_msgs::msg::dds_::Float64_"):
-    data: float64 = 0.0
-
-
-@dataclass
-class MultiArrayDimension(IdlStruct, typename="std_msgs::msg::dds_::MultiArrayDimension_"):
-    label: str = ""
-    size: uint32 = 0
-    stride: uint32 = 0
-
-
-@dataclass
-class MultiArrayLayout(IdlStruct, typename="std_msgs::msg::dds_::MultiArrayLayout_"):
-    dim: sequence[MultiArrayDimension] = field(default_factory=list)
-    data_offset: uint32 = 0
-
-
-@dataclass
-class Float64MultiArray(IdlStruct, typename="std_msgs::msg::dds_::Float64MultiArray_"):
-    layout: MultiArrayLayout = field(default_factory=MultiArrayLayout)
-    data: sequence[float64] = field(default_factory=list)
-
-
-def stamp(ns):
-    return Header(stamp=Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000), frame_id="")
+from ros_msgs import (RELIABLE, SENSOR, Bool, Float64, Float64MultiArray, JointState, Odometry,
+                      PoseStamped, String, Twist, WrenchStamped, stamp)
 
 
 def main():
     seconds = float(sys.argv[sys.argv.index("--seconds") + 1]) if "--seconds" in sys.argv else 6.0
-    reliable = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.Durability.Volatile, Policy.History.KeepLast(10))
-    sensor = Qos(Policy.Reliability.BestEffort, Policy.Durability.Volatile, Policy.History.KeepLast(5))
+    reliable, sensor = RELIABLE, SENSOR
     dp = DomainParticipant(0)
 
     def writer(name, ty, qos):
@@ -172,6 +39,11 @@ def main():
     w_odom = writer("/robot/robotnik_base_control/odom", Odometry, sensor)
     w_ft = writer("/ft_sensor/wrench", WrenchStamped, sensor)
     w_clamp = writer("/moca/clamp_switch", Bool, reliable)
+    # A second switch driver with a QoS the configuration does not expect (best effort where the
+    # link subscribes reliably): DDS matches nothing, and the link must report it.
+    # (Its own participant: one participant's topic has one QoS.)
+    dp_be = DomainParticipant(0)
+    w_clamp_be = DataWriter(dp_be, Topic(dp_be, "rt/moca/clamp_switch", Bool, qos=sensor), qos=sensor)
     w_gest = writer("/myo/gesture", String, reliable)
     w_pose = writer("/optitrack/wrist/pose", PoseStamped, sensor)
     r_tau = reader("/effort_controller/commands", Float64MultiArray)
@@ -218,6 +90,7 @@ def main():
         w_pose.write(pose)
         if k % 20 == 0:
             w_clamp.write(Bool(data=True))
+            w_clamp_be.write(Bool(data=False))
         if k > 100 and k % 60 == 0:
             w_gest.write(String(data="3"))  # a driver code: fist in the configuration
             w_gest.write(String(data="fist"))

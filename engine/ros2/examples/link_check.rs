@@ -1,7 +1,8 @@
 //! The ROS 2 link against a peer playing the robot (tests/ros2/robot_peer.py, PyPI `cyclonedds`):
 //! for `--seconds` it polls every input topic and publishes every output topic at 100 Hz, then
 //! prints the counters and checks them against what the peer sends: good messages on every input
-//! accepted, and each kind of malformed message rejected with its reason. Exit status 1 when a
+//! accepted, each kind of malformed message rejected with its reason, and a writer whose QoS the
+//! configuration does not accept reported as a QoS mismatch. Exit status 1 when a
 //! check fails. Run inside a private network namespace (scripts/test.sh, stage `ros2`).
 
 use mocaman_ros2::{Reject, Ros2Config, link::Link};
@@ -44,6 +45,8 @@ fn main() {
             std::process::exit(2);
         }
     };
+    let qos = link.qos_watch();
+    let mut mismatches = Vec::new();
     let t0 = Instant::now();
     let mut k = 0u32;
     let mut gestures = Vec::new();
@@ -54,6 +57,9 @@ fn main() {
         link.poll(now_ns());
         gestures.extend(link.latest.gestures.iter().copied());
         std::thread::sleep(Duration::from_millis(1));
+        if tick.is_multiple_of(100) {
+            mismatches.extend(qos.poll());
+        }
         if !tick.is_multiple_of(10) {
             continue;
         }
@@ -104,6 +110,18 @@ fn main() {
         if c.rejected(r, why) < 1 {
             failed.push(format!("{r}: no message rejected as {why:?}"));
         }
+    }
+    mismatches.extend(qos.poll());
+    for (role, m) in &mismatches {
+        println!("QoS mismatch ({role}): {m}");
+    }
+    // The peer's second clamp-switch writer is best effort; the configuration wants reliable.
+    if !mismatches.iter().any(|(r, _)| *r == "clamp_switch") {
+        failed
+            .push("the best-effort clamp-switch writer was not reported as a QoS mismatch".into());
+    }
+    if mismatches.iter().any(|(r, _)| *r != "clamp_switch") {
+        failed.push(format!("QoS mismatches on other topics: {mismatches:?}"));
     }
     let l = &link.latest;
     if l.arm.is_none_or(|a| a.q.iter().any(|q| !q.is_finite())) {

@@ -166,6 +166,44 @@ impl Default for Staleness {
     }
 }
 
+/// What starts a control cycle.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+pub enum Trigger {
+    /// A 1 kHz timer on the wall clock; the cycle's time is the wall clock (the stamps' clock).
+    Timer,
+    /// Each new arm joint state, as libfranka's control callback is driven by the robot's state;
+    /// the cycle's time is that joint state's stamp. A simulator publishing its own clock in the
+    /// stamps then runs in lock-step with the controller, at any speed.
+    JointStates,
+}
+
+/// The control loop's settings.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct ControlSettings {
+    /// What starts a cycle.
+    pub trigger: Trigger,
+    /// The independent watchdog: when no control cycle has completed for this long (wall clock,
+    /// s), it publishes a zero base twist every 10 ms until cycles resume.
+    pub watchdog_s: f64,
+    /// How long to wait at the start for the first joint state, odometry and wrench (s).
+    pub startup_timeout_s: f64,
+    /// The SoftHand's closing (and opening) time (s): the closure the tree reads is estimated from
+    /// the command, as the hand reports no position.
+    pub hand_close_s: f64,
+}
+
+impl Default for ControlSettings {
+    fn default() -> Self {
+        Self {
+            trigger: Trigger::Timer,
+            watchdog_s: 0.05,
+            startup_timeout_s: 10.0,
+            hand_close_s: 1.0,
+        }
+    }
+}
+
 /// The link's configuration.
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default, rename = "Ros2Config")]
@@ -182,6 +220,8 @@ pub struct Ros2Config {
     pub gesture_codes: BTreeMap<String, String>,
     /// Watchdogs.
     pub staleness: Staleness,
+    /// The control loop.
+    pub control: ControlSettings,
 }
 
 impl Default for Ros2Config {
@@ -193,6 +233,7 @@ impl Default for Ros2Config {
             arm_joint_names: std::array::from_fn(|i| format!("panda_joint{}", i + 1)),
             gesture_codes: BTreeMap::new(),
             staleness: Staleness::default(),
+            control: ControlSettings::default(),
         }
     }
 }
@@ -311,6 +352,19 @@ impl Ros2Config {
                 ));
             }
         }
+        let c = &self.control;
+        for (f, v, hi) in [
+            ("watchdog_s", c.watchdog_s, 0.25),
+            ("startup_timeout_s", c.startup_timeout_s, 600.0),
+            ("hand_close_s", c.hand_close_s, 10.0),
+        ] {
+            if !(v.is_finite() && v > 0.0 && v <= hi) {
+                return Err(bad(
+                    format!("control.{f}"),
+                    format!("{v} s must be in (0, {hi}]"),
+                ));
+            }
+        }
         Ok(())
     }
 
@@ -365,6 +419,10 @@ mod tests {
         assert!(e.to_string().contains("gesture_codes.3"), "{e}");
         let e = Ros2Config::parse("r.ron", "Ros2Config(staleness: (wrench_s: 0.0))").unwrap_err();
         assert!(e.to_string().contains("staleness.wrench_s"), "{e}");
+        let e = Ros2Config::parse("r.ron", "Ros2Config(control: (watchdog_s: 0.6))").unwrap_err();
+        assert!(e.to_string().contains("control.watchdog_s"), "{e}");
+        let c = Ros2Config::parse("r.ron", "Ros2Config(control: (trigger: JointStates))");
+        assert_eq!(c.map(|c| c.control.trigger), Ok(Trigger::JointStates));
     }
 
     #[test]

@@ -8,6 +8,7 @@
 //! - [`link`]: the DDS side (ros2-client): the subscriptions and publications of the
 //!   configuration, drained through [`inputs`].
 
+pub mod backend;
 pub mod config;
 pub mod inputs;
 pub mod link;

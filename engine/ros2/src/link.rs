@@ -60,11 +60,86 @@ pub struct Latest {
     pub gestures: Vec<Gesture>,
     /// The worker's wrist: stamp, position, quaternion `[w, x, y, z]`.
     pub human_pose: Option<(u64, [f64; 3], [f64; 4])>,
+    /// When the newest wrench accepted by the last poll was received by DDS (system time, ns),
+    /// if that poll accepted one: where the latency of a torque command starts.
+    pub wrench_received_ns: Option<u64>,
+    /// The last poll accepted a new arm joint state.
+    pub new_arm: bool,
+}
+
+/// A second publisher on the base-twist topic, for the watchdog thread: it stops the base when
+/// the control loop itself stalls.
+pub struct TwistStop {
+    publisher: Publisher<Twist>,
+}
+
+impl TwistStop {
+    /// Publish a zero twist.
+    pub fn publish_zero(&self) -> Result<(), String> {
+        self.publisher
+            .publish(Twist::default())
+            .map_err(|e| format!("base twist (watchdog): {e:?}"))
+    }
+}
+
+/// `reliable, volatile` (DDS defaults where a policy is absent: best effort, volatile).
+fn qos_text(q: &ros2_client::dds::rustdds::QosPolicies) -> String {
+    use ros2_client::dds::rustdds::policy::{Durability as D, Reliability as R};
+    let r = match q.reliability() {
+        Some(R::Reliable { .. }) => "reliable",
+        _ => "best effort",
+    };
+    let d = match q.durability() {
+        Some(D::TransientLocal) => "transient local",
+        Some(D::Transient) => "transient",
+        Some(D::Persistent) => "persistent",
+        _ => "volatile",
+    };
+    format!("{r}, {d}")
+}
+
+/// Reports a remote writer whose QoS our subscription cannot accept (DDS then delivers nothing).
+pub struct QosWatch {
+    listener: ros2_client::dds::rustdds::DomainParticipantStatusListener,
+    readers: Vec<(ros2_client::dds::rustdds::GUID, &'static str, String)>,
+}
+
+impl QosWatch {
+    /// The mismatches discovered since the last call: (role, message).
+    pub fn poll(&self) -> Vec<(&'static str, String)> {
+        use ros2_client::dds::rustdds::dds::statusevents::{
+            DomainParticipantStatusEvent as E, StatusEvented,
+        };
+        let mut out = Vec::new();
+        while let Some(ev) = self.listener.try_recv_status() {
+            if let E::RemoteWriterQosIncompatible {
+                local_reader,
+                requested_qos,
+                offered_qos,
+                ..
+            } = ev
+                && let Some((_, role, topic)) =
+                    self.readers.iter().find(|(g, _, _)| *g == local_reader)
+            {
+                out.push((
+                    *role,
+                    format!(
+                        "{topic}: a publisher offers a QoS our subscription cannot accept (we request {}; it offers {}): check topics.{role}.qos",
+                        qos_text(&requested_qos),
+                        qos_text(&offered_qos),
+                    ),
+                ));
+            }
+        }
+        out
+    }
 }
 
 /// The robot's ROS 2 link.
 pub struct Link {
+    ctx: Context,
     _node: Node,
+    twist_stop: Option<TwistStop>,
     joint_states: Subscription<JointState>,
     odometry: Subscription<Odometry>,
     wrench: Subscription<WrenchStamped>,
@@ -82,6 +157,26 @@ pub struct Link {
     pub counters: Counters,
     /// The latest good samples.
     pub latest: Latest,
+    topics: InputTopics,
+}
+
+/// The input topics' names, in role order.
+struct InputTopics([String; 6]);
+
+/// Take every message of a subscription, validate it with `$body`, count the outcome.
+macro_rules! drain {
+    ($link:ident, $sub:expr, $role:expr, |$m:ident, $info:ident| $body:expr) => {
+        loop {
+            match $sub.take() {
+                Ok(Some(($m, $info))) => {
+                    let r = $body;
+                    $link.counters.count($role, &r);
+                }
+                Ok(None) => break,
+                Err(_) => $link.counters.count::<()>($role, &Err(Reject::Undecodable)),
+            }
+        }
+    };
 }
 
 fn ns(s: f64) -> u64 {
@@ -138,9 +233,14 @@ impl Link {
         let base_twist = publ!(base_twist);
         let hand = publ!(hand);
         let status = publ!(status);
+        let twist_stop = Some(TwistStop {
+            publisher: publ!(base_twist),
+        });
         let s = &cfg.staleness;
         Ok(Self {
+            ctx,
             _node: node,
+            twist_stop,
             joint_states,
             odometry,
             wrench,
@@ -161,68 +261,123 @@ impl Link {
             ],
             counters: Counters::default(),
             latest: Latest::default(),
+            topics: InputTopics([
+                t.joint_states.name.clone(),
+                t.odometry.name.clone(),
+                t.wrench.name.clone(),
+                t.clamp_switch.name.clone(),
+                t.gestures.name.clone(),
+                t.human_pose.name.clone(),
+            ]),
         })
     }
 
     /// Drain every subscription at `now_ns` (the robot's clock, the stamps' clock): each message
     /// validated, counted, and the good ones kept as the latest.
     pub fn poll(&mut self, now_ns: u64) {
+        self.begin_poll();
+        self.drain_joint_states(Some(now_ns));
+        self.drain_others(now_ns);
+    }
+
+    /// Drain every subscription on the joint states' clock (trigger `JointStates`): the newest
+    /// accepted joint state's stamp is the time, and the other streams are checked against it.
+    /// Returns that time, or `None` before any joint state was accepted.
+    pub fn poll_on_joint_states(&mut self) -> Option<u64> {
+        self.begin_poll();
+        self.drain_joint_states(None);
+        let now = self.latest.arm.map(|a| a.stamp_ns)?;
+        self.drain_others(now);
+        Some(now)
+    }
+
+    /// Wake `poll` when a joint state arrives (trigger `JointStates`).
+    pub fn register_joint_states(
+        &mut self,
+        registry: &mio::Registry,
+        token: mio::Token,
+    ) -> std::io::Result<()> {
+        registry.register(&mut self.joint_states, token, mio::Interest::READABLE)
+    }
+
+    fn begin_poll(&mut self) {
         self.latest.gestures.clear();
-        macro_rules! drain {
-            ($sub:expr, $role:expr, |$m:ident| $body:expr) => {
-                loop {
-                    match $sub.take() {
-                        Ok(Some(($m, _))) => {
-                            let r = $body;
-                            self.counters.count($role, &r);
-                        }
-                        Ok(None) => break,
-                        Err(_) => self.counters.count::<()>($role, &Err(Reject::Undecodable)),
-                    }
-                }
-            };
-        }
-        let (mapper, gates, latest, codes) =
-            (&self.mapper, &mut self.gates, &mut self.latest, &self.codes);
-        drain!(self.joint_states, "joint_states", |m| {
+        self.latest.wrench_received_ns = None;
+        self.latest.new_arm = false;
+    }
+
+    fn drain_joint_states(&mut self, now_ns: Option<u64>) {
+        let (mapper, gates, latest) = (&self.mapper, &mut self.gates, &mut self.latest);
+        drain!(self, self.joint_states, "joint_states", |m, _i| {
             mapper.map(&m).and_then(|s| {
-                gates[0].check(s.stamp_ns, now_ns)?;
+                gates[0].check(s.stamp_ns, now_ns.unwrap_or(s.stamp_ns))?;
                 latest.arm = Some(s);
+                latest.new_arm = true;
                 Ok(())
             })
         });
-        drain!(self.odometry, "odometry", |m| {
+    }
+
+    fn drain_others(&mut self, now_ns: u64) {
+        let (gates, latest, codes) = (&mut self.gates, &mut self.latest, &self.codes);
+        drain!(self, self.odometry, "odometry", |m, _i| {
             inputs::odometry(&m).and_then(|s| {
                 gates[1].check(s.stamp_ns, now_ns)?;
                 latest.base = Some(s);
                 Ok(())
             })
         });
-        drain!(self.wrench, "wrench", |m| {
+        drain!(self, self.wrench, "wrench", |m, info| {
             inputs::wrench(&m).and_then(|(t, w)| {
                 gates[2].check(t, now_ns)?;
                 latest.wrench = Some((t, w));
+                latest.wrench_received_ns = info
+                    .received_timestamp()
+                    .map(|r| r.to_nanos().max(0) as u64);
                 Ok(())
             })
         });
-        drain!(self.clamp, "clamp_switch", |m| {
+        drain!(self, self.clamp, "clamp_switch", |m, _i| {
             latest.clamp_closed = Some(m.data);
             Ok::<(), Reject>(())
         });
-        drain!(self.gestures, "gestures", |m| {
+        drain!(self, self.gestures, "gestures", |m, _i| {
             inputs::gesture(&m, codes).map(|g| {
                 if latest.gestures.len() < 8 {
                     latest.gestures.push(g);
                 }
             })
         });
-        drain!(self.human_pose, "human_pose", |m| {
+        drain!(self, self.human_pose, "human_pose", |m, _i| {
             inputs::pose(&m).and_then(|(t, p, q)| {
                 gates[3].check(t, now_ns)?;
                 latest.human_pose = Some((t, p, q));
                 Ok(())
             })
         });
+    }
+
+    /// The publisher the watchdog thread stops the base with (once; `None` after).
+    pub fn take_twist_stop(&mut self) -> Option<TwistStop> {
+        self.twist_stop.take()
+    }
+
+    /// The watch of QoS mismatches on our subscriptions (reads the participant's status events;
+    /// for a thread other than the control loop's).
+    pub fn qos_watch(&self) -> QosWatch {
+        let g = |role: &'static str, topic: &str, guid| (guid, role, topic.to_string());
+        let t = &self.topics;
+        QosWatch {
+            listener: self.ctx.domain_participant().status_listener(),
+            readers: vec![
+                g("joint_states", &t.0[0], self.joint_states.guid()),
+                g("odometry", &t.0[1], self.odometry.guid()),
+                g("wrench", &t.0[2], self.wrench.guid()),
+                g("clamp_switch", &t.0[3], self.clamp.guid()),
+                g("gestures", &t.0[4], self.gestures.guid()),
+                g("human_pose", &t.0[5], self.human_pose.guid()),
+            ],
+        }
     }
 
     /// Publish the arm torques (N m, the Panda's joint order; gravity excluded: the robot adds it).

@@ -47,7 +47,7 @@ pub struct JointState {
 }
 
 /// geometry_msgs/msg/Vector3 (also Point).
-#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Default)]
 pub struct Vector3 {
     /// x.
     pub x: f64,
@@ -89,7 +89,7 @@ pub struct WrenchStamped {
 }
 
 /// geometry_msgs/msg/Twist.
-#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Default)]
 pub struct Twist {
     /// m/s.
     pub linear: Vector3,

@@ -119,7 +119,7 @@ pub struct Acted {
 }
 
 /// Setup of the robot's software.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct SoftwareOptions {
     /// Keep the preset's K_z instead of the task's (the paper's ablation).
     pub no_stiffness_raise: bool,

@@ -1,0 +1,114 @@
+//! The robot's software without a world, as the ROS 2 backend drives it: stale joint data stops
+//! motion (a zero base twist at once), and the one-shot hand-offs (gestures, tare requests) are
+//! delivered once per new sequence number.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use mocaman_control::{FallbackReason, StepStatus};
+use mocaman_human::Gesture;
+use mocaman_runtime::RunOptions;
+use mocaman_runtime::sim_run::read_robot;
+use mocaman_runtime::software::{
+    ControlLoop, Measurements, SoftwareOptions, TaskRunner, load_task,
+};
+use mocaman_safety::{FaultKind, Mode, MotionPermission};
+use mocaman_tree::Status;
+use std::path::Path;
+
+fn root() -> &'static Path {
+    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+}
+
+const Q0: [f64; 10] = [0.0, 0.0, 0.0, 0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785];
+
+fn at(now_ns: u64, joints_stamp_ns: u64) -> Measurements {
+    Measurements {
+        now_ns,
+        q: Q0,
+        qd: [0.0; 10],
+        joints_stamp_ns,
+        ft_raw: [0.0, 0.0, 4.6, 0.48, 0.0, 0.0],
+        ft_stamp_ns: now_ns,
+        switch_closed: false,
+        wrist: None,
+        gesture: None,
+        hand_closure: 0.0,
+    }
+}
+
+#[test]
+fn stale_joint_states_stop_the_base_at_once_and_fault() {
+    let (cfg, model, settings) = read_robot(&RunOptions::moca(root())).unwrap();
+    let mut c = ControlLoop::new(model, &cfg, settings, &Q0, SoftwareOptions::default()).unwrap();
+    let spec = load_task(&root().join("tasks/co_carry.ron")).unwrap();
+    let ee = c.world_from_ee(&Q0);
+    let mut tree = TaskRunner::new(spec, ee, c.initial_stiffness_z_n_per_m()).unwrap();
+    let mut out = tree.out;
+    // Fresh data for 1 s: the supervisor becomes ready; the tree waits for the call.
+    let ms = 1_000_000u64;
+    for k in 0..1000u64 {
+        let m = at(k * ms, k * ms);
+        let s = c.sense(&m, &out);
+        if k % 10 == 0 {
+            out = tree.tick(&s.tree_input);
+        }
+        let a = c.act(&m, &s, &out);
+        assert!(
+            !matches!(a.command.status, StepStatus::Fallback(_)),
+            "{k} ms: {:?}",
+            a.command.status
+        );
+    }
+    assert_eq!(out.status, Status::Running);
+    assert_eq!(c.supervisor().mode, Mode::Autonomous);
+    // The joint states stop arriving: the stamp stays at 999 ms while the clock runs on.
+    let mut stopped_at = None;
+    for k in 1000..1100u64 {
+        let m = at(k * ms, 999 * ms);
+        let s = c.sense(&m, &out);
+        let a = c.act(&m, &s, &out);
+        if s.verdict.motion == MotionPermission::Stop {
+            assert_eq!(a.command.base_twist, [0.0; 3]);
+            assert_eq!(
+                a.command.status,
+                StepStatus::Fallback(FallbackReason::Stopped)
+            );
+            stopped_at.get_or_insert(k);
+        }
+    }
+    let k = stopped_at.expect("stale joint states never stopped the robot");
+    let timeout_ms = c.params.joint_timeout_ns / ms;
+    assert!(
+        k <= 999 + timeout_ms + 1,
+        "stopped at {k} ms, the watchdog is {timeout_ms} ms"
+    );
+    assert_eq!(c.supervisor().mode, Mode::Fault(FaultKind::JointStateStale));
+}
+
+#[test]
+fn a_gesture_reaches_the_tree_once_and_a_repeated_sequence_number_is_no_new_gesture() {
+    let (cfg, model, settings) = read_robot(&RunOptions::moca(root())).unwrap();
+    let mut c = ControlLoop::new(model, &cfg, settings, &Q0, SoftwareOptions::default()).unwrap();
+    let spec = load_task(&root().join("tasks/co_carry.ron")).unwrap();
+    let ee = c.world_from_ee(&Q0);
+    let out = TaskRunner::new(spec, ee, c.initial_stiffness_z_n_per_m())
+        .unwrap()
+        .out;
+    let mut m = at(0, 0);
+    m.gesture = Some(Gesture::DoubleTap);
+    let s1 = c.sense(&m, &out);
+    m.gesture = None;
+    m.now_ns = 1_000_000;
+    m.joints_stamp_ns = m.now_ns;
+    let s2 = c.sense(&m, &out);
+    assert_eq!(s1.tree_input.snapshot.gesture, Some(Gesture::DoubleTap));
+    assert_eq!(
+        s1.tree_input.gesture_seq, s2.tree_input.gesture_seq,
+        "no new gesture"
+    );
+    m.gesture = Some(Gesture::DoubleTap);
+    let s3 = c.sense(&m, &out);
+    assert_eq!(
+        s3.tree_input.gesture_seq,
+        s2.tree_input.gesture_seq.wrapping_add(1)
+    );
+}
