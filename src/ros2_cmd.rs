@@ -38,7 +38,8 @@ pub fn text(r: &Report) -> String {
     }
     let _ = writeln!(
         s,
-        "control: {} cycles, {} missed; cycle time {}",
+        "control ({}): {} cycles, {} missed; cycle time {}",
+        r.scheduling,
         r.cycles,
         r.missed_cycles,
         quantiles(&r.cycle_time)

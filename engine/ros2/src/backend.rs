@@ -158,10 +158,37 @@ pub struct Report {
     pub longest_gap_ms: (f64, f64),
     /// The supervisor's events: (time from the start, s; event).
     pub supervisor: Vec<(f64, String)>,
+    /// The control thread's scheduling (`SCHED_FIFO 80`, or `normal` and why).
+    pub scheduling: String,
     /// The bag, and the ticks the recorder could not take (its ring was full).
     pub recording: Option<PathBuf>,
     /// See above.
     pub recording_dropped: u64,
+}
+
+/// Put the calling thread under SCHED_FIFO at `priority`; the scheduling in effect, as text.
+pub fn realtime(priority: Option<u8>) -> String {
+    use thread_priority::{
+        RealtimeThreadSchedulePolicy, ThreadPriority, ThreadPriorityValue, ThreadSchedulePolicy,
+        set_thread_priority_and_policy, thread_native_id,
+    };
+    let Some(p) = priority else {
+        return "normal".into();
+    };
+    let value = match ThreadPriorityValue::try_from(p) {
+        Ok(v) => v,
+        Err(e) => return format!("normal (priority {p}: {e})"),
+    };
+    match set_thread_priority_and_policy(
+        thread_native_id(),
+        ThreadPriority::Crossplatform(value),
+        ThreadSchedulePolicy::Realtime(RealtimeThreadSchedulePolicy::Fifo),
+    ) {
+        Ok(()) => format!("SCHED_FIFO {p}"),
+        Err(e) => {
+            format!("normal (SCHED_FIFO {p} refused: {e:?}; it needs root or an rtprio limit)")
+        }
+    }
 }
 
 /// A setup error, or a failure at run time, with what and where.
@@ -287,7 +314,9 @@ pub fn run(opts: &BackendOptions, stop: Arc<AtomicBool>) -> Result<Report, Backe
     std::thread::scope(|scope| -> Result<Report, BackendError> {
         // The watchdog: the base stops even when this loop does not run.
         let sh = &shared;
+        let rt = cfg.control.realtime_priority;
         let watchdog = scope.spawn(move || {
+            let _ = realtime(rt);
             let mut mismatches: Vec<String> = Vec::new();
             let mut silent = false;
             let mut k = 0u32;
@@ -327,8 +356,7 @@ pub fn run(opts: &BackendOptions, stop: Arc<AtomicBool>) -> Result<Report, Backe
         });
         let waiter = Waiter {
             trigger: cfg.control.trigger,
-            deadline: Instant::now(),
-            missed: 0,
+            metronome: Metronome::new(),
             poll,
             events: mio::Events::with_capacity(16),
         };
@@ -385,12 +413,54 @@ enum Wake {
     Nothing,
 }
 
+/// A 1 kHz timer on the monotonic clock: sleeps to 150 us before each deadline, then spins.
+#[derive(Clone, Copy, Debug)]
+pub struct Metronome {
+    deadline: Instant,
+    /// Periods with no tick: the caller was late by a whole period or more.
+    pub missed: u64,
+}
+
+impl Metronome {
+    /// Deadlines every 1 ms from now.
+    pub fn new() -> Self {
+        Self {
+            deadline: Instant::now(),
+            missed: 0,
+        }
+    }
+    /// Wait for the next deadline; how late the wake-up was. A tick late by a whole period or
+    /// more skips the periods it missed (and counts them) rather than run them back to back.
+    pub fn tick(&mut self) -> Duration {
+        let period = Duration::from_nanos(PERIOD_NS);
+        self.deadline += period;
+        let now = Instant::now();
+        if self.deadline > now + Duration::from_micros(200) {
+            std::thread::sleep(self.deadline - now - Duration::from_micros(150));
+        }
+        while Instant::now() < self.deadline {
+            std::hint::spin_loop();
+        }
+        let late = Instant::now().saturating_duration_since(self.deadline);
+        if late >= period {
+            let skipped = (late.as_nanos() / period.as_nanos()) as u32;
+            self.missed += u64::from(skipped);
+            self.deadline += period * skipped;
+        }
+        late
+    }
+}
+
+impl Default for Metronome {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
 /// Waits for the next cycle.
 struct Waiter {
     trigger: Trigger,
-    deadline: Instant,
-    /// Timer periods with no cycle.
-    missed: u64,
+    metronome: Metronome,
     poll: mio::Poll,
     events: mio::Events,
 }
@@ -399,24 +469,9 @@ impl Waiter {
     /// Sleep to the next deadline (`Timer`: sleep, then spin the last 150 us) or wait for a joint
     /// state (`JointStates`), then drain the subscriptions.
     fn wait(&mut self, link: &mut Link) -> Wake {
-        let period = Duration::from_nanos(PERIOD_NS);
         match self.trigger {
             Trigger::Timer => {
-                self.deadline += period;
-                let now = Instant::now();
-                if self.deadline > now + Duration::from_micros(200) {
-                    std::thread::sleep(self.deadline - now - Duration::from_micros(150));
-                }
-                while Instant::now() < self.deadline {
-                    std::hint::spin_loop();
-                }
-                let late = Instant::now().saturating_duration_since(self.deadline);
-                if late >= period {
-                    // Skip the periods we missed rather than run them back to back.
-                    let skipped = (late.as_nanos() / period.as_nanos()) as u32;
-                    self.missed += u64::from(skipped);
-                    self.deadline += period * skipped;
-                }
+                let late = self.metronome.tick();
                 let now_ns = wall_ns();
                 link.poll(now_ns);
                 Wake::Cycle {
@@ -480,6 +535,10 @@ fn control<'scope>(
         mut recorder,
     } = parts;
     let mut last_now: Option<u64> = None;
+    let scheduling = realtime(cfg.control.realtime_priority);
+    if scheduling.contains("refused") {
+        eprintln!("warning: control thread: {scheduling}");
+    }
     // Start-up: wait for the arm, the base and the wrench.
     let startup = Instant::now();
     let first = loop {
@@ -586,10 +645,12 @@ fn control<'scope>(
         qos_mismatches: Vec::new(),
         watchdog_stops: 0,
         longest_gap_ms: (0.0, 0.0),
+        scheduling: String::new(),
         supervisor: Vec::with_capacity(64),
         recording: None,
         recording_dropped: 0,
     };
+    report.scheduling = scheduling;
     let t0_ns = first.now_ns;
     let mut m = first;
     let mut hand = 0.0f64;
@@ -739,7 +800,7 @@ fn control<'scope>(
     };
     report.reason = reason;
     report.ended = ended;
-    report.missed_cycles = waiter.missed;
+    report.missed_cycles = waiter.metronome.missed;
     Ok(report)
 }
 

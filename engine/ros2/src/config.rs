@@ -191,6 +191,9 @@ pub struct ControlSettings {
     /// The SoftHand's closing (and opening) time (s): the closure the tree reads is estimated from
     /// the command, as the hand reports no position.
     pub hand_close_s: f64,
+    /// Run the control and watchdog threads under SCHED_FIFO at this priority (1..=99; needs root
+    /// or an rtprio limit, as libfranka does); `None`: the normal scheduler.
+    pub realtime_priority: Option<u8>,
 }
 
 impl Default for ControlSettings {
@@ -200,6 +203,7 @@ impl Default for ControlSettings {
             watchdog_s: 0.05,
             startup_timeout_s: 10.0,
             hand_close_s: 1.0,
+            realtime_priority: None,
         }
     }
 }
@@ -364,6 +368,14 @@ impl Ros2Config {
                     format!("{v} s must be in (0, {hi}]"),
                 ));
             }
+        }
+        if let Some(p) = c.realtime_priority
+            && !(1..=99).contains(&p)
+        {
+            return Err(bad(
+                "control.realtime_priority".into(),
+                format!("{p} must be in 1..=99 (SCHED_FIFO)"),
+            ));
         }
         Ok(())
     }

@@ -84,7 +84,12 @@ fn io<E: std::fmt::Display>(what: &str) -> impl Fn(E) -> String + '_ {
 }
 
 fn pose(t: &Se3) -> Pose {
-    let q = UnitQuaternion::from_matrix(&t.rot);
+    // A pose with no measurement (NaN) is recorded as NaN: `from_matrix` would never converge.
+    let q = if t.rot.iter().all(|v| v.is_finite()) {
+        UnitQuaternion::from_matrix(&t.rot).into_inner()
+    } else {
+        nalgebra::Quaternion::new(f64::NAN, f64::NAN, f64::NAN, f64::NAN)
+    };
     Pose {
         position: Vector3 {
             x: t.trans.x,

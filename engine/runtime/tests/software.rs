@@ -112,3 +112,28 @@ fn a_gesture_reaches_the_tree_once_and_a_repeated_sequence_number_is_no_new_gest
         s2.tree_input.gesture_seq.wrapping_add(1)
     );
 }
+
+#[test]
+fn a_tick_without_a_wrist_measurement_records_and_the_bag_closes() {
+    // On the robot the wrist may not be tracked: the tick carries NaN, and the recorder must
+    // write it (as NaN) rather than hang converting it to a quaternion.
+    let (cfg, model, settings) = read_robot(&RunOptions::moca(root())).unwrap();
+    let mut c = ControlLoop::new(model, &cfg, settings, &Q0, SoftwareOptions::default()).unwrap();
+    let spec = load_task(&root().join("tasks/co_carry.ron")).unwrap();
+    let ee = c.world_from_ee(&Q0);
+    let out = TaskRunner::new(spec, ee, c.initial_stiffness_z_n_per_m())
+        .unwrap()
+        .out;
+    let m = at(0, 0);
+    let s = c.sense(&m, &out);
+    let a = c.act(&m, &s, &out);
+    let t = mocaman_runtime::Tick::from_software(&m, &s, &a, &c.params);
+    assert!(t.world_from_wrist.trans.x.is_nan());
+    let dir = std::env::temp_dir().join(format!("mocaman-nan-wrist-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let mut rec = mocaman_runtime::record::Recorder::create(&dir).unwrap();
+    rec.record(&t, "Autonomous", "").unwrap();
+    let bag = rec.finish().unwrap();
+    assert!(bag.join("metadata.yaml").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
