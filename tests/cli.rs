@@ -466,3 +466,70 @@ fn replay_reproduces_a_recording_and_detects_a_change() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn run_on_ros2_refuses_bad_setup_before_touching_the_network() {
+    let dir = tmp("ros2-setup");
+    let bad_syntax = write(
+        &dir,
+        "bad.ron",
+        "Ros2Config(\n    control: (trigger: Sometimes),\n)\n",
+    );
+    let bad_value = write(&dir, "wd.ron", "Ros2Config(control: (watchdog_s: 2.0))\n");
+    let task = write(
+        &dir,
+        "t.ron",
+        "Tree(name: \"t\", root: Hold(name: \"h\", duration_s: -1.0))\n",
+    );
+    let out = dir.join("bag");
+    let out_s = out.display().to_string();
+    let ros2 = ["--backend", "ros2"];
+    // (extra arguments after `run`, what the error must say)
+    let cases: [(Vec<&str>, &str); 6] = [
+        // A malformed configuration: file:line:col.
+        (
+            vec!["tasks/co_carry.ron", "--config", &bad_syntax],
+            "bad.ron:2:",
+        ),
+        // An out-of-range field: named.
+        (
+            vec!["tasks/co_carry.ron", "--config", &bad_value],
+            "control.watchdog_s",
+        ),
+        // A malformed task: its place (and, below, no recording started).
+        (vec![&task, "--out", &out_s], "t.ron:1:"),
+        // Options of the other backend, and a bad duration.
+        (
+            vec!["tasks/co_carry.ron", "--scenario", "x.ron"],
+            "--scenario is for --backend sim",
+        ),
+        (
+            vec!["tasks/co_carry.ron", "--duration-s=-1"],
+            "--duration-s",
+        ),
+        (
+            vec![
+                "tasks/co_carry.ron",
+                "--config",
+                &bad_value,
+                "--backend",
+                "sim",
+            ],
+            "for --backend ros2",
+        ),
+    ];
+    for (extra, want) in cases {
+        let mut args = vec!["run"];
+        args.extend(extra);
+        if !args.contains(&"sim") {
+            args.extend(ros2);
+        }
+        let (code, _, err) = mocaman(&args);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(err.contains(want), "{args:?}: {err}");
+    }
+    assert!(
+        !out.exists(),
+        "nothing may be recorded for a task that does not load"
+    );
+}
