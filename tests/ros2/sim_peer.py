@@ -18,6 +18,7 @@ command is zero.
 Usage: sim_peer.py --bridge BIN --scenario FILE [--codes] [--stall-at S [--interrupt PID]]
 Exit status 1 when a check fails.
 """
+import collections
 import json
 import math
 import os
@@ -74,6 +75,7 @@ def main():
     status = {"last": "", "success": False, "failure": None, "modes": []}
     bad = []
     steps = asks = 0
+    recent = collections.deque(maxlen=200)  # |twist| commanded over the last 200 steps
     t_wall = time.time()
     d = {}
 
@@ -167,6 +169,7 @@ def main():
         if bad and bad[-1].startswith("no answer"):
             break
         steps += 1
+        recent.append(max(abs(v) for v in act["twist"]))
         if status["success"] or status["failure"]:
             break
         bridge.stdin.write(json.dumps(act) + "\n")
@@ -183,7 +186,7 @@ def main():
                         zero_after = time.time() - t_stop
             take_commands()
             time.sleep(0.002)
-        moving = max(abs(v) for v in act["twist"])
+        moving = max(recent, default=0.0)
         # Then Ctrl-C: the backend must leave the robot commanded to stop (zero twist, zero torque).
         final = {"tau": None, "status": None}
         pid = arg("--interrupt")
@@ -197,7 +200,7 @@ def main():
                 take_commands()
                 final["status"] = status["last"]
                 time.sleep(0.005)
-        print(f"sim peer (cyclonedds): stalled at {sim_s:.3f} s with the base commanded at {moving:.3f}; "
+        print(f"sim peer (cyclonedds): stalled at {sim_s:.3f} s, the base commanded up to {moving:.3f} in the last 0.2 s; "
               f"zero twist after {zero_after:.3f} s of silence; after Ctrl-C: torque {final['tau']}, "
               f"status `{final['status']}`" if zero_after is not None else
               f"sim peer (cyclonedds): stalled at {sim_s:.3f} s; no zero twist")
