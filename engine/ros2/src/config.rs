@@ -438,6 +438,36 @@ mod tests {
     }
 
     #[test]
+    fn the_documented_configurations_parse() {
+        // The examples in the README and docs/ros2.md, and the shipped test configurations.
+        for (name, text) in [
+            ("README.md", include_str!("../../../README.md")),
+            ("docs/ros2.md", include_str!("../../../docs/ros2.md")),
+        ] {
+            let start = text
+                .find("Ros2Config(\n")
+                .expect("an example configuration");
+            let len = text[start..].find("\n)\n").expect("its end") + 2;
+            let c = Ros2Config::parse(name, &text[start..start + len]);
+            assert!(c.is_ok(), "{name}: {c:?}");
+            assert_eq!(
+                c.map(|c| c.topics.wrench.name),
+                Ok("/ati/wrench".to_string())
+            );
+        }
+        for (name, text) in [
+            ("link.ron", include_str!("../../../tests/ros2/link.ron")),
+            ("carry.ron", include_str!("../../../tests/ros2/carry.ron")),
+            (
+                "bench_timer.ron",
+                include_str!("../../../tests/ros2/bench_timer.ron"),
+            ),
+        ] {
+            assert!(Ros2Config::parse(name, text).is_ok(), "{name}");
+        }
+    }
+
+    #[test]
     fn the_domain_honours_ros_domain_id() {
         let c = Ros2Config::default();
         assert_eq!(c.domain(None), Ok(0));
