@@ -17,12 +17,10 @@ import time
 
 from cyclonedds.core import InstanceState, ReadCondition, SampleState, ViewState, WaitSet
 from cyclonedds.domain import DomainParticipant
-from cyclonedds.pub import DataWriter
-from cyclonedds.sub import DataReader
-from cyclonedds.topic import Topic
 from cyclonedds.util import duration
 
-from ros_msgs import RELIABLE, SENSOR, Float64MultiArray, JointState, Odometry, WrenchStamped, stamp
+from ros_msgs import (SENSOR, Float64MultiArray, JointState, Odometry, WrenchStamped, reader, stamp,
+                      writer)
 
 Q_ARM = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]
 NAMES = [f"panda_joint{i}" for i in range(1, 8)]
@@ -31,14 +29,11 @@ NAMES = [f"panda_joint{i}" for i in range(1, 8)]
 def main():
     dp = DomainParticipant(0)
 
-    def writer(name, ty):
-        return DataWriter(dp, Topic(dp, "rt" + name, ty, qos=SENSOR), qos=SENSOR)
-
-    w_js = writer("/franka/joint_states", JointState)
-    w_odom = writer("/robot/robotnik_base_control/odom", Odometry)
-    w_ft = writer("/ft_sensor/wrench", WrenchStamped)
-    t_tau = Topic(dp, "rt/effort_controller/commands", Float64MultiArray, qos=RELIABLE)
-    r_tau = DataReader(dp, t_tau, qos=RELIABLE)
+    # Only the torque is read: the twist and hand commands then have no reader to load.
+    w_js = writer(dp, "/franka/joint_states", JointState, SENSOR)
+    w_odom = writer(dp, "/robot/robotnik_base_control/odom", Odometry, SENSOR)
+    w_ft = writer(dp, "/ft_sensor/wrench", WrenchStamped, SENSOR)
+    r_tau = reader(dp, "/effort_controller/commands", Float64MultiArray)
     ws = WaitSet(dp)
     ws.attach(ReadCondition(r_tau, SampleState.Any | ViewState.Any | InstanceState.Any))
 

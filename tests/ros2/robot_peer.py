@@ -16,40 +16,25 @@ import sys
 import time
 
 from cyclonedds.domain import DomainParticipant
-from cyclonedds.pub import DataWriter
-from cyclonedds.sub import DataReader
-from cyclonedds.topic import Topic
 
-from ros_msgs import (RELIABLE, SENSOR, Bool, Float64, Float64MultiArray, JointState, Odometry,
-                      PoseStamped, String, Twist, WrenchStamped, stamp)
+from ros_msgs import (SENSOR, Bool, Drivers, Float64, Float64MultiArray, JointState,
+                      Odometry, PoseStamped, String, Twist, WrenchStamped, stamp, writer)
 
 
 def main():
     seconds = float(sys.argv[sys.argv.index("--seconds") + 1]) if "--seconds" in sys.argv else 6.0
-    reliable, sensor = RELIABLE, SENSOR
+    sensor = SENSOR
     dp = DomainParticipant(0)
 
-    def writer(name, ty, qos):
-        return DataWriter(dp, Topic(dp, "rt" + name, ty, qos=qos), qos=qos)
-
-    def reader(name, ty):
-        return DataReader(dp, Topic(dp, "rt" + name, ty, qos=reliable), qos=reliable)
-
-    w_js = writer("/franka/joint_states", JointState, sensor)
-    w_odom = writer("/robot/robotnik_base_control/odom", Odometry, sensor)
-    w_ft = writer("/ft_sensor/wrench", WrenchStamped, sensor)
-    w_clamp = writer("/moca/clamp_switch", Bool, reliable)
+    d = Drivers(dp)
+    w_js, w_odom, w_ft, w_clamp = d.joint_states, d.odometry, d.wrench, d.clamp
+    w_gest, w_pose = d.gestures, d.pose
+    r_tau, r_twist, r_hand, r_status = d.torque, d.twist, d.hand, d.status
     # A second switch driver with a QoS the configuration does not expect (best effort where the
     # link subscribes reliably): DDS matches nothing, and the link must report it.
     # (Its own participant: one participant's topic has one QoS.)
     dp_be = DomainParticipant(0)
-    w_clamp_be = DataWriter(dp_be, Topic(dp_be, "rt/moca/clamp_switch", Bool, qos=sensor), qos=sensor)
-    w_gest = writer("/myo/gesture", String, reliable)
-    w_pose = writer("/optitrack/wrist/pose", PoseStamped, sensor)
-    r_tau = reader("/effort_controller/commands", Float64MultiArray)
-    r_twist = reader("/robot/robotnik_base_control/cmd_vel", Twist)
-    r_hand = reader("/softhand/closure", Float64)
-    r_status = reader("/mocaman/status", String)
+    w_clamp_be = writer(dp_be, "/moca/clamp_switch", Bool, sensor)
 
     names = [f"panda_joint{i}" for i in range(1, 8)]
     got = {"tau": 0, "twist": 0, "hand": 0, "status": 0}

@@ -3,6 +3,9 @@ XCDR1 as rmw_cyclonedds_cpp sends them; shared by the peers in this folder."""
 from dataclasses import dataclass, field
 
 from cyclonedds.core import Policy, Qos
+from cyclonedds.pub import DataWriter
+from cyclonedds.sub import DataReader
+from cyclonedds.topic import Topic
 from cyclonedds.idl import IdlStruct
 from cyclonedds.idl.types import array, float64, int32, sequence, uint32
 from cyclonedds.util import duration
@@ -141,3 +144,30 @@ class Float64MultiArray(IdlStruct, typename="std_msgs::msg::dds_::Float64MultiAr
 
 def stamp(ns):
     return Header(stamp=Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000), frame_id="")
+
+
+def writer(dp, name, ty, qos):
+    """A writer on ROS 2 topic `name` (mangled to `rt/...`)."""
+    return DataWriter(dp, Topic(dp, "rt" + name, ty, qos=qos), qos=qos)
+
+
+def reader(dp, name, ty, qos=RELIABLE):
+    """A reader on ROS 2 topic `name` (mangled to `rt/...`)."""
+    return DataReader(dp, Topic(dp, "rt" + name, ty, qos=qos), qos=qos)
+
+
+class Drivers:
+    """The robot's drivers on mocaman's default topics and QoS: writers for its six inputs,
+    readers for its four outputs."""
+
+    def __init__(self, dp):
+        self.joint_states = writer(dp, "/franka/joint_states", JointState, SENSOR)
+        self.odometry = writer(dp, "/robot/robotnik_base_control/odom", Odometry, SENSOR)
+        self.wrench = writer(dp, "/ft_sensor/wrench", WrenchStamped, SENSOR)
+        self.clamp = writer(dp, "/moca/clamp_switch", Bool, RELIABLE)
+        self.gestures = writer(dp, "/myo/gesture", String, RELIABLE)
+        self.pose = writer(dp, "/optitrack/wrist/pose", PoseStamped, SENSOR)
+        self.torque = reader(dp, "/effort_controller/commands", Float64MultiArray)
+        self.twist = reader(dp, "/robot/robotnik_base_control/cmd_vel", Twist)
+        self.hand = reader(dp, "/softhand/closure", Float64)
+        self.status = reader(dp, "/mocaman/status", String)

@@ -29,13 +29,10 @@ import time
 
 from cyclonedds.core import ReadCondition, SampleState, ViewState, InstanceState, WaitSet
 from cyclonedds.domain import DomainParticipant
-from cyclonedds.pub import DataWriter
-from cyclonedds.sub import DataReader
-from cyclonedds.topic import Topic
 from cyclonedds.util import duration
 
-from ros_msgs import (RELIABLE, SENSOR, Bool, Float64, Float64MultiArray, JointState, Odometry,
-                      PoseStamped, String, Twist, WrenchStamped, stamp)
+from ros_msgs import (Bool, Drivers, Float64, Float64MultiArray, JointState, Odometry, PoseStamped,
+                      String, Twist, WrenchStamped, stamp)
 
 CODES = {"fist": "3"}  # the driver code tests/ros2/carry.ron maps back to the gesture
 
@@ -50,22 +47,10 @@ def main():
     stall_at = float(arg("--stall-at", "inf"))
     dp = DomainParticipant(0)
 
-    def writer(name, ty, qos):
-        return DataWriter(dp, Topic(dp, "rt" + name, ty, qos=qos), qos=qos)
-
-    def reader(name, ty):
-        return DataReader(dp, Topic(dp, "rt" + name, ty, qos=RELIABLE), qos=RELIABLE)
-
-    w_js = writer("/franka/joint_states", JointState, SENSOR)
-    w_odom = writer("/robot/robotnik_base_control/odom", Odometry, SENSOR)
-    w_ft = writer("/ft_sensor/wrench", WrenchStamped, SENSOR)
-    w_clamp = writer("/moca/clamp_switch", Bool, RELIABLE)
-    w_gest = writer("/myo/gesture", String, RELIABLE)
-    w_pose = writer("/optitrack/wrist/pose", PoseStamped, SENSOR)
-    r_tau = reader("/effort_controller/commands", Float64MultiArray)
-    r_twist = reader("/robot/robotnik_base_control/cmd_vel", Twist)
-    r_hand = reader("/softhand/closure", Float64)
-    r_status = reader("/mocaman/status", String)
+    d = Drivers(dp)
+    w_js, w_odom, w_ft, w_clamp = d.joint_states, d.odometry, d.wrench, d.clamp
+    w_gest, w_pose = d.gestures, d.pose
+    r_tau, r_twist, r_hand, r_status = d.torque, d.twist, d.hand, d.status
     ws = WaitSet(dp)
     ws.attach(ReadCondition(r_hand, SampleState.Any | ViewState.Any | InstanceState.Any))
 

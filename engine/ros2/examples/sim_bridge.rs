@@ -10,10 +10,9 @@
 //!
 //! Usage: sim_bridge SCENARIO.ron
 
-use mocaman_human::AdmittanceConfig;
 use mocaman_runtime::RunOptions;
-use mocaman_runtime::sim_run::read_robot;
-use mocaman_sim::{Actuation, Scenario, SimSettings, World};
+use mocaman_runtime::sim_run::{read_robot, simulated_world};
+use mocaman_sim::{Actuation, Scenario};
 use serde::Deserialize;
 use std::io::{BufRead, Write};
 use std::path::{Path, PathBuf};
@@ -39,20 +38,8 @@ fn bridge() -> Result<(), String> {
     let scenario = Scenario::load(Path::new(&path)).map_err(|e| e.to_string())?;
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
     let (cfg, model, _) = read_robot(&RunOptions::moca(&root)).map_err(|e| e.to_string())?;
-    let ee = model
-        .frame_id(&cfg.frames.end_effector)
-        .map_err(|e| e.to_string())?;
-    let sensor = model
-        .frame_id(&cfg.frames.ft_sensor)
-        .map_err(|e| e.to_string())?;
-    let adm = AdmittanceConfig::default();
-    let settings = SimSettings {
-        interface_mass_kg: adm.payload_mass_kg,
-        interface_com_m: adm.payload_com_m,
-        ..SimSettings::default()
-    };
     let duration_ns = (scenario.duration_s * 1e9) as u64;
-    let mut world = World::new(scenario, settings, model, ee, sensor);
+    let mut world = simulated_world(scenario, &cfg, &model).map_err(|e| e.to_string())?;
     let stdin = std::io::stdin();
     let mut lines = stdin.lock().lines();
     let mut out = std::io::BufWriter::new(std::io::stdout().lock());

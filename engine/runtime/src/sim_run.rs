@@ -197,27 +197,41 @@ pub fn read_robot(opts: &RunOptions) -> Result<(RobotConfig, Model, ControllerCo
     Ok((cfg, model, settings))
 }
 
+/// The simulated world of `scenario` for the robot `model` (loaded with `cfg`): its FT sensor
+/// carries the admittance interface's payload, as on MOCA. `mocaman run` and the ROS 2 interop
+/// test's physics bridge both build it here.
+pub fn simulated_world(
+    scenario: Scenario,
+    cfg: &RobotConfig,
+    model: &Model,
+) -> Result<World, RunError> {
+    let frame = |name: &str| {
+        model
+            .frame_id(name)
+            .map_err(|e| RunError::Robot(e.to_string()))
+    };
+    let (ee, sensor) = (
+        frame(&cfg.frames.end_effector)?,
+        frame(&cfg.frames.ft_sensor)?,
+    );
+    let adm = AdmittanceConfig::default();
+    let settings = SimSettings {
+        interface_mass_kg: adm.payload_mass_kg,
+        interface_com_m: adm.payload_com_m,
+        ..SimSettings::default()
+    };
+    Ok(World::new(scenario, settings, model.clone(), ee, sensor))
+}
+
 impl SimRun {
     /// Load the task and the scenario, build the world and the robot's software.
     pub fn new(task: &Path, scenario: Scenario, opts: &RunOptions) -> Result<Self, RunError> {
         let spec = load_task(task).map_err(RunError::Task)?;
         let (cfg, model, settings) = read_robot(opts)?;
-        let ee = model
-            .frame_id(&cfg.frames.end_effector)
-            .map_err(|e| RunError::Robot(e.to_string()))?;
-        let sensor = model
-            .frame_id(&cfg.frames.ft_sensor)
-            .map_err(|e| RunError::Robot(e.to_string()))?;
-        let adm_cfg = AdmittanceConfig::default();
-        let sim_settings = SimSettings {
-            interface_mass_kg: adm_cfg.payload_mass_kg,
-            interface_com_m: adm_cfg.payload_com_m,
-            ..SimSettings::default()
-        };
         let opts = SoftwareOptions {
             no_stiffness_raise: scenario.no_stiffness_raise,
         };
-        let world = World::new(scenario, sim_settings, model.clone(), ee, sensor);
+        let world = simulated_world(scenario, &cfg, &model)?;
         let mut control =
             ControlLoop::new(model, &cfg, settings, &world.q, opts).map_err(RunError::Robot)?;
         let world_from_ee = control.world_from_ee(&world.q);

@@ -20,6 +20,16 @@ fn root() -> &'static Path {
 
 const Q0: [f64; 10] = [0.0, 0.0, 0.0, 0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785];
 
+/// The shipped MOCA's control loop, and co_carry's tree, at rest at `Q0`.
+fn software() -> (ControlLoop, TaskRunner) {
+    let (cfg, model, settings) = read_robot(&RunOptions::moca(root())).unwrap();
+    let mut c = ControlLoop::new(model, &cfg, settings, &Q0, SoftwareOptions::default()).unwrap();
+    let spec = load_task(&root().join("tasks/co_carry.ron")).unwrap();
+    let ee = c.world_from_ee(&Q0);
+    let tree = TaskRunner::new(spec, ee, c.initial_stiffness_z_n_per_m()).unwrap();
+    (c, tree)
+}
+
 fn at(now_ns: u64, joints_stamp_ns: u64) -> Measurements {
     Measurements {
         now_ns,
@@ -37,11 +47,7 @@ fn at(now_ns: u64, joints_stamp_ns: u64) -> Measurements {
 
 #[test]
 fn stale_joint_states_stop_the_base_at_once_and_fault() {
-    let (cfg, model, settings) = read_robot(&RunOptions::moca(root())).unwrap();
-    let mut c = ControlLoop::new(model, &cfg, settings, &Q0, SoftwareOptions::default()).unwrap();
-    let spec = load_task(&root().join("tasks/co_carry.ron")).unwrap();
-    let ee = c.world_from_ee(&Q0);
-    let mut tree = TaskRunner::new(spec, ee, c.initial_stiffness_z_n_per_m()).unwrap();
+    let (mut c, mut tree) = software();
     let mut out = tree.out;
     // Fresh data for 1 s: the supervisor becomes ready; the tree waits for the call.
     let ms = 1_000_000u64;
@@ -86,13 +92,8 @@ fn stale_joint_states_stop_the_base_at_once_and_fault() {
 
 #[test]
 fn a_gesture_reaches_the_tree_once_and_a_repeated_sequence_number_is_no_new_gesture() {
-    let (cfg, model, settings) = read_robot(&RunOptions::moca(root())).unwrap();
-    let mut c = ControlLoop::new(model, &cfg, settings, &Q0, SoftwareOptions::default()).unwrap();
-    let spec = load_task(&root().join("tasks/co_carry.ron")).unwrap();
-    let ee = c.world_from_ee(&Q0);
-    let out = TaskRunner::new(spec, ee, c.initial_stiffness_z_n_per_m())
-        .unwrap()
-        .out;
+    let (mut c, tree) = software();
+    let out = tree.out;
     let mut m = at(0, 0);
     m.gesture = Some(Gesture::DoubleTap);
     let s1 = c.sense(&m, &out);
@@ -117,13 +118,8 @@ fn a_gesture_reaches_the_tree_once_and_a_repeated_sequence_number_is_no_new_gest
 fn a_tick_without_a_wrist_measurement_records_and_the_bag_closes() {
     // On the robot the wrist may not be tracked: the tick carries NaN, and the recorder must
     // write it (as NaN) rather than hang converting it to a quaternion.
-    let (cfg, model, settings) = read_robot(&RunOptions::moca(root())).unwrap();
-    let mut c = ControlLoop::new(model, &cfg, settings, &Q0, SoftwareOptions::default()).unwrap();
-    let spec = load_task(&root().join("tasks/co_carry.ron")).unwrap();
-    let ee = c.world_from_ee(&Q0);
-    let out = TaskRunner::new(spec, ee, c.initial_stiffness_z_n_per_m())
-        .unwrap()
-        .out;
+    let (mut c, tree) = software();
+    let out = tree.out;
     let m = at(0, 0);
     let s = c.sense(&m, &out);
     let a = c.act(&m, &s, &out);
