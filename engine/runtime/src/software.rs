@@ -25,7 +25,7 @@ use mocaman_safety::{
     EndReason, Event, Mode, MotionPermission, Priority, SensorSample, SupervisorConfig,
     SupervisorInput, SupervisorParams, SupervisorState, Verdict,
 };
-use mocaman_tree::{Blackboard, KeyId, Kind, NodeId, Status, TreeSpec, TreeState, Value};
+use mocaman_tree::{Blackboard, KeyId, Kind, Status, TreeSpec, TreeState, Value};
 use std::path::Path;
 
 /// What the robot's sensors report for one control cycle. Times are the robot's clock (ns), the
@@ -542,10 +542,5 @@ impl TaskRunner {
                     && self.state.nodes[*i].status == Status::Running
             })
             .map(|i| i as u16)
-    }
-
-    /// The name of node `id`.
-    pub fn node_name(&self, id: u16) -> &str {
-        &self.spec.node(NodeId(id)).name
     }
 }
