@@ -317,6 +317,17 @@ pub fn run(opts: &BackendOptions, stop: Arc<AtomicBool>) -> Result<Report, Backe
         let rt = cfg.control.realtime_priority;
         let watchdog = scope.spawn(move || {
             let _ = realtime(rt);
+            // Each mismatch once; while running, also on standard error when it is found.
+            let take_mismatches = |seen: &mut Vec<String>, warn: bool| {
+                for (_, m) in qos_watch.poll() {
+                    if !seen.contains(&m) {
+                        if warn {
+                            eprintln!("warning: QoS mismatch: {m}");
+                        }
+                        seen.push(m);
+                    }
+                }
+            };
             let mut mismatches: Vec<String> = Vec::new();
             let mut silent = false;
             let mut k = 0u32;
@@ -339,19 +350,10 @@ pub fn run(opts: &BackendOptions, stop: Arc<AtomicBool>) -> Result<Report, Backe
                     silent = false;
                 }
                 if k.is_multiple_of(20) {
-                    for (_, m) in qos_watch.poll() {
-                        if !mismatches.contains(&m) {
-                            eprintln!("warning: QoS mismatch: {m}");
-                            mismatches.push(m);
-                        }
-                    }
+                    take_mismatches(&mut mismatches, true);
                 }
             }
-            for (_, m) in qos_watch.poll() {
-                if !mismatches.contains(&m) {
-                    mismatches.push(m);
-                }
-            }
+            take_mismatches(&mut mismatches, false);
             mismatches
         });
         let waiter = Waiter {
@@ -656,7 +658,7 @@ fn control<'scope>(
     let mut hand = 0.0f64;
     let mut next_record_ns = t0_ns;
     let mut next_status_ns = t0_ns;
-    let mut last_cmd: Option<([f64; 7], [f64; 3], f64)>;
+    let mut last_cmd: ([f64; 7], [f64; 3], f64);
     let mut end_out;
     let max_ns = opts.max_duration_s.map(|s| (s * 1e9) as u64);
     let ended = loop {
@@ -675,7 +677,7 @@ fn control<'scope>(
             &cmd.base_twist,
             target,
         );
-        last_cmd = Some((cmd.arm_torque_nm, cmd.base_twist, target));
+        last_cmd = (cmd.arm_torque_nm, cmd.base_twist, target);
         if let Some(r) = link.latest.wrench_received_ns {
             report.latency.add(wall_ns().saturating_sub(r));
         }
@@ -741,9 +743,8 @@ fn control<'scope>(
                     if last_now.is_some_and(|t| now_ns <= t) {
                         // The same joint state again (a peer repeating itself): answer with the
                         // last command, run no cycle.
-                        if let Some((tau, tw, h)) = last_cmd {
-                            publish(link, &mut report, &tau, &tw, h);
-                        }
+                        let (tau, tw, h) = last_cmd;
+                        publish(link, &mut report, &tau, &tw, h);
                         continue;
                     }
                     let dt = last_now.map_or(1e-3, |t| (now_ns - t) as f64 * 1e-9);
@@ -774,7 +775,7 @@ fn control<'scope>(
     sh.cycling.store(false, Ordering::Release);
     // Leave the robot commanded to stop: zero twist, zero torque (the robot compensates gravity),
     // the hand as it is; and the final status, a few times, so that reliable readers have it.
-    let h = last_cmd.map_or(0.0, |c| c.2);
+    let h = last_cmd.2;
     let final_status = status_line(
         &format!("{:?}", control.supervisor().mode),
         "",
