@@ -33,7 +33,7 @@ const READY: [f64; 10] = [
     std::f64::consts::FRAC_PI_4,
 ];
 
-/// Rows of our QP converted for a QP-only solver: equalities `A_eq z = b_eq` and `C z <= u`; the two
+/// Rows of our QP converted for a QP-only solver: equalities `A_eq z = b_eq` and `C z <= u`; the
 /// second-order cones `|y| <= r` become `|y_i| <= r / sqrt(k)` (k components), linear in z.
 fn export_tick(
     out: &mut String,
@@ -42,14 +42,15 @@ fn export_tick(
     c: &WholeBodyController,
     active: &mocaman_control::ActiveLimits,
 ) {
-    use mocaman_control::qp::{N_VARS, ROW_BASE_SOC, ROW_EE_SOC, ROW_SLACK};
+    use mocaman_control::qp::{N_VARS, ROW_SLACK, SOCS};
     use std::fmt::Write;
     let (p, g, a, b) = c.qp_dense();
     let row = |r: usize| &a[r * N_VARS..(r + 1) * N_VARS];
-    let mut c_rows: Vec<(Vec<f64>, f64)> = (ROW_SLACK..ROW_BASE_SOC)
+    let mut c_rows: Vec<(Vec<f64>, f64)> = (ROW_SLACK..SOCS[0].0)
         .map(|r| (row(r).to_vec(), b[r]))
         .collect();
-    for (start, k) in [(ROW_BASE_SOC, 2usize), (ROW_EE_SOC, 3usize)] {
+    for (start, rows) in SOCS {
+        let k = rows - 1;
         let s = (k as f64).sqrt();
         let (a0, b0) = (row(start), b[start]);
         for i in 1..=k {
@@ -81,7 +82,7 @@ fn export_tick(
     let _ = writeln!(out, "C {} {}", c_rows.len(), join(&cm));
     let _ = writeln!(out, "u {}", join(&cu));
     // Our solution, and whether a cone binds (the polytope differs from the cone only then).
-    let cone = u8::from(active.base_speed || active.ee_speed);
+    let cone = u8::from(active.base_speed || active.ee_speed || active.base_accel);
     let _ = writeln!(out, "x {cone} {}", join(c.qp_solution()));
 }
 
@@ -130,6 +131,7 @@ fn run_with(
             },
             weights: None,
             stiffness: None,
+            stiffness_z_n_per_m: None,
         };
         if step_goal {
             goal.reference.world_from_ee.trans.x += 0.3;

@@ -27,15 +27,12 @@ fn scripted(file: &str, ticks: usize) {
     let mut bb = spec.blackboard();
     let at = mocaman_robot::Se3::identity();
     let mut cx = mocaman_behaviours::Ctx {
-        snapshot: mocaman_behaviours::Snapshot::at_rest(at),
-        goal: mocaman_behaviours::TaskGoal::initial(at, 300.0),
+        snapshot: mocaman_behaviours::Snapshot::at_rest(at, 300.0),
+        goal: mocaman_behaviours::TaskGoal::initial(at),
     };
     let mut times: Vec<f64> = Vec::with_capacity(ticks);
     for k in 0..ticks {
-        let mut d = mocaman_behaviours::Driver {
-            leaves: &mut leaves,
-            cx: &mut cx,
-        };
+        let mut d = mocaman_behaviours::Driver::new(&mut leaves, &mut cx);
         let t0 = Instant::now();
         state.tick(&spec, &mut bb, &mut d, k as u64 * 10 * MS, &mut ());
         times.push(t0.elapsed().as_nanos() as f64);

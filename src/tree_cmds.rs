@@ -165,8 +165,8 @@ pub fn tick(file: &Path, script: &Path, json: bool) -> Result<String, String> {
     let mut state = TreeState::new(&spec);
     let mut bb = spec.blackboard();
     let mut cx = Ctx {
-        snapshot: Snapshot::at_rest(Se3::identity()),
-        goal: TaskGoal::initial(Se3::identity(), 300.0),
+        snapshot: Snapshot::at_rest(Se3::identity(), 300.0),
+        goal: TaskGoal::initial(Se3::identity()),
     };
     for k in spec
         .keys
@@ -204,10 +204,7 @@ pub fn tick(file: &Path, script: &Path, json: bool) -> Result<String, String> {
         let now = k as u64 * period_ns;
         let mut events: Vec<Event> = Vec::new();
         let r = {
-            let mut d = Driver {
-                leaves: &mut leaves,
-                cx: &mut cx,
-            };
+            let mut d = Driver::new(&mut leaves, &mut cx);
             state.tick(&spec, &mut bb, &mut d, now, &mut events)
         };
         let reason = r

@@ -60,7 +60,8 @@ fn co_carry_runs_phases_a_to_f() {
     assert_eq!(status, Status::Success, "{log}");
     // The priority switched to base for the carry and K_z is back at 300 N/m, hand open.
     assert!(log.contains("mode Conjoined(Base)"), "{log}");
-    assert_eq!(w.cx.goal.stiffness_z_n_per_m.at(w.now), 300.0);
+    let kz = |w: &World| w.cx.goal.stiffness_z_n_per_m.map(|r| r.at(w.now));
+    assert_eq!(kz(&w), Some(300.0));
     assert_eq!(w.cx.goal.hand, HandCommand::Open);
     // Unclamping ends conjoined mode, holds 3 s, and the task succeeds once autonomous.
     let opened = w
@@ -85,7 +86,10 @@ fn co_carry_stiffness_rises_while_holding() {
     script.truncate(4); // stop after the wave: the case is held, base priority
     let status = w.run(&script, 20.0);
     assert_eq!(status, Status::Running);
-    assert_eq!(w.cx.goal.stiffness_z_n_per_m.at(w.now), 1800.0);
+    assert_eq!(
+        w.cx.goal.stiffness_z_n_per_m.map(|r| r.at(w.now)),
+        Some(1800.0)
+    );
     assert_eq!(w.cx.goal.hand, HandCommand::Close);
     assert_eq!(w.cx.snapshot.mode, Mode::Conjoined(Priority::Base));
     assert_eq!(w.cx.goal.motion, MotionGoal::Follow);

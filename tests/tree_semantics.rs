@@ -31,8 +31,8 @@ impl Run {
             bb: spec.blackboard(),
             leaves,
             cx: Ctx {
-                snapshot: Snapshot::at_rest(Se3::identity()),
-                goal: TaskGoal::initial(Se3::identity(), 300.0),
+                snapshot: Snapshot::at_rest(Se3::identity(), 300.0),
+                goal: TaskGoal::initial(Se3::identity()),
             },
             spec,
         }
@@ -40,10 +40,7 @@ impl Run {
     /// Tick at `t_s`; the root status and the events as "name:STATUS" / "name:halt" / ...
     fn tick(&mut self, t_s: f64) -> (Status, Vec<String>, Option<&'static str>) {
         let mut ev: Vec<Event> = Vec::new();
-        let mut d = Driver {
-            leaves: &mut self.leaves,
-            cx: &mut self.cx,
-        };
+        let mut d = Driver::new(&mut self.leaves, &mut self.cx);
         let r = self.state.tick(
             &self.spec,
             &mut self.bb,
@@ -191,10 +188,7 @@ fn halting_the_tree_halts_every_running_leaf_children_first() {
     );
     r.tick(0.0);
     let mut ev: Vec<Event> = Vec::new();
-    let mut d = Driver {
-        leaves: &mut r.leaves,
-        cx: &mut r.cx,
-    };
+    let mut d = Driver::new(&mut r.leaves, &mut r.cx);
     r.state
         .halt(&r.spec, &mut r.bb, &mut d, 100_000_000, &mut ev);
     let halted: Vec<&str> = ev
@@ -217,10 +211,7 @@ fn scripted_ticks_do_not_allocate() {
         "Retry(attempts: 1000, child: Parallel(policy: SuccessOnOne, children: [Sequence(memory: false, children: [Script(name: \"a\", statuses: [Success, Running, Failure]), Timeout(timeout_s: 0.3, child: Script(name: \"b\", statuses: [Running]))]), Fallback(memory: true, children: [Script(name: \"c\", statuses: [Failure]), RunOnce(child: Repeat(times: 3, child: Script(name: \"d\", statuses: [Running, Success])))])]))",
     );
     for k in 0..200u64 {
-        let mut d = Driver {
-            leaves: &mut r.leaves,
-            cx: &mut r.cx,
-        };
+        let mut d = Driver::new(&mut r.leaves, &mut r.cx);
         let (state, spec, bb) = (&mut r.state, &r.spec, &mut r.bb);
         let n = allocations_during(|| {
             state.tick(spec, bb, &mut d, k * 10_000_000, &mut ());

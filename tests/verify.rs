@@ -151,9 +151,11 @@ fn a_shortest_counterexample_for_the_missing_release() {
         .iter()
         .find(|c| c.property == Property::NotHoldingAtSuccess)
         .unwrap_or_else(|| panic!("not found"));
-    // The shortest: the switch closes (its debounce), the call, the clamp and the grasp cue, the
-    // hand closes with the carry cue, the release cue, the unclamp, the 3 s hold: 7 steps.
-    assert_eq!(cex.steps.len(), 7, "{}", trace::render(&model, cex));
+    // The shortest: the switch closes (its debounce), the call, the clamp, the grasp cue, the
+    // hand closing, the carry cue, the release cue, the unclamp, the 3 s hold: 9 steps. A gesture
+    // counts only for the leaves already waiting when it comes, so each cue is a step of its own:
+    // the clamp and the grasp cue cannot share one, nor the hand closing and the carry cue.
+    assert_eq!(cex.steps.len(), 9, "{}", trace::render(&model, cex));
     let text = trace::render(&model, cex);
     assert!(text.contains("task SUCCESS"), "{text}");
     assert!(text.contains("t=    3.020 s"), "{text}");

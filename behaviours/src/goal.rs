@@ -24,11 +24,15 @@ pub struct Snapshot {
     pub conjoined_end: Option<EndReason>,
     /// SoftHand closure, 0 (open) to 1 (closed).
     pub hand_closure: f64,
+    /// The Cartesian stiffness along the world z axis in effect in the controller (N/m): where a
+    /// stiffness ramp of the task starts.
+    pub stiffness_z_n_per_m: f64,
 }
 
 impl Snapshot {
-    /// A robot at rest at `world_from_ee`, autonomous, clamp open, hand open.
-    pub fn at_rest(world_from_ee: Se3) -> Self {
+    /// A robot at rest at `world_from_ee`, autonomous, clamp open, hand open, K_z
+    /// `stiffness_z_n_per_m` in effect.
+    pub fn at_rest(world_from_ee: Se3, stiffness_z_n_per_m: f64) -> Self {
         Self {
             world_from_ee,
             gesture: None,
@@ -36,6 +40,7 @@ impl Snapshot {
             mode: Mode::Autonomous,
             conjoined_end: None,
             hand_closure: 0.0,
+            stiffness_z_n_per_m,
         }
     }
 }
@@ -120,8 +125,10 @@ pub struct TaskGoal {
     pub priority: Priority,
     /// EE motion (resource `reference`).
     pub motion: MotionGoal,
-    /// Cartesian stiffness along the world z axis (N/m) (resource `stiffness`).
-    pub stiffness_z_n_per_m: Ramp,
+    /// Cartesian stiffness along the world z axis (N/m) (resource `stiffness`), as a function of
+    /// time evaluated at the control rate; `None`: the controller's preset. The controller's gains
+    /// follow it within their rate limit (a ramp of the task is followed exactly).
+    pub stiffness_z_n_per_m: Option<Ramp>,
     /// The hand (resource `hand`).
     pub hand: HandCommand,
     /// Tare the FT sensor before conjoined mode starts (a one-shot the runtime clears).
@@ -129,13 +136,13 @@ pub struct TaskGoal {
 }
 
 impl TaskGoal {
-    /// Hold at `world_from_ee`, hand open, K_z at `stiffness_z_n_per_m`.
-    pub fn initial(world_from_ee: Se3, stiffness_z_n_per_m: f64) -> Self {
+    /// Hold at `world_from_ee`, hand open, the presets' stiffness.
+    pub fn initial(world_from_ee: Se3) -> Self {
         Self {
             mode: ModeRequest::Hold,
             priority: Priority::Arm,
             motion: MotionGoal::Hold(world_from_ee),
-            stiffness_z_n_per_m: Ramp::constant(stiffness_z_n_per_m),
+            stiffness_z_n_per_m: None,
             hand: HandCommand::Open,
             tare_ft: false,
         }

@@ -10,7 +10,7 @@ use mocaman_tree::{Blackboard, LeafSpec, LeafStatus, Manifest};
 /// Manifest.
 pub const MANIFEST: Manifest = Manifest {
     name: "Grasp",
-    summary: "Closes the hand and ramps the Cartesian stiffness along the world z axis from its current value to `stiffness_z_n_per_m` over `ramp_s`. Succeeds when the hand reports closed and the ramp has ended. Halting leaves the hand and the stiffness as they are (opening on a halt would drop the object).",
+    summary: "Closes the hand and ramps the Cartesian stiffness along the world z axis linearly from the value in effect to `stiffness_z_n_per_m` over `ramp_s` (the controller follows the ramp exactly, up to its gain rate limit of 7500 N/m per s); the stiffness then stays the task's until another leaf changes it. Succeeds when the hand reports closed and the ramp has ended. Halting leaves the hand and the stiffness as they are (opening on a halt would drop the object).",
     params: &[
         ParamSpec {
             name: "stiffness_z_n_per_m",
@@ -114,19 +114,19 @@ impl Grasp {
 impl Behaviour for HandAction {
     fn start(&mut self, cx: &mut Ctx, _bb: &Blackboard, now_ns: u64) {
         self.start_ns = now_ns;
-        let from = cx.goal.stiffness_z_n_per_m.at(now_ns);
         cx.goal.hand = self.command;
-        cx.goal.stiffness_z_n_per_m = Ramp {
-            from,
+        cx.goal.stiffness_z_n_per_m = Some(Ramp {
+            from: cx.snapshot.stiffness_z_n_per_m,
             to: self.stiffness_n_per_m,
             start_ns: now_ns,
             duration_ns: self.ramp_ns,
-        };
+        });
     }
     fn tick(&mut self, cx: &mut Ctx, _bb: &mut Blackboard, now_ns: u64) -> LeafStatus {
         cx.goal.hand = self.command;
         let hand_done = self.done(cx.snapshot.hand_closure);
-        if hand_done && cx.goal.stiffness_z_n_per_m.done(now_ns) {
+        let ramp_done = cx.goal.stiffness_z_n_per_m.is_none_or(|r| r.done(now_ns));
+        if hand_done && ramp_done {
             LeafStatus::Success
         } else if !hand_done && now_ns >= self.start_ns.saturating_add(self.timeout_ns) {
             LeafStatus::Failure(self.failure)

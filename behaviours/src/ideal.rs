@@ -13,6 +13,8 @@ use mocaman_safety::{
 use mocaman_tree::{KeyId, Status, TreeSpec, TreeState, Value};
 use nalgebra::Vector3;
 
+/// The ideal world's K_z without a task's ramp (N/m): the conjoined presets' value.
+const IDEAL_PRESET_KZ_N_PER_M: f64 = 300.0;
 /// One millisecond (ns).
 pub const MS: u64 = 1_000_000;
 
@@ -92,8 +94,8 @@ impl IdealWorld {
             bb,
             leaves,
             cx: Ctx {
-                snapshot: Snapshot::at_rest(ee),
-                goal: TaskGoal::initial(ee, 300.0),
+                snapshot: Snapshot::at_rest(ee, IDEAL_PRESET_KZ_N_PER_M),
+                goal: TaskGoal::initial(ee),
             },
             sup: SupervisorState::new(),
             params: SupervisorParams::new(&SupervisorConfig::default())?,
@@ -174,6 +176,12 @@ impl IdealWorld {
                 self.cx.snapshot.conjoined_end = Some(r);
             }
             self.cx.snapshot.mode = v.mode;
+            // The ideal controller's K_z follows the task's exactly.
+            self.cx.snapshot.stiffness_z_n_per_m = self
+                .cx
+                .goal
+                .stiffness_z_n_per_m
+                .map_or(IDEAL_PRESET_KZ_N_PER_M, |r| r.at(self.now));
             self.cx.snapshot.clamp_closed = self.sup.switch_closed;
             // The ideal robot: the EE is where the goal says (when the supervisor lets it move).
             if matches!(
@@ -209,10 +217,7 @@ impl IdealWorld {
                 );
                 let mut r = None;
                 around_tick(&mut || {
-                    let mut d = Driver {
-                        leaves: &mut leaves[..],
-                        cx: &mut *cx,
-                    };
+                    let mut d = Driver::new(&mut leaves[..], &mut *cx);
                     r = Some(state.tick(spec, bb, &mut d, now, &mut ()));
                 });
                 self.cx.goal.tare_ft = false;

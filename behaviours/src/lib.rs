@@ -27,6 +27,7 @@ pub mod wait_gesture;
 
 pub use goal::{Ctx, HandCommand, ModeRequest, MotionGoal, Ramp, Snapshot, TaskGoal};
 
+use mocaman_human::Gesture;
 use mocaman_robot::Se3;
 use mocaman_tree::{
     BbType, Blackboard, Catalogue, HaltProgress, LeafDriver, LeafSpec, LeafStatus, Manifest,
@@ -159,25 +160,68 @@ fn make(leaf: &LeafSpec) -> Result<Box<dyn Behaviour>, String> {
     })
 }
 
+/// One gesture is one event for the tree: it counts for the leaves that were already running
+/// when it arrived, not for a leaf that starts in the tick it arrives (else two phases in a row
+/// that each wait for a wave would both end on one wave). The drivers of the real leaves, of
+/// the recorded ones and of the model checker's abstract ones all hide a tick's gesture from
+/// the leaf that starts in it through this gate.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct GestureGate {
+    started: Option<u16>,
+}
+
+impl GestureGate {
+    /// `leaf` starts in this tick (its first tick follows).
+    pub fn start(&mut self, leaf: u16) {
+        self.started = Some(leaf);
+    }
+    /// The gesture `leaf` sees on its tick: none on the tick it started in.
+    pub fn visible(&self, leaf: u16, gesture: Option<Gesture>) -> Option<Gesture> {
+        if self.started == Some(leaf) {
+            None
+        } else {
+            gesture
+        }
+    }
+}
+
 /// Runs a tree's behaviours against a context, for [`mocaman_tree::TreeState::tick`].
 pub struct Driver<'a> {
     /// The behaviours, in leaf order.
     pub leaves: &'a mut [Box<dyn Behaviour>],
     /// What they read and write.
     pub cx: &'a mut Ctx,
+    /// Hides a gesture from the leaf that starts in its tick.
+    pub gate: GestureGate,
+}
+
+impl<'a> Driver<'a> {
+    /// The driver of one tick.
+    pub fn new(leaves: &'a mut [Box<dyn Behaviour>], cx: &'a mut Ctx) -> Self {
+        Self {
+            leaves,
+            cx,
+            gate: GestureGate::default(),
+        }
+    }
 }
 
 impl LeafDriver for Driver<'_> {
     fn start(&mut self, leaf: u16, bb: &Blackboard, now_ns: u64) {
+        self.gate.start(leaf);
         if let Some(b) = self.leaves.get_mut(leaf as usize) {
             b.start(self.cx, bb, now_ns);
         }
     }
     fn tick(&mut self, leaf: u16, bb: &mut Blackboard, now_ns: u64) -> LeafStatus {
-        match self.leaves.get_mut(leaf as usize) {
+        let gesture = self.cx.snapshot.gesture;
+        self.cx.snapshot.gesture = self.gate.visible(leaf, gesture);
+        let status = match self.leaves.get_mut(leaf as usize) {
             Some(b) => b.tick(self.cx, bb, now_ns),
             None => LeafStatus::Failure("no behaviour for this leaf"),
-        }
+        };
+        self.cx.snapshot.gesture = gesture;
+        status
     }
     fn halt(&mut self, leaf: u16, bb: &mut Blackboard, now_ns: u64) -> HaltProgress {
         match self.leaves.get_mut(leaf as usize) {
@@ -205,19 +249,36 @@ pub struct Recorder<'a, D> {
     pub inner: D,
     /// The calls.
     pub calls: &'a mut Vec<LeafCall>,
-    /// The snapshot the leaves see.
+    /// The snapshot of the tick.
     pub snapshot: Snapshot,
+    /// The same gate as the wrapped driver's: the snapshot recorded is the one the leaf saw.
+    pub gate: GestureGate,
+}
+
+impl<'a, D> Recorder<'a, D> {
+    /// Record the calls of `inner` in a tick whose snapshot is `snapshot`.
+    pub fn new(inner: D, calls: &'a mut Vec<LeafCall>, snapshot: Snapshot) -> Self {
+        Self {
+            inner,
+            calls,
+            snapshot,
+            gate: GestureGate::default(),
+        }
+    }
 }
 
 impl<D: LeafDriver> LeafDriver for Recorder<'_, D> {
     fn start(&mut self, leaf: u16, bb: &Blackboard, now_ns: u64) {
+        self.gate.start(leaf);
         self.inner.start(leaf, bb, now_ns);
     }
     fn tick(&mut self, leaf: u16, bb: &mut Blackboard, now_ns: u64) -> LeafStatus {
         let status = self.inner.tick(leaf, bb, now_ns);
+        let mut snapshot = self.snapshot;
+        snapshot.gesture = self.gate.visible(leaf, snapshot.gesture);
         self.calls.push(LeafCall {
             leaf,
-            snapshot: self.snapshot,
+            snapshot,
             status: Some(status),
         });
         status

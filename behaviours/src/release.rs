@@ -10,7 +10,7 @@ use mocaman_tree::{LeafSpec, Manifest};
 /// Manifest.
 pub const MANIFEST: Manifest = Manifest {
     name: "Release",
-    summary: "Opens the hand and ramps the z stiffness back to `stiffness_z_n_per_m` over `ramp_s`. Succeeds when the hand reports open and the ramp has ended. Halting leaves the hand and the stiffness as they are.",
+    summary: "Opens the hand and ramps the z stiffness linearly from the value in effect to `stiffness_z_n_per_m` over `ramp_s`; the stiffness then stays the task's. Succeeds when the hand reports open and the ramp has ended. Halting leaves the hand and the stiffness as they are.",
     params: &[
         ParamSpec {
             name: "stiffness_z_n_per_m",

@@ -24,6 +24,8 @@ EXPECTED = {
     "/arm_torque_cmd": "std_msgs/msg/Float64MultiArray",
     "/supervisor/mode": "std_msgs/msg/String",
     "/tree/active_node": "std_msgs/msg/String",
+    "/controller/gains": "std_msgs/msg/Float64MultiArray",
+    "/worker_force": "geometry_msgs/msg/WrenchStamped",
 }
 
 
@@ -50,6 +52,8 @@ def main():
                 assert abs(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w - 1.0) < 1e-9
             elif conn.topic == "/supervisor/mode":
                 modes.add(msg.data.split("(")[0])
+            elif conn.topic == "/controller/gains":
+                assert len(msg.data) == 26 and all(math.isfinite(x) and x >= 0 for x in msg.data)
             elif conn.topic == "/arm_torque_cmd":
                 assert len(msg.data) == 7 and all(abs(x) <= 87.0 for x in msg.data)
     for t, n in counts.items():

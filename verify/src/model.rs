@@ -21,7 +21,7 @@
 use mocaman_behaviours::contract::{
     self as contract_mod, Command, Contract, LeafFacts, Set, contract,
 };
-use mocaman_behaviours::{HandCommand, ModeRequest};
+use mocaman_behaviours::{GestureGate, HandCommand, ModeRequest};
 use mocaman_human::Gesture;
 use mocaman_safety::{
     EndReason, Event as SupEvent, Mode, Priority, SensorSample, SupervisorInput, SupervisorParams,
@@ -519,6 +519,7 @@ impl<'a> Model<'a> {
                     conjoined_end: st.world.conjoined_end,
                 },
                 goal: &mut st.goal,
+                gate: GestureGate::default(),
             };
             let r = st.tree.tick(self.spec, &mut bb, &mut driver, now, sink);
             st.root = r.status;
@@ -624,15 +625,23 @@ struct AbstractLeaves<'m, 'a, 'c> {
     ch: &'c mut Chooser,
     world: contract_mod::World,
     goal: &'c mut GoalState,
+    /// The real drivers' rule: the leaf that starts in a tick does not see its gesture.
+    gate: GestureGate,
 }
 
 impl AbstractLeaves<'_, '_, '_> {
-    fn apply(&mut self, leaf: &LeafInfo, bb: &mut Blackboard, cmds: &[Command]) {
+    fn apply(
+        &mut self,
+        world: &contract_mod::World,
+        leaf: &LeafInfo,
+        bb: &mut Blackboard,
+        cmds: &[Command],
+    ) {
         for c in cmds {
             if !c
                 .when
                 .iter()
-                .all(|f| contract_mod::holds(*f, &self.world, &leaf.facts, bb))
+                .all(|f| contract_mod::holds(*f, world, &leaf.facts, bb))
             {
                 continue;
             }
@@ -684,15 +693,19 @@ impl LeafDriver for AbstractLeaves<'_, '_, '_> {
         let Some(info) = self.model.leaves.get(leaf as usize).cloned() else {
             return;
         };
+        self.gate.start(leaf);
         let mut b = bb.clone();
-        self.apply(&info, &mut b, info.contract.on_start);
+        let world = self.world;
+        self.apply(&world, &info, &mut b, info.contract.on_start);
     }
     fn tick(&mut self, leaf: u16, bb: &mut Blackboard, _now_ns: u64) -> LeafStatus {
         let Some(info) = self.model.leaves.get(leaf as usize).cloned() else {
             return LeafStatus::Failure("no contract");
         };
-        self.apply(&info, bb, info.contract.on_tick);
-        let a = contract_mod::allowed(info.contract, info.outcomes, &self.world, &info.facts, bb);
+        let mut world = self.world;
+        world.gesture = self.gate.visible(leaf, world.gesture);
+        self.apply(&world, &info, bb, info.contract.on_tick);
+        let a = contract_mod::allowed(info.contract, info.outcomes, &world, &info.facts, bb);
         match a.forced {
             Some(true) => return LeafStatus::Success,
             Some(false) => return LeafStatus::Failure(info.reason),
@@ -719,7 +732,8 @@ impl LeafDriver for AbstractLeaves<'_, '_, '_> {
         let Some(info) = self.model.leaves.get(leaf as usize).cloned() else {
             return HaltProgress::Done;
         };
-        self.apply(&info, bb, info.contract.on_halt);
+        let world = self.world;
+        self.apply(&world, &info, bb, info.contract.on_halt);
         // A leaf may take up to its manifest's bound to halt, and longer (an overrun, which the
         // engine reports and drops).
         if info.halt_ticks > 0 && self.ch.choose(2) == 1 {

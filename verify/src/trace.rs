@@ -142,9 +142,12 @@ pub fn scenario(
         let t_s = ((st.t_ns as f64 * 1e-9 + i as f64 * step_s) * 1e3).round() * 1e-3;
         end = t_s;
         if let Some(g) = st.env.gesture {
+            // Held for two of the armband's 10 Hz samples, then `rest`: a new event each time
+            // (the steps are at least `step_s` apart).
             sc.gestures.push(mocaman_sim::scenario::GestureAt {
                 t_s,
                 gesture: g.name().to_string(),
+                hold_s: 0.2,
             });
         }
         if st.env.toggle_switch {

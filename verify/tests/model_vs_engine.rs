@@ -52,8 +52,8 @@ fn check(scripts: [Vec<&str>; 6]) -> Result<(), TestCaseError> {
         .map_err(|d| TestCaseError::fail(format!("{d:?}")))?;
     let mut leaves = build(&spec).map_err(|e| TestCaseError::fail(e.join("\n")))?;
     let mut cx = Ctx {
-        snapshot: Snapshot::at_rest(Se3::identity()),
-        goal: TaskGoal::initial(Se3::identity(), 300.0),
+        snapshot: Snapshot::at_rest(Se3::identity(), 300.0),
+        goal: TaskGoal::initial(Se3::identity()),
     };
     let mut state = TreeState::new(&spec);
     let mut bb = spec.blackboard();
@@ -67,10 +67,7 @@ fn check(scripts: [Vec<&str>; 6]) -> Result<(), TestCaseError> {
         }
         let mut events: Vec<Event> = Vec::new();
         let r = {
-            let mut d = Driver {
-                leaves: &mut leaves[..],
-                cx: &mut cx,
-            };
+            let mut d = Driver::new(&mut leaves[..], &mut cx);
             state.tick(&spec, &mut bb, &mut d, tick * 10_000_000, &mut events)
         };
         // Find the model's transition with the same events.

@@ -9,12 +9,33 @@ use std::path::Path;
 #[serde(deny_unknown_fields)]
 pub struct PriorityPreset {
     /// W's diagonal, (base x, y, yaw, arm joints 1-7); dimensionless, > 0. A large base weight
-    /// makes base motion expensive (arm priority), a large arm weight the converse.
+    /// makes base motion expensive (arm priority), a large arm weight the converse. W distributes
+    /// the planned motion: the reference's acceleration and the null-space posture.
     pub weights: [f64; NV],
+    /// The weights of the corrections: the EE error's feedback `-Lambda^-1 (K e + D e_v)`.
+    /// Default: `weights` (the paper's law). A large base weight here makes the arm, which is
+    /// torque-controlled and fast, correct the errors while the base, whose velocity loop lags,
+    /// carries the planned motion (docs/controller.md, "Plan and corrections").
+    #[serde(default)]
+    pub correction_weights: Option<[f64; NV]>,
     /// Translational stiffness K (N/m), world axes x, y, z.
     pub stiffness_n_per_m: [f64; 3],
     /// Rotational stiffness K (N m/rad), world axes.
     pub stiffness_nm_per_rad: [f64; 3],
+    /// The base follows the EE in the null space: keep the base's pose relative to the EE (its
+    /// heading and the EE's place in the base frame, taken when the preset begins) with this
+    /// stiffness (N/m, N/m, N m/rad), critically damped against the base's virtual inertia, the
+    /// EE's desired twist fed forward. None: the base gets the null-space damping only.
+    #[serde(default)]
+    pub base_follows_ee: Option<[f64; 3]>,
+}
+
+impl PriorityPreset {
+    /// The stiffness as (N/m x3, N m/rad x3).
+    pub fn stiffness(&self) -> [f64; 6] {
+        let (t, r) = (self.stiffness_n_per_m, self.stiffness_nm_per_rad);
+        [t[0], t[1], t[2], r[0], r[1], r[2]]
+    }
 }
 
 /// The presets named in goals.
@@ -27,6 +48,21 @@ pub struct Presets {
     pub arm_priority: PriorityPreset,
     /// Conjoined, base priority (carrying over distance).
     pub base_priority: PriorityPreset,
+    /// The supervisor's hold (after conjoined mode, after a fault reset): still base, a compliant
+    /// arm, since the worker may still be clamped to it.
+    pub hold: PriorityPreset,
+}
+
+/// The largest rate of change of the gains in effect.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct GainRate {
+    /// Translational stiffness (N/m per s).
+    pub stiffness_n_per_m_per_s: f64,
+    /// Rotational stiffness (N m/rad per s).
+    pub stiffness_nm_per_rad_per_s: f64,
+    /// The weights' logarithm (1/s).
+    pub log_weight_per_s: f64,
 }
 
 /// Every controller setting.
@@ -43,9 +79,11 @@ pub struct ControllerConfig {
     pub null_space_damping: [f64; NV],
     /// The null-space equilibrium `q_d0` (m, m, rad, rad x7); entries whose stiffness is zero are unused.
     pub posture: [f64; NV],
-    /// Duration of a stiffness or weight change (s).
-    pub ramp_s: f64,
-    /// EE speed cap (m/s), for human proximity; at most the Panda's 1.7 m/s.
+    /// How fast the gains in effect follow their target: the stiffness (N/m per s, N m/rad per s)
+    /// and the weights (the rate of ln w, 1/s). A target that moves slower (a task's ramp) is
+    /// followed exactly; a step (a preset switch) becomes a ramp at this rate.
+    pub gain_rate: GainRate,
+    /// EE speed cap (m/s), for human proximity; at most the robot's `ee_speed_max_m_per_s`.
     pub ee_speed_cap_m_per_s: f64,
     /// Fraction of the joint acceleration limit assumed available for braking before a position limit.
     pub braking_fraction: f64,
@@ -77,11 +115,26 @@ impl ControllerConfig {
             ("autonomous", &self.presets.autonomous),
             ("arm_priority", &self.presets.arm_priority),
             ("base_priority", &self.presets.base_priority),
+            ("hold", &self.presets.hold),
         ];
         for (name, p) in presets {
-            if !p.weights.iter().all(|w| w.is_finite() && *w > 0.0) {
+            let positive_weights = |w: &[f64; NV]| w.iter().all(|w| w.is_finite() && *w > 0.0);
+            if !positive_weights(&p.weights) {
                 return Err(format!(
                     "field `presets.{name}.weights`: every weight must be finite and > 0"
+                ));
+            }
+            if !p.correction_weights.as_ref().is_none_or(positive_weights) {
+                return Err(format!(
+                    "field `presets.{name}.correction_weights`: every weight must be finite and > 0"
+                ));
+            }
+            if !p
+                .base_follows_ee
+                .is_none_or(|k| k.iter().all(|k| k.is_finite() && *k > 0.0))
+            {
+                return Err(format!(
+                    "field `presets.{name}.base_follows_ee`: every stiffness must be finite and > 0"
                 ));
             }
             if !p
@@ -113,7 +166,18 @@ impl ControllerConfig {
         }
         let positive = [
             ("damping_ratio", self.damping_ratio),
-            ("ramp_s", self.ramp_s),
+            (
+                "gain_rate.stiffness_n_per_m_per_s",
+                self.gain_rate.stiffness_n_per_m_per_s,
+            ),
+            (
+                "gain_rate.stiffness_nm_per_rad_per_s",
+                self.gain_rate.stiffness_nm_per_rad_per_s,
+            ),
+            (
+                "gain_rate.log_weight_per_s",
+                self.gain_rate.log_weight_per_s,
+            ),
             ("ee_speed_cap_m_per_s", self.ee_speed_cap_m_per_s),
             ("limit_return_gain_per_s", self.limit_return_gain_per_s),
         ];
@@ -127,9 +191,6 @@ impl ControllerConfig {
                 "field `braking_fraction`: {} must be in (0, 1]",
                 self.braking_fraction
             ));
-        }
-        if self.ee_speed_cap_m_per_s > 1.7 {
-            return Err("field `ee_speed_cap_m_per_s`: above the Panda's 1.7 m/s".into());
         }
         Ok(())
     }

@@ -3,7 +3,7 @@
 
 use crate::config::{ControllerConfig, PriorityPreset};
 use crate::qp::{
-    QpOutcome, ROW_BASE_ACC, ROW_BASE_SOC, ROW_EE_SOC, ROW_JOINT, ROW_TASK, ROW_TAU, ROW_YAW,
+    QpOutcome, ROW_BASE_ACC_SOC, ROW_BASE_SOC, ROW_EE_SOC, ROW_JOINT, ROW_TASK, ROW_TAU, ROW_YAW,
     TaskQp, VAR_EE_SLACK, VAR_JOINT_SLACK,
 };
 use crate::weighted::{Mat6N, MatN, NA, NB, NV, VecN, weighted_inverse};
@@ -27,6 +27,8 @@ pub enum Preset {
     ArmPriority,
     /// Conjoined, base priority.
     BasePriority,
+    /// The supervisor's hold: still base, compliant arm.
+    Hold,
 }
 
 /// The desired EE motion, world-aligned at the EE origin.
@@ -47,10 +49,13 @@ pub struct Goal {
     pub reference: Reference,
     /// The preset giving W and K.
     pub preset: Preset,
-    /// Arbitrary weights overriding the preset's (10, > 0).
+    /// Arbitrary weights overriding the preset's (10, > 0), for the plan and the corrections alike.
     pub weights: Option<[f64; NV]>,
     /// Stiffness overriding the preset's: (N/m x3, N m/rad x3).
     pub stiffness: Option<[f64; 6]>,
+    /// The stiffness along the world z axis (N/m) overriding the preset's or `stiffness`'s (a
+    /// task's ramp when it grasps an object of unknown weight).
+    pub stiffness_z_n_per_m: Option<f64>,
 }
 
 /// The controller's inputs for one tick.
@@ -166,40 +171,44 @@ struct Limits {
     d_adm: [f64; 3],
 }
 
-/// A linear ramp of a vector towards a target over a fixed duration.
+/// A vector that follows its target continuously, each entry at most `max_step` per tick: a
+/// target that moves slower is followed exactly, a step becomes a ramp.
 #[derive(Clone, Copy, Debug)]
-struct Ramp<const N: usize> {
-    from: [f64; N],
-    to: [f64; N],
-    elapsed_s: f64,
+struct Slew<const N: usize> {
+    value: [f64; N],
 }
 
-impl<const N: usize> Ramp<N> {
-    fn at(v: [f64; N]) -> Self {
-        Self {
-            from: v,
-            to: v,
-            elapsed_s: f64::INFINITY,
-        }
+impl<const N: usize> Slew<N> {
+    fn at(value: [f64; N]) -> Self {
+        Self { value }
     }
-    fn value(&self, duration_s: f64) -> [f64; N] {
-        let s = (self.elapsed_s / duration_s).clamp(0.0, 1.0);
-        let mut out = [0.0; N];
+    fn step(&mut self, target: &[f64; N], max_step: &[f64; N]) -> [f64; N] {
         for i in 0..N {
-            out[i] = self.from[i] + (self.to[i] - self.from[i]) * s;
+            self.value[i] += (target[i] - self.value[i]).clamp(-max_step[i], max_step[i]);
         }
-        out
+        self.value
     }
-    fn step(&mut self, target: [f64; N], dt_s: f64, duration_s: f64) -> [f64; N] {
-        if target != self.to {
-            self.from = self.value(duration_s);
-            self.to = target;
-            self.elapsed_s = 0.0;
-        } else {
-            self.elapsed_s += dt_s;
-        }
-        self.value(duration_s)
-    }
+}
+
+/// The gains in effect this tick (after their rate limit), for logs and recordings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Gains {
+    /// Cartesian stiffness K: (N/m x3, N m/rad x3), world axes.
+    pub stiffness: [f64; 6],
+    /// W's diagonal (the plan's weights), before the hold's base factor.
+    pub weights: [f64; NV],
+    /// The corrections' weights.
+    pub correction_weights: [f64; NV],
+}
+
+/// What the base-follows-EE null-space task keeps: the base's pose relative to the EE, taken
+/// when the preset began.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct BaseFollow {
+    /// The base's yaw minus the EE's heading (rad).
+    yaw_offset_rad: f64,
+    /// The EE's floor position in the base frame (m).
+    base_from_ee_xy_m: Vector2<f64>,
 }
 
 /// The controller: description (model, limits, settings), workspace and state.
@@ -220,10 +229,14 @@ pub struct WholeBodyController {
 /// What the controller carries from tick to tick.
 #[derive(Clone, Copy, Debug)]
 struct MotionState {
-    /// Cartesian stiffness, ramped.
-    stiffness: Ramp<6>,
-    /// ln of W's diagonal, ramped.
-    log_weights: Ramp<NV>,
+    /// Cartesian stiffness in effect, rate-limited.
+    stiffness: Slew<6>,
+    /// ln of W's diagonal in effect, rate-limited.
+    log_weights: Slew<NV>,
+    /// ln of the correction weights in effect, rate-limited.
+    log_correction_weights: Slew<NV>,
+    /// The base-follows-EE task's relative pose, while a preset with it runs.
+    follow: Option<BaseFollow>,
     /// The base's commanded velocity, world frame (the admittance's state).
     base_velocity: Vector3<f64>,
     /// The torque commanded on the previous tick (the torque-rate limit starts from it).
@@ -240,21 +253,25 @@ struct MotionState {
     disturbance: [f64; NA],
 }
 
+/// The hold's factor on the base's weights (ln 1e4).
+const HOLD_BASE_LOG_WEIGHT: f64 = 9.210_340_371_976_184;
+
 /// Cut-off of the acceleration-disturbance estimate (Hz).
 const DISTURBANCE_CUTOFF_HZ: f64 = 20.0;
 
-/// A preset's stiffness as (N/m x3, N m/rad x3).
-fn stiffness_of(p: &PriorityPreset) -> [f64; 6] {
-    let (t, r) = (p.stiffness_n_per_m, p.stiffness_nm_per_rad);
-    [t[0], t[1], t[2], r[0], r[1], r[2]]
-}
-
-fn preset_of(c: &ControllerConfig, p: Preset) -> &PriorityPreset {
+/// The preset's settings.
+pub fn preset_of(c: &ControllerConfig, p: Preset) -> &PriorityPreset {
     match p {
         Preset::Autonomous => &c.presets.autonomous,
         Preset::ArmPriority => &c.presets.arm_priority,
         Preset::BasePriority => &c.presets.base_priority,
+        Preset::Hold => &c.presets.hold,
     }
+}
+
+/// A preset's correction weights (its plan weights when it names none).
+fn correction_weights_of(p: &PriorityPreset) -> [f64; NV] {
+    p.correction_weights.unwrap_or(p.weights)
 }
 
 fn finite(v: &[f64]) -> bool {
@@ -342,11 +359,18 @@ impl WholeBodyController {
             limits.yaw_accel = b.max_yaw_accel_rad_per_s2;
             limits.base_lag_s = b.velocity_lag_s;
         }
+        if config.ee_speed_cap_m_per_s > al.ee_speed_max_m_per_s {
+            return Err(format!(
+                "ee_speed_cap_m_per_s {} is above the robot's ee_speed_max_m_per_s {}",
+                config.ee_speed_cap_m_per_s, al.ee_speed_max_m_per_s
+            ));
+        }
         let qp = TaskQp::new().ok_or("clarabel refused the QP structure")?;
         let data = Data::new(&model);
         let p = &config.presets.autonomous;
-        let k0 = stiffness_of(p);
+        let k0 = p.stiffness();
         let w0 = p.weights.map(f64::ln);
+        let wc0 = correction_weights_of(p).map(f64::ln);
         Ok(Self {
             model,
             data,
@@ -356,8 +380,10 @@ impl WholeBodyController {
             dt_s,
             qp,
             state: MotionState {
-                stiffness: Ramp::at(k0),
-                log_weights: Ramp::at(w0),
+                stiffness: Slew::at(k0),
+                log_weights: Slew::at(w0),
+                log_correction_weights: Slew::at(wc0),
+                follow: None,
                 base_velocity: Vector3::zeros(),
                 prev_tau: [0.0; NA],
                 hold_pose: None,
@@ -407,9 +433,11 @@ impl WholeBodyController {
         self.state.hold_pose = None;
         self.state.prev_qd_arm = None;
         self.state.disturbance = [0.0; NA];
+        self.state.follow = None;
         let p = preset_of(&self.config, preset);
-        self.state.stiffness = Ramp::at(stiffness_of(p));
-        self.state.log_weights = Ramp::at(p.weights.map(f64::ln));
+        self.state.stiffness = Slew::at(p.stiffness());
+        self.state.log_weights = Slew::at(p.weights.map(f64::ln));
+        self.state.log_correction_weights = Slew::at(correction_weights_of(p).map(f64::ln));
     }
 
     /// The QP data of the last QP tick, dense (see [`TaskQp::dense`]), for exporting to another solver.
@@ -427,9 +455,23 @@ impl WholeBodyController {
         self.state.prev_tau = tau;
     }
 
-    /// The stiffness in effect (after the ramp): (N/m x3, N m/rad x3).
+    /// The stiffness in effect (after the rate limit): (N/m x3, N m/rad x3).
     pub fn stiffness(&self) -> [f64; 6] {
-        self.state.stiffness.value(self.config.ramp_s)
+        self.state.stiffness.value
+    }
+
+    /// The gains in effect after the last tick.
+    pub fn gains(&self) -> Gains {
+        Gains {
+            stiffness: self.state.stiffness.value,
+            weights: self.state.log_weights.value.map(f64::exp),
+            correction_weights: self.state.log_correction_weights.value.map(f64::exp),
+        }
+    }
+
+    /// The settings.
+    pub fn config(&self) -> &ControllerConfig {
+        &self.config
     }
 
     /// Merged bounds of the commanded arm torque (N m) this tick: torque limit and rate limit.
@@ -530,6 +572,98 @@ impl WholeBodyController {
         }
     }
 
+    /// This tick's gains: their targets (the goal's, else the preset's) followed at the
+    /// configured rates. Returns K (N/m x3, N m/rad x3), W and the correction weights; during a
+    /// hold both weights make the base 1e4 times dearer, at once (the base is stopped anyway).
+    fn gains_step(&mut self, goal: &Goal, holding: bool) -> ([f64; 6], VecN, VecN) {
+        let preset = preset_of(&self.config, goal.preset);
+        let rate = &self.config.gain_rate;
+        let dt = self.dt_s;
+        let (kt, kr) = (
+            rate.stiffness_n_per_m_per_s * dt,
+            rate.stiffness_nm_per_rad_per_s * dt,
+        );
+        let mut k_target = goal.stiffness.unwrap_or(preset.stiffness());
+        if let Some(kz) = goal.stiffness_z_n_per_m {
+            k_target[2] = kz;
+        }
+        let k = self
+            .state
+            .stiffness
+            .step(&k_target, &[kt, kt, kt, kr, kr, kr]);
+        let lw = [rate.log_weight_per_s * dt; NV];
+        let w_target = goal.weights.unwrap_or(preset.weights).map(f64::ln);
+        let wc_target = goal
+            .weights
+            .unwrap_or(correction_weights_of(preset))
+            .map(f64::ln);
+        let mut lw_plan = self.state.log_weights.step(&w_target, &lw);
+        let mut lw_corr = self.state.log_correction_weights.step(&wc_target, &lw);
+        if holding {
+            for i in 0..NB {
+                lw_plan[i] += HOLD_BASE_LOG_WEIGHT;
+                lw_corr[i] += HOLD_BASE_LOG_WEIGHT;
+            }
+        }
+        (
+            k,
+            VecN::from_iterator(lw_plan.map(f64::exp)),
+            VecN::from_iterator(lw_corr.map(f64::exp)),
+        )
+    }
+
+    /// The null-space torque on the base (N, N, N m) that keeps its pose relative to the EE
+    /// (taken on the first tick of the preset): the base's target is the EE's heading minus the
+    /// yaw offset, and the EE's floor position minus its place in the base frame; the target's
+    /// velocity and acceleration follow the EE's desired twist `twist_d` and acceleration
+    /// `accel_d` (world-aligned at the EE). Critically damped against the base's virtual inertia
+    /// `M_adm`, the virtual admittance fed forward.
+    fn base_follows_ee(
+        &mut self,
+        world_from_ee: &Se3,
+        twist_d: &Vector6<f64>,
+        accel_d: &Vector6<f64>,
+        q: &[f64; NV],
+        qd: &[f64; NV],
+        stiffness: &[f64; NB],
+    ) -> Vector3<f64> {
+        let r = &world_from_ee.rot;
+        let heading = r[(1, 0)].atan2(r[(0, 0)]);
+        let ee_xy = Vector2::new(world_from_ee.trans.x, world_from_ee.trans.y);
+        let base_xy = Vector2::new(q[0], q[1]);
+        let f = *self.state.follow.get_or_insert_with(|| BaseFollow {
+            yaw_offset_rad: q[2] - heading,
+            base_from_ee_xy_m: Matrix2::new(q[2].cos(), q[2].sin(), -q[2].sin(), q[2].cos())
+                * (ee_xy - base_xy),
+        });
+        let yaw_d = heading + f.yaw_offset_rad;
+        let rot_d = Matrix2::new(yaw_d.cos(), -yaw_d.sin(), yaw_d.sin(), yaw_d.cos());
+        let xy_d = ee_xy - rot_d * f.base_from_ee_xy_m;
+        let lever = ee_xy - xy_d;
+        // The target moves with the EE as a rigid body: v_b = v_ee - w x r,
+        // a_b = a_ee - dw x r - w x (w x r), r = p_ee - p_b (on the floor, w about z).
+        let (w_z, dw_z) = (twist_d[5], accel_d[5]);
+        let v_d = [twist_d[0] + w_z * lever.y, twist_d[1] - w_z * lever.x, w_z];
+        let a_d = [
+            accel_d[0] + dw_z * lever.y + w_z * w_z * lever.x,
+            accel_d[1] - dw_z * lever.x + w_z * w_z * lever.y,
+            dw_z,
+        ];
+        let yaw_error = (yaw_d - q[2] + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
+            - std::f64::consts::PI;
+        let error = [xy_d.x - q[0], xy_d.y - q[1], yaw_error];
+        // The feed-forward of the base's virtual admittance, M_adm a_d + D_adm v_d: what moves the
+        // base with its target (without it the base trails the EE by (M a + D v) / K).
+        let (m_adm, d_adm) = (self.limits.m_adm, self.limits.d_adm);
+        Vector3::from_fn(|i, _| {
+            let damping = 2.0 * (stiffness[i] * m_adm[i]).sqrt();
+            stiffness[i] * error[i]
+                + damping * (v_d[i] - qd[i])
+                + m_adm[i] * a_d[i]
+                + d_adm[i] * v_d[i]
+        })
+    }
+
     /// One control tick.
     pub fn step(&mut self, input: &ControlInput) -> Command {
         let (q, qd) = (&input.q, &input.qd);
@@ -547,7 +681,10 @@ impl WholeBodyController {
                 .is_none_or(|w| w.iter().all(|x| x.is_finite() && *x > 0.0))
             && goal
                 .stiffness
-                .is_none_or(|k| k.iter().all(|x| x.is_finite() && *x >= 0.0));
+                .is_none_or(|k| k.iter().all(|x| x.is_finite() && *x >= 0.0))
+            && goal
+                .stiffness_z_n_per_m
+                .is_none_or(|k| k.is_finite() && k >= 0.0);
         if !inputs_finite {
             return self.fallback(FallbackReason::NonFiniteInput, qd, None);
         }
@@ -598,28 +735,21 @@ impl WholeBodyController {
                 Vector6::from_column_slice(&r.accel),
             ),
         };
-        let preset = preset_of(&self.config, goal.preset);
-        let k_target = goal.stiffness.unwrap_or(stiffness_of(preset));
-        let mut w_target = goal.weights.unwrap_or(preset.weights).map(f64::ln);
-        if holding {
-            for w in w_target.iter_mut().take(NB) {
-                *w += 1e4f64.ln();
-            }
-        }
-        let k = self
-            .state
-            .stiffness
-            .step(k_target, self.dt_s, self.config.ramp_s);
-        let w = VecN::from_iterator(
-            self.state
-                .log_weights
-                .step(w_target, self.dt_s, self.config.ramp_s)
-                .map(f64::exp),
-        );
+        let (k, w, w_c) = self.gains_step(goal, holding);
+        let follows = preset_of(&self.config, goal.preset).base_follows_ee;
         let Some(wi) = weighted_inverse(&m, &j, &w) else {
             return self.fallback(FallbackReason::SingularTask, qd, Some(&g_r));
         };
-        // Task: b = xdd_d - Jdot qd - Lambda^-1 (K e + D e_v).
+        let wi_c = if w_c == w {
+            wi
+        } else {
+            match weighted_inverse(&m, &j, &w_c) {
+                Some(wi_c) => wi_c,
+                None => return self.fallback(FallbackReason::SingularTask, qd, Some(&g_r)),
+            }
+        };
+        // Task: b = b_plan + b_correction, the plan xdd_d - Jdot qd, the correction
+        // -Lambda^-1 (K e + D e_v).
         let e_p = pose.trans - target_pose.trans;
         let e_o = log3(&(pose.rot * target_pose.rot.transpose()));
         let e = Vector6::new(e_p.x, e_p.y, e_p.z, e_o.x, e_o.y, e_o.z);
@@ -632,14 +762,26 @@ impl WholeBodyController {
             dd[(i, i)] =
                 2.0 * self.config.damping_ratio * (k[i] * wi.lambda[(i, i)].max(0.0)).sqrt();
         }
-        let b = accel_d - jdot_qd - wi.lambda_inv * (kd * e + dd * e_v);
-        // Soft null space.
+        let b_plan = accel_d - jdot_qd;
+        let b = b_plan - wi.lambda_inv * (kd * e + dd * e_v);
+        // Soft null space: the posture, and the base's own task.
         let mut gamma_n = VecN::zeros();
         for i in 0..NV {
             gamma_n[i] = self.config.null_space_stiffness[i] * (self.config.posture[i] - q[i])
                 - self.config.null_space_damping[i] * qd[i];
         }
-        let x_cf = wi.closed_form(&j, &b, &gamma_n);
+        match follows.filter(|_| !holding && goal.weights.is_none()) {
+            Some(stiffness) => {
+                let base = self.base_follows_ee(&pose, &twist_d, &accel_d, q, qd, &stiffness);
+                gamma_n.fixed_rows_mut::<NB>(0).copy_from(&base);
+            }
+            None => self.state.follow = None,
+        }
+        // The plan: W distributes the reference's acceleration and the null space,
+        // `x_plan = Jbar_W b_plan + M^-1 N_W Gamma_n`; the correction weights distribute the rest
+        // of the task, `x = x_plan + Jbar_C (b - J x_plan)` (with W_C = W: the paper's law).
+        let x_plan = wi.closed_form(&j, &b_plan, &gamma_n);
+        let x_cf = x_plan + wi_c.jbar_w * (b - j * x_plan);
         // The drift of the realised acceleration beyond x: the measured external wrench on every joint
         // and the base's virtual damping, d = M^-1 (J^T F_ext - [D_adm v; 0]). Limits bound x + d.
         let f_ext = Vector6::from_column_slice(&input.external_wrench);
@@ -694,8 +836,8 @@ impl WholeBodyController {
                     a.joint = true;
                 }
             }
-            let a_xy = rot.transpose() * Vector2::new(x[0] + d[0], x[1] + d[1]);
-            if a_xy.amax() > self.limits.base_accel - tol
+            let a_xy = Vector2::new(x[0] + d[0], x[1] + d[1]);
+            if a_xy.norm() > self.limits.base_accel - tol
                 || x[2] > yaw_hi - tol
                 || x[2] < yaw_lo + tol
             {
@@ -719,10 +861,10 @@ impl WholeBodyController {
             (x_cf, StepStatus::ClosedForm, ActiveLimits::default())
         } else {
             // Fill the QP.
-            let s = w.map(f64::sqrt);
+            let s = w_c.map(f64::sqrt);
             let metric = MatN::from_fn(|r, c| s[r] * m[(r, c)] * s[c]);
-            let x0 = wi.m_inv * gamma_n;
-            let nu = wi.lambda_w * (b - j * x0);
+            let x0 = x_plan;
+            let nu = wi_c.lambda_w * (b - j * x0);
             // Exact penalty: rho above the task multipliers. Capped: near a singularity Lambda_W, and so
             // nu, grow without bound and a huge rho makes the solver misread the problem as unbounded;
             // there the task is relaxed rather than met at any cost.
@@ -761,18 +903,12 @@ impl WholeBodyController {
                 qp.b[ROW_JOINT + i] = j_hi[i];
                 qp.b[ROW_JOINT + NA + i] = -j_lo[i];
             }
-            let rt = rot.transpose();
-            let rd = rt * Vector2::new(d[0], d[1]);
             for r2 in 0..2 {
-                for c in 0..2 {
-                    qp.set_a(ROW_BASE_ACC + r2, c, rt[(r2, c)]);
-                    qp.set_a(ROW_BASE_ACC + 2 + r2, c, -rt[(r2, c)]);
-                }
-                qp.b[ROW_BASE_ACC + r2] = self.limits.base_accel - rd[r2];
-                qp.b[ROW_BASE_ACC + 2 + r2] = self.limits.base_accel + rd[r2];
+                qp.b[ROW_BASE_ACC_SOC + 1 + r2] = d[r2];
                 qp.set_a(ROW_BASE_SOC + 1 + r2, r2, -dt);
                 qp.b[ROW_BASE_SOC + 1 + r2] = self.state.base_velocity[r2] + dt * d[r2];
             }
+            qp.b[ROW_BASE_ACC_SOC] = self.limits.base_accel;
             qp.b[ROW_YAW] = yaw_hi;
             qp.b[ROW_YAW + 1] = -yaw_lo;
             qp.b[ROW_BASE_SOC] = self.limits.base_speed;
@@ -831,16 +967,18 @@ impl WholeBodyController {
         }
         let mut v_next =
             self.state.base_velocity + Vector3::new(x[0] + d[0], x[1] + d[1], x[2] + d[2]) * dt;
-        // Base: acceleration in the body frame, speed, yaw rate.
-        let dv_body = rot.transpose()
-            * Vector2::new(
-                v_next.x - self.state.base_velocity.x,
-                v_next.y - self.state.base_velocity.y,
-            );
+        // Base: acceleration (its norm, as the base's own controller limits it), speed, yaw rate.
+        let dv = Vector2::new(
+            v_next.x - self.state.base_velocity.x,
+            v_next.y - self.state.base_velocity.y,
+        );
         let amax = self.limits.base_accel * dt;
-        let dv_body = Vector2::new(dv_body.x.clamp(-amax, amax), dv_body.y.clamp(-amax, amax));
-        let v_xy =
-            Vector2::new(self.state.base_velocity.x, self.state.base_velocity.y) + rot * dv_body;
+        let dv = if dv.norm() > amax {
+            dv * (amax / dv.norm())
+        } else {
+            dv
+        };
+        let v_xy = Vector2::new(self.state.base_velocity.x, self.state.base_velocity.y) + dv;
         let n = v_xy.norm();
         let v_xy = if n > self.limits.base_speed {
             v_xy * (self.limits.base_speed / n)

@@ -12,10 +12,10 @@ pub mod qp;
 pub mod trajectory;
 pub mod weighted;
 
-pub use config::{ControllerConfig, Presets, PriorityPreset};
+pub use config::{ControllerConfig, GainRate, Presets, PriorityPreset};
 pub use controller::{
-    ActiveLimits, Command, ControlInput, FallbackReason, Goal, Preset, Reference, StepStatus,
-    WholeBodyController,
+    ActiveLimits, Command, ControlInput, FallbackReason, Gains, Goal, Preset, Reference,
+    StepStatus, WholeBodyController, preset_of,
 };
 pub use trajectory::{QuinticLimits, QuinticPose};
 pub use weighted::{NA, NB, NV, WeightedInverse, weighted_inverse};

@@ -9,8 +9,9 @@
 //!            s+, s- >= 0                             (12)
 //!            lo_tau - c_r <= M_r x_r <= hi_tau - c_r torque and torque rate, merged (2 x 7)
 //!            lo_j - t <= x_r <= hi_j + t, t >= 0     joint position (braking), velocity, acceleration (3 x 7)
-//!            -a_max <= R^T (x_xy + d_xy) <= a_max    base acceleration, body frame (2 x 2)
 //!            lo_yaw <= x_yaw <= hi_yaw               yaw acceleration and rate (2)
+//!            || x_xy + d_xy || <= a_max               base acceleration (second-order cone, 3):
+//!                                                    the norm the base's controller limits
 //!            || v_xy + dt (x_xy + d_xy) || <= v_max  base speed (second-order cone, 3)
 //!            || J_lin (qd0 + dt (x + d)) || <= v_cap + u, u >= 0   EE speed (second-order cone, 4)
 //! ```
@@ -45,21 +46,23 @@ pub const ROW_SLACK: usize = 6;
 pub const ROW_TAU: usize = 18;
 /// Joint box upper rows (7), then lower (7).
 pub const ROW_JOINT: usize = 32;
-/// Base body-frame acceleration rows: upper (2), lower (2).
-pub const ROW_BASE_ACC: usize = 46;
 /// Yaw rows: upper, lower.
-pub const ROW_YAW: usize = 50;
+pub const ROW_YAW: usize = 46;
 /// Joint slack sign rows (7).
-pub const ROW_JOINT_SLACK: usize = 52;
+pub const ROW_JOINT_SLACK: usize = 48;
 /// EE slack sign row.
-pub const ROW_EE_SLACK: usize = 59;
+pub const ROW_EE_SLACK: usize = 55;
+/// Base acceleration cone (3 rows).
+pub const ROW_BASE_ACC_SOC: usize = 56;
 /// Base speed cone (3 rows).
-pub const ROW_BASE_SOC: usize = 60;
+pub const ROW_BASE_SOC: usize = 59;
 /// EE speed cone (4 rows).
-pub const ROW_EE_SOC: usize = 63;
+pub const ROW_EE_SOC: usize = 62;
 /// Number of rows.
-pub const N_ROWS: usize = 67;
-const N_NONNEG: usize = ROW_BASE_SOC - ROW_SLACK;
+pub const N_ROWS: usize = 66;
+/// The second-order cones: (first row, rows).
+pub const SOCS: [(usize, usize); 3] = [(ROW_BASE_ACC_SOC, 3), (ROW_BASE_SOC, 3), (ROW_EE_SOC, 4)];
+const N_NONNEG: usize = ROW_BASE_ACC_SOC - ROW_SLACK;
 
 /// A CSC matrix with a fixed pattern and an index table to write values by (row, column).
 struct Pattern {
@@ -105,7 +108,7 @@ impl Pattern {
 const MAX_ACTIVE: usize = 10;
 /// Rows of the equality systems of the active-set path: the task and the active limits.
 const MAX_EQ: usize = 6 + MAX_ACTIVE;
-/// The linear limit rows (torque, joint box, base acceleration, yaw): `ROW_TAU..ROW_JOINT_SLACK`.
+/// The linear limit rows (torque, joint box, yaw): `ROW_TAU..ROW_JOINT_SLACK`.
 const N_LIN: usize = ROW_JOINT_SLACK - ROW_TAU;
 
 /// The QP's data, written by the controller each tick.
@@ -114,7 +117,7 @@ pub struct TaskQp {
     fast: Option<[f64; N_VARS]>,
     fast_iterations: u32,
     solver: Option<DefaultSolver<f64>>,
-    cones: [SupportedConeT<f64>; 4],
+    cones: [SupportedConeT<f64>; 5],
     p: Pattern,
     a: Pattern,
     /// Linear cost (22).
@@ -181,10 +184,7 @@ impl TaskQp {
             a_entries.push((ROW_JOINT_SLACK + i, VAR_JOINT_SLACK + i));
         }
         for r in 0..2 {
-            for c in 0..2 {
-                a_entries.push((ROW_BASE_ACC + r, c));
-                a_entries.push((ROW_BASE_ACC + 2 + r, c));
-            }
+            a_entries.push((ROW_BASE_ACC_SOC + 1 + r, r));
             a_entries.push((ROW_BASE_SOC + 1 + r, r));
         }
         a_entries.push((ROW_YAW, 2));
@@ -214,6 +214,9 @@ impl TaskQp {
         }
         a.set(ROW_YAW, 2, 1.0);
         a.set(ROW_YAW + 1, 2, -1.0);
+        for r in 0..2 {
+            a.set(ROW_BASE_ACC_SOC + 1 + r, r, -1.0);
+        }
         a.set(ROW_EE_SOC, VAR_EE_SLACK, -1.0);
         a.set(ROW_EE_SLACK, VAR_EE_SLACK, -1.0);
         let mut p = p;
@@ -222,13 +225,15 @@ impl TaskQp {
         }
         let q = vec![0.0; N_VARS];
         let mut b = vec![0.0; N_ROWS];
-        b[ROW_BASE_SOC] = 1.0;
-        b[ROW_EE_SOC] = 1.0;
+        for (r0, _) in SOCS {
+            b[r0] = 1.0;
+        }
         let cones = [
             SupportedConeT::ZeroConeT(6),
             SupportedConeT::NonnegativeConeT(N_NONNEG),
-            SupportedConeT::SecondOrderConeT(3),
-            SupportedConeT::SecondOrderConeT(4),
+            SupportedConeT::SecondOrderConeT(SOCS[0].1),
+            SupportedConeT::SecondOrderConeT(SOCS[1].1),
+            SupportedConeT::SecondOrderConeT(SOCS[2].1),
         ];
         // The structure is checked now; the solver that is kept is built from the first real data.
         DefaultSolver::new(&p.matrix, &q, &a.matrix, &b, &cones, settings()).ok()?;
@@ -309,8 +314,8 @@ impl TaskQp {
     }
 
     /// The same QP solved exactly when only a few linear limits bind: a primal-dual active-set
-    /// iteration on the task equality and the linear limits (torque, joint box, base
-    /// acceleration, yaw), with every slack at zero, the cones left out; then the full QP's
+    /// iteration on the task equality and the linear limits (torque, joint box, yaw), with every
+    /// slack at zero, the cones left out; then the full QP's
     /// optimality conditions are checked: every limit met, the cones strictly inside (their
     /// multipliers zero), the active limits' multipliers non-negative, the task's below `rho` and
     /// the joint rows' below their slack's `10 rho` (so zero slack is optimal for the exact
@@ -427,12 +432,12 @@ impl TaskQp {
                     }
                     for a in 0..n_active {
                         let r = ROW_TAU + active[a];
-                        if (ROW_JOINT..ROW_BASE_ACC).contains(&r) && mu[6 + a] >= 10.0 * rho {
+                        if (ROW_JOINT..ROW_YAW).contains(&r) && mu[6 + a] >= 10.0 * rho {
                             return None;
                         }
                     }
                     // The cones strictly inside: s = b - A z, ||s[1..]|| < s[0].
-                    for (r0, n) in [(ROW_BASE_SOC, 3usize), (ROW_EE_SOC, 4usize)] {
+                    for (r0, n) in SOCS {
                         let s0 = self.b[r0];
                         let mut norm2 = 0.0;
                         for r in r0 + 1..r0 + n {

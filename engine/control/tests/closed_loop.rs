@@ -169,13 +169,11 @@ fn arm_priority_moves_the_arm_and_base_priority_the_base() {
     );
 }
 
-/// The active-set path against clarabel on the states a base-priority move reaches (the base's
-/// acceleration and the joints' limits binding, as in the carry), and the torque-rate limit after
-/// a jump in the previous torque: wherever it answers, clarabel solving the same QP agrees to
-/// within its own accuracy; and it answers on a good share of the limited ticks. (Measured:
-/// the largest difference is 3e-5 relative, on ticks where both find the same active limits with
-/// multipliers equal to 1e-6: the interior-point solution's accuracy at clarabel's default
-/// tolerances, not a different optimum.)
+/// The active-set path against clarabel on the states an arm-priority step of the goal reaches
+/// (0.3 m and 0.4 rad: the joint and torque limits binding, the task relaxed at first), and the
+/// torque-rate limit after a jump in the previous torque: wherever it answers, clarabel solving the
+/// same QP agrees to within its own accuracy; and it answers on a good share of the limited ticks.
+/// (Ticks where a cone binds, the base's acceleration or the EE's speed, go to clarabel.)
 #[test]
 fn the_active_set_path_equals_clarabel_on_the_ticks_it_answers() {
     let mut c = controller();
@@ -183,10 +181,10 @@ fn the_active_set_path_equals_clarabel_on_the_ticks_it_answers() {
     let mut plant = Plant::new(READY);
     let ee = c.ee_frame();
     let mut target = ee_pose(&c, &READY);
-    target.trans += Vector3::new(1.0, 0.4, 0.0);
+    target.trans += Vector3::new(0.3, 0.1, 0.0);
     target.rot =
         mocaman_robot::spatial::rot_about_axis(&Vector3::new(0.0, 0.0, 1.0), 0.4) * target.rot;
-    let goal = goal_at(target, Preset::BasePriority);
+    let goal = goal_at(target, Preset::ArmPriority);
     let (mut fast, mut qp) = (0, 0);
     for k in 0..4000 {
         if k % 500 == 250 {

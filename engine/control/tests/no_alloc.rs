@@ -52,7 +52,7 @@ fn step_allocations() {
     );
 }
 
-/// Along a base-priority move (the base's acceleration and joint limits binding), the only
+/// Along an arm-priority step of the goal (the joint and torque limits binding), the only
 /// allocations are clarabel's, one per tick it solves: the active-set path allocates nothing.
 #[test]
 fn the_active_set_path_allocates_nothing() {
@@ -60,8 +60,8 @@ fn the_active_set_path_allocates_nothing() {
     let mut plant = Plant::new(READY);
     let ee = c.ee_frame();
     let mut target = ee_pose(&c, &READY);
-    target.trans += nalgebra::Vector3::new(1.0, 0.4, 0.0);
-    let goal = goal_at(target, Preset::BasePriority);
+    target.trans += nalgebra::Vector3::new(0.3, 0.1, 0.0);
+    let goal = goal_at(target, Preset::ArmPriority);
     for _ in 0..200 {
         let cmd = c.step(&input(plant.q, plant.qd, goal));
         plant.step(&cmd, ee, &[0.0; 6]);

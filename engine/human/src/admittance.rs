@@ -9,10 +9,26 @@
 //! 3. deadband: force and moment vectors shrink by the deadband (continuous, rotation invariant);
 //! 4. move to the EE frame: `f_EE = R f_S`, `m_EE = R m_S + r x (R f_S)` (R, r: `ee_from_sensor`),
 //!    then to world-aligned axes at the EE origin;
-//! 5. admittance `A_d dv + D_d v = F` per axis, discretised exactly for a wrench held over the step:
-//!    `v+ = e^(-dt D/A) v + (1 - e^(-dt D/A)) F / D`; speeds saturated;
-//! 6. integrate the desired pose: `p+ = p + v dt`, `R+ = Exp(w dt) R` (the twist is the velocity of the
-//!    EE point and the angular velocity, world-aligned, so this is exact for a twist held over the step).
+//! 5. admittance `A_d dv + D_d v = F` per axis at the *centre of compliance* `c` (a point fixed in
+//!    the EE frame, by default the FT sensor's origin, where the clamp holds the worker's forearm):
+//!    the wrench is moved there, `m_c = m_EE - (R c) x f`, and
+//!    `v+ = e^(-dt D/A) v + (1 - e^(-dt D/A)) F / D` per axis; speeds saturated;
+//! 6. integrate the centre's desired pose: `p+ = p + v dt`, `R+ = Exp(w dt) R` (exact for a twist
+//!    held over the step); the EE's desired pose, twist and acceleration are those of the rigid body
+//!    through the centre: `p_EE = p_c - R c`, `v_EE = v_c + w x (p_EE - p_c)`,
+//!    `a_EE = a_c + dw x r + w x (w x r)` with `r = p_EE - p_c`.
+//!
+//! Why the centre of compliance (a deviation from the paper, which applies eq. 8 at the EE): with the
+//! admittance at the EE origin, a pure pull at the clamp, 0.21 m from it, is also a moment about the
+//! EE (7 N give 1.5 N m), which the rotational admittance (0.1 kg m^2, 0.5 N m s/rad) turns into
+//! EE rotation that swings the clamp sideways under the worker; at the clamp, a pull translates what
+//! the worker holds and a twist of the forearm turns it (docs/admittance.md, with the figures).
+//! `ee_from_compliance_centre_xyz_m: (0, 0, 0)` gives the paper's form.
+//!
+//! The tare (clamp closing) is bounded: a reading that differs from the reference bias (the tare at
+//! start-up, nothing attached) by more than a few newtons means the worker already pulls, and is
+//! refused (the bias stays) rather than taken as bias, which would shift every later force,
+//! the clamp's 36.54 N check included.
 //!
 //! [`AdmittanceInterface::start`] begins conjoined mode from the current pose with zero velocity (no
 //! jump). Nothing here allocates; non-finite input changes nothing and is reported.
@@ -51,6 +67,15 @@ pub struct AdmittanceConfig {
     pub max_speed_m_per_s: f64,
     /// Saturation of the desired EE angular speed (rad/s). Default 1.0.
     pub max_angular_speed_rad_per_s: f64,
+    /// The centre of compliance in the EE frame (m), where the admittance model applies.
+    /// Default: the FT sensor's origin, (0, -0.21, 0) (the clamp); (0, 0, 0) is the paper's EE.
+    pub ee_from_compliance_centre_xyz_m: [f64; 3],
+    /// The largest force difference a tare may have from the reference bias (N); beyond it, or
+    /// beyond `tare_max_moment_nm`, the tare is refused. Default 5 N: a few newtons, several times
+    /// a Mini-45's drift over a task, a fraction of a worker's deliberate pull.
+    pub tare_max_force_n: f64,
+    /// The largest moment difference a tare may have from the reference bias (N m). Default 0.5.
+    pub tare_max_moment_nm: f64,
 }
 
 impl Default for AdmittanceConfig {
@@ -68,6 +93,9 @@ impl Default for AdmittanceConfig {
             damping: [20.0, 20.0, 20.0, 0.5, 0.5, 0.5],
             max_speed_m_per_s: 1.0,
             max_angular_speed_rad_per_s: 1.0,
+            ee_from_compliance_centre_xyz_m: [0.0, -0.21, 0.0],
+            tare_max_force_n: 5.0,
+            tare_max_moment_nm: 0.5,
         }
     }
 }
@@ -81,6 +109,7 @@ impl AdmittanceConfig {
             .chain(&self.ee_from_sensor_rpy_rad)
             .chain(&self.payload_com_m)
             .chain(&self.gravity_m_per_s2)
+            .chain(&self.ee_from_compliance_centre_xyz_m)
             .all(|v| v.is_finite());
         if !finite {
             return Err("offsets, centre of mass and gravity must be finite".into());
@@ -90,6 +119,8 @@ impl AdmittanceConfig {
             ("filter_cutoff_hz", self.filter_cutoff_hz, false),
             ("deadband_force_n", self.deadband_force_n, true),
             ("deadband_moment_nm", self.deadband_moment_nm, true),
+            ("tare_max_force_n", self.tare_max_force_n, false),
+            ("tare_max_moment_nm", self.tare_max_moment_nm, false),
             ("max_speed_m_per_s", self.max_speed_m_per_s, false),
             (
                 "max_angular_speed_rad_per_s",
@@ -122,11 +153,19 @@ impl AdmittanceConfig {
     }
 }
 
-/// Why a step changed nothing.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// Why a step or a tare changed nothing.
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub enum AdmittanceFault {
     /// The raw wrench, the pose or dt was not finite (or dt <= 0).
     NonFiniteInput,
+    /// The tare differs from the reference bias by more than its bound: the force and moment
+    /// differences (N, N m). The bias stays as it was.
+    TareRefused {
+        /// |force difference| (N).
+        force_n: f64,
+        /// |moment difference| (N m).
+        moment_nm: f64,
+    },
 }
 
 /// What one step produces.
@@ -156,6 +195,13 @@ pub struct AdmittanceInterface {
     filter_primed: bool,
     active: bool,
     output: AdmittanceOutput,
+    /// The bias of the reference tare (start-up), against which later tares are bounded.
+    reference_bias: Option<Vector6<f64>>,
+    /// The centre of compliance in the EE frame (m).
+    ee_from_centre: Vector3<f64>,
+    /// The centre's desired pose (`world_from_centre_desired`) and twist `[v; w]`, world-aligned.
+    world_from_centre_desired: Se3,
+    centre_twist: Vector6<f64>,
 }
 
 fn split(w: &Vector6<f64>) -> (Vector3<f64>, Vector3<f64>) {
@@ -195,9 +241,14 @@ impl AdmittanceInterface {
     /// A new interface; `config` must have passed [`AdmittanceConfig::validate`].
     pub fn new(config: AdmittanceConfig) -> Self {
         let ee_from_sensor = config.ee_from_sensor();
+        let ee_from_centre = Vector3::from(config.ee_from_compliance_centre_xyz_m);
         Self {
             config,
             ee_from_sensor,
+            reference_bias: None,
+            ee_from_centre,
+            world_from_centre_desired: Se3::identity(),
+            centre_twist: Vector6::zeros(),
             bias: Vector6::zeros(),
             filtered: Vector6::zeros(),
             filter_primed: false,
@@ -226,21 +277,66 @@ impl AdmittanceInterface {
         join(&f, &m)
     }
 
-    /// Tare: take the current raw reading (with the payload weight removed) as the sensor bias. Call
-    /// it when the clamp closes, before the human pulls. Non-finite input leaves the bias unchanged.
+    /// The reference tare (start-up, nothing attached): take the current raw reading (the payload
+    /// weight removed) as the sensor bias and as the reference later tares are bounded against.
+    pub fn tare_reference(
+        &mut self,
+        raw_sensor: &[f64; 6],
+        world_from_ee: &Se3,
+    ) -> Result<(), AdmittanceFault> {
+        let bias = self.bias_of(raw_sensor, world_from_ee)?;
+        self.reference_bias = Some(bias);
+        self.set_bias(bias);
+        Ok(())
+    }
+
+    /// Tare (the clamp closing, before the worker pulls): take the current raw reading (the payload
+    /// weight removed) as the sensor bias, if it is within `tare_max_force_n` and
+    /// `tare_max_moment_nm` of the reference bias (without a reference it becomes the reference).
+    /// A refused or non-finite tare leaves the bias unchanged.
     pub fn tare(
         &mut self,
         raw_sensor: &[f64; 6],
         world_from_ee: &Se3,
     ) -> Result<(), AdmittanceFault> {
+        let bias = self.bias_of(raw_sensor, world_from_ee)?;
+        let Some(reference) = self.reference_bias else {
+            return self.tare_reference(raw_sensor, world_from_ee);
+        };
+        let (df, dm) = split(&(bias - reference));
+        let (force_n, moment_nm) = (df.norm(), dm.norm());
+        if force_n > self.config.tare_max_force_n || moment_nm > self.config.tare_max_moment_nm {
+            return Err(AdmittanceFault::TareRefused { force_n, moment_nm });
+        }
+        self.set_bias(bias);
+        Ok(())
+    }
+
+    /// How far the bias in use is from the reference bias: |force| (N), |moment| (N m).
+    pub fn bias_from_reference(&self) -> (f64, f64) {
+        let d = self
+            .reference_bias
+            .map_or(Vector6::zeros(), |r| self.bias - r);
+        let (f, m) = split(&d);
+        (f.norm(), m.norm())
+    }
+
+    fn bias_of(
+        &self,
+        raw_sensor: &[f64; 6],
+        world_from_ee: &Se3,
+    ) -> Result<Vector6<f64>, AdmittanceFault> {
         if !(raw_sensor.iter().all(|v| v.is_finite()) && pose_finite(world_from_ee)) {
             return Err(AdmittanceFault::NonFiniteInput);
         }
         let rot = world_from_ee.rot * self.ee_from_sensor.rot;
-        self.bias = Vector6::from_column_slice(raw_sensor) - self.payload_weight(&rot);
+        Ok(Vector6::from_column_slice(raw_sensor) - self.payload_weight(&rot))
+    }
+
+    fn set_bias(&mut self, bias: Vector6<f64>) {
+        self.bias = bias;
         self.filtered = Vector6::zeros();
         self.filter_primed = true;
-        Ok(())
     }
 
     /// Begin conjoined mode: the desired pose starts at `world_from_ee` with zero velocity.
@@ -249,6 +345,11 @@ impl AdmittanceInterface {
         self.output.world_from_ee_desired = *world_from_ee;
         self.output.twist = Vector6::zeros();
         self.output.accel = Vector6::zeros();
+        self.world_from_centre_desired = Se3 {
+            rot: world_from_ee.rot,
+            trans: world_from_ee.trans + world_from_ee.rot * self.ee_from_centre,
+        };
+        self.centre_twist = Vector6::zeros();
     }
 
     /// End conjoined mode: the desired velocity drops to zero.
@@ -256,6 +357,7 @@ impl AdmittanceInterface {
         self.active = false;
         self.output.twist = Vector6::zeros();
         self.output.accel = Vector6::zeros();
+        self.centre_twist = Vector6::zeros();
     }
 
     /// True between [`Self::start`] and [`Self::stop`].
@@ -308,27 +410,43 @@ impl AdmittanceInterface {
             self.output.world_from_ee_desired = *world_from_ee;
             return Ok(&self.output);
         }
-        let mut v = self.output.twist;
+        // The wrench about the centre of compliance (world-aligned).
+        let (f_w, m_w) = split(&wrench);
+        let m_c = m_w - (world_from_ee.rot * self.ee_from_centre).cross(&f_w);
+        let wrench_c = join(&f_w, &m_c);
+        let mut v = self.centre_twist;
         for i in 0..6 {
             let decay = (-dt_s * c.damping[i] / c.inertia[i]).exp();
-            v[i] = decay * v[i] + (1.0 - decay) * wrench[i] / c.damping[i];
+            v[i] = decay * v[i] + (1.0 - decay) * wrench_c[i] / c.damping[i];
         }
         let (lin, ang) = split(&v);
-        let v = join(
-            &saturate(&lin, c.max_speed_m_per_s),
-            &saturate(&ang, c.max_angular_speed_rad_per_s),
+        let (lin, ang) = (
+            saturate(&lin, c.max_speed_m_per_s),
+            saturate(&ang, c.max_angular_speed_rad_per_s),
         );
+        self.centre_twist = join(&lin, &ang);
+        let mut acc = Vector6::zeros();
         for i in 0..6 {
-            self.output.accel[i] = (wrench[i] - c.damping[i] * v[i]) / c.inertia[i];
+            acc[i] = (wrench_c[i] - c.damping[i] * self.centre_twist[i]) / c.inertia[i];
         }
-        self.output.twist = v;
-        let (lin, ang) = split(&v);
-        let pose = &mut self.output.world_from_ee_desired;
+        let pose = &mut self.world_from_centre_desired;
         pose.trans += lin * dt_s;
         let angle = ang.norm() * dt_s;
         if angle > 0.0 {
             pose.rot = orthonormalize(&(rot_about_axis(&(ang / ang.norm()), angle) * pose.rot));
         }
+        // The EE moves with the centre as one rigid body.
+        let r = -(pose.rot * self.ee_from_centre);
+        let (a_lin, a_ang) = split(&acc);
+        self.output.world_from_ee_desired = Se3 {
+            rot: pose.rot,
+            trans: pose.trans + r,
+        };
+        self.output.twist = join(&(lin + ang.cross(&r)), &ang);
+        self.output.accel = join(
+            &(a_lin + a_ang.cross(&r) + ang.cross(&ang.cross(&r))),
+            &a_ang,
+        );
         Ok(&self.output)
     }
 }

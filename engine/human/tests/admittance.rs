@@ -104,10 +104,12 @@ proptest! {
     }
 }
 
-/// Velocity along axis `i` for a constant EE wrench `f` held from t = 0, one value per step.
+/// Velocity along axis `i` for a constant EE wrench `f` held from t = 0, one value per step (the
+/// paper's form: sensor and centre of compliance at the EE).
 fn response(i: usize, f: f64, seconds: f64) -> Vec<(f64, f64)> {
     let mut a = AdmittanceInterface::new(AdmittanceConfig {
         ee_from_sensor_xyz_m: [0.0; 3],
+        ee_from_compliance_centre_xyz_m: [0.0; 3],
         ..bare()
     });
     a.start(&Se3::identity());
@@ -154,6 +156,135 @@ fn step_response_has_the_papers_time_constant_and_speed() {
         w(0.2)
     );
     assert!((w(2.0) - 0.2).abs() < 1e-5);
+}
+
+/// The EE `world_from_ee` of the tests below: the co-carry pose, z down, turned -45 degrees.
+fn carry_pose() -> Se3 {
+    Se3::from_xyz_rpy(
+        &Vector3::new(0.9, -0.1, 0.95),
+        &Vector3::new(std::f64::consts::PI, 0.0, -std::f64::consts::FRAC_PI_4),
+    )
+}
+
+#[test]
+fn a_pull_at_the_clamp_translates_what_the_worker_holds() {
+    // The default centre of compliance is the sensor (the clamp): a pure force there moves the
+    // desired EE without turning it, at F / D_d, the EE and the centre as one rigid body.
+    let x0 = carry_pose();
+    let mut a = AdmittanceInterface::new(bare());
+    a.start(&x0);
+    let f_world = Vector3::new(6.0, 0.0, 0.0);
+    let f_sensor = (x0.rot * a.config().ee_from_sensor().rot).transpose() * f_world;
+    let raw = [f_sensor.x, f_sensor.y, f_sensor.z, 0.0, 0.0, 0.0];
+    for _ in 0..2000 {
+        a.step(&raw, &x0, DT).unwrap();
+    }
+    let o = a.output();
+    assert!(
+        (o.world_from_ee_desired.rot - x0.rot).amax() < 1e-12,
+        "{:?}",
+        o.world_from_ee_desired.rot
+    );
+    assert!((o.twist[0] - 6.0 / 20.0).abs() < 1e-4, "{:?}", o.twist);
+    assert!(o.twist.fixed_rows::<3>(3).amax() < 1e-12, "{:?}", o.twist);
+    // The paper's form (the centre at the EE): the same pull is a moment about the EE, r x f
+    // = 0.21 m x 6 N, and turns it (the swing a walking worker felt).
+    let mut paper = AdmittanceInterface::new(AdmittanceConfig {
+        ee_from_compliance_centre_xyz_m: [0.0; 3],
+        ..bare()
+    });
+    paper.start(&x0);
+    for _ in 0..2000 {
+        paper.step(&raw, &x0, DT).unwrap();
+    }
+    let w = paper.output().twist;
+    // (5 N m s/rad worth of moment: the angular speed saturates at 1 rad/s.)
+    assert!(w[5].abs() > 0.99, "the paper's form turns: {w:?}");
+}
+
+#[test]
+fn the_desired_twist_is_the_derivative_of_the_desired_pose() {
+    // A force and a moment off the centre: the EE's twist is the rigid body's through the centre.
+    let x0 = carry_pose();
+    let mut a = AdmittanceInterface::new(bare());
+    a.start(&x0);
+    let raw = [2.0, -3.0, 1.0, 0.05, -0.02, 0.08];
+    let mut last = *a.output();
+    for k in 0..1500 {
+        let o = *a.step(&raw, &x0, DT).unwrap();
+        if k > 0 {
+            let dv = (o.world_from_ee_desired.trans - last.world_from_ee_desired.trans) / DT;
+            let dw = mocaman_robot::spatial::log3(
+                &(o.world_from_ee_desired.rot * last.world_from_ee_desired.rot.transpose()),
+            ) / DT;
+            // The pose moves with this step's twist (the integration is explicit in the twist).
+            for i in 0..3 {
+                assert!(
+                    (dv[i] - o.twist[i]).abs() < 2e-3 * (1.0 + o.twist[i].abs()),
+                    "{k}: {dv} vs {}",
+                    o.twist
+                );
+                assert!(
+                    (dw[i] - o.twist[3 + i]).abs() < 1e-6,
+                    "{k}: {dw} vs {}",
+                    o.twist
+                );
+            }
+        }
+        last = o;
+    }
+}
+
+#[test]
+fn a_tare_beyond_its_bound_is_refused_and_the_bias_stays() {
+    let x0 = carry_pose();
+    let mut a = AdmittanceInterface::new(AdmittanceConfig::default());
+    let rest = [1.5, -0.7, 3.0, 0.05, 0.02, -0.01]; // the sensor's own bias (and the payload)
+    let weight = a.payload_weight(&(x0.rot * a.config().ee_from_sensor().rot));
+    let raw_at = |extra: [f64; 6]| {
+        let mut r = [0.0; 6];
+        for i in 0..6 {
+            r[i] = rest[i] + weight[i] + extra[i];
+        }
+        r
+    };
+    a.tare_reference(&raw_at([0.0; 6]), &x0).unwrap();
+    // Drift of 2 N: taken.
+    a.tare(&raw_at([2.0, 0.0, 0.0, 0.0, 0.0, 0.0]), &x0)
+        .unwrap();
+    assert!((a.bias_from_reference().0 - 2.0).abs() < 1e-12);
+    // The worker pulls 12 N while clamping: refused (12 N from the reference), the bias stays,
+    // the pull reads as a pull.
+    let pull = [0.0, 12.0, 0.0, 0.0, 0.0, 0.0];
+    match a.tare(&raw_at(pull), &x0) {
+        Err(AdmittanceFault::TareRefused { force_n, .. }) => {
+            assert!((force_n - 12.0).abs() < 1e-9, "{force_n}")
+        }
+        other => panic!("{other:?}"),
+    }
+    assert!((a.bias_from_reference().0 - 2.0).abs() < 1e-12);
+    let o = a.step(&raw_at(pull), &x0, DT).unwrap();
+    assert!(
+        (o.wrench_sensor[1] - 12.0).abs() < 1e-9,
+        "{}",
+        o.wrench_sensor
+    );
+    assert!(
+        (o.wrench_sensor[0] + 2.0).abs() < 1e-9,
+        "{}",
+        o.wrench_sensor
+    );
+    // A moment of 0.6 N m is refused too (bound 0.5 N m).
+    let twist = [0.0, 0.0, 0.0, 0.0, 0.0, 0.6];
+    assert!(matches!(
+        a.tare(&raw_at(twist), &x0),
+        Err(AdmittanceFault::TareRefused { .. })
+    ));
+    // Without a reference the first tare becomes it, whatever it reads.
+    let mut b = AdmittanceInterface::new(AdmittanceConfig::default());
+    b.tare(&raw_at([30.0, 0.0, 0.0, 0.0, 0.0, 0.0]), &x0)
+        .unwrap();
+    assert_eq!(b.bias_from_reference(), (0.0, 0.0));
 }
 
 #[test]

@@ -81,14 +81,11 @@ pub struct ArmLimitsConfig {
     pub joint_accel_max_rad_per_s2: Vec<f64>,
     /// Torque rate limit (N m/s), the same for every joint.
     pub torque_rate_max_nm_per_s: f64,
-    /// End-effector translational speed limit (m/s).
+    /// End-effector translational speed limit (m/s): the controller's EE speed cap (a cone of
+    /// its QP) may not exceed it. The Panda's other Cartesian limits (2.5 rad/s, 13 m/s^2,
+    /// 25 rad/s^2) bind libfranka's Cartesian motion generators, not its torque interface, which
+    /// this controller drives: they have no field here (docs/controller.md, "Limits").
     pub ee_speed_max_m_per_s: f64,
-    /// End-effector rotational speed limit (rad/s).
-    pub ee_angular_speed_max_rad_per_s: f64,
-    /// End-effector translational acceleration limit (m/s^2).
-    pub ee_accel_max_m_per_s2: f64,
-    /// End-effector rotational acceleration limit (rad/s^2).
-    pub ee_angular_accel_max_rad_per_s2: f64,
 }
 
 /// The virtual admittance of the velocity-controlled base (paper eq. 1), diagonal, (x, y, yaw).
@@ -208,15 +205,6 @@ impl RobotConfig {
             l.torque_rate_max_nm_per_s,
         )?;
         positive("arm_limits.ee_speed_max_m_per_s", l.ee_speed_max_m_per_s)?;
-        positive(
-            "arm_limits.ee_angular_speed_max_rad_per_s",
-            l.ee_angular_speed_max_rad_per_s,
-        )?;
-        positive("arm_limits.ee_accel_max_m_per_s2", l.ee_accel_max_m_per_s2)?;
-        positive(
-            "arm_limits.ee_angular_accel_max_rad_per_s2",
-            l.ee_angular_accel_max_rad_per_s2,
-        )?;
         for i in 0..3 {
             positive(
                 &format!("base_admittance.inertia[{i}]"),

@@ -624,7 +624,7 @@ fn control<'scope>(
         rec.finish().map(Some)
     });
     let initial_out = TreeOutput {
-        goal: mocaman_behaviours::TaskGoal::initial(world_from_ee, k0),
+        goal: mocaman_behaviours::TaskGoal::initial(world_from_ee),
         tare_seq: 0,
         status: Status::Running,
         active_leaf: None,

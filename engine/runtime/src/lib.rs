@@ -3,6 +3,7 @@
 
 #![allow(clippy::needless_range_loop)]
 
+pub mod carry;
 pub mod msgs;
 pub mod plot;
 pub mod record;

@@ -1,6 +1,8 @@
 //! The plots of a run, like the paper's Fig. 6: EE position and orientation in the world, the EE
 //! in the arm-base frame, the base in the world (desired dashed, measured solid), and the measured
-//! interaction force, with the phases marked by the gestures that started them. PNG and SVG.
+//! interaction force, with the phases marked by the gestures that started them; below them the
+//! controller's gains in effect (the stiffness, the plan's and the corrections' weights). PNG and
+//! SVG.
 
 use crate::sim_run::Tick;
 use mocaman_robot::Se3;
@@ -61,6 +63,10 @@ pub struct Series {
     pub base_des: Vec<[f64; 3]>,
     /// Interaction force, world axes (N).
     pub force: Vec<[f64; 3]>,
+    /// The stiffness in effect, x, y, z (N/m).
+    pub stiffness: Vec<[f64; 3]>,
+    /// The weights in effect, log10: the plan's base (x) and arm (joint 1), the corrections' base.
+    pub weights: Vec<[f64; 3]>,
     /// Phase marks: (time, label).
     pub marks: Vec<(f64, String)>,
     /// While an object is held: (time, |worker's force| with MOCA-MAN, force alone) (s, N, N).
@@ -122,6 +128,14 @@ impl Series {
             last[2] + dt * b[2],
         ]);
         self.force.push(k.force_world);
+        let g = &k.gains;
+        self.stiffness
+            .push([g.stiffness[0], g.stiffness[1], g.stiffness[2]]);
+        self.weights.push([
+            g.weights[0].log10(),
+            g.weights[3].log10(),
+            g.correction_weights[0].log10(),
+        ]);
         if let (Some(w), Some(a)) = (k.effort_with_robot_n, k.effort_alone_n) {
             self.effort.push((t, w, a));
         }
@@ -135,7 +149,7 @@ impl Series {
             FontStyle::Normal,
             dejavu::sans::regular(),
         );
-        let size = (1400, 1700);
+        let size = (1400, 2350);
         render!(dir, "plots", size, root => self.draw(&root, title));
         if !self.effort.is_empty() {
             render!(dir, "effort", (1400, 500), root => self.draw_effort(&root, title));
@@ -217,8 +231,8 @@ impl Series {
         let err = |e: DrawingAreaErrorKind<DB::ErrorType>| format!("plot: {e:?}");
         root.fill(&WHITE).map_err(err)?;
         let root = root.titled(title, ("sans-serif", 26)).map_err(err)?;
-        let panels = root.split_evenly((5, 1));
-        let rows: [Panel; 5] = [
+        let panels = root.split_evenly((7, 1));
+        let rows: [Panel; 7] = [
             (
                 "EE position in the world",
                 "m",
@@ -253,6 +267,20 @@ impl Series {
                 &self.force,
                 &self.force,
                 ["Fx", "Fy", "Fz"],
+            ),
+            (
+                "stiffness in effect (the controller's)",
+                "N/m",
+                &self.stiffness,
+                &self.stiffness,
+                ["Kx", "Ky", "Kz"],
+            ),
+            (
+                "weights in effect (log10)",
+                "log10 w",
+                &self.weights,
+                &self.weights,
+                ["W base", "W arm", "W corrections, base"],
             ),
         ];
         let t_max = self.t.last().copied().unwrap_or(1.0).max(1e-3);

@@ -5,7 +5,10 @@
 //! Topics, at the tree's 100 Hz: `/joint_states` (base x, y, yaw and the arm; effort = commanded
 //! arm torque), `/ft_sensor/wrench` (raw, sensor frame), `/interaction_force` (compensated, world
 //! axes), `/cmd_vel` (the base twist), `/ee_pose`, `/ee_pose_desired`, `/human_wrist` (ground
-//! truth), `/base_pose` (world), `/arm_torque_cmd`, `/supervisor/mode`, `/tree/active_node`.
+//! truth), `/base_pose` (world), `/arm_torque_cmd`, `/supervisor/mode`, `/tree/active_node`,
+//! `/controller/gains` (the gains in effect: K (N/m x3, N m/rad x3), W (10), the corrections'
+//! W (10)), `/worker_force` (the force the worker applies at the clamp, world axes: the
+//! simulator's ground truth, absent on the robot).
 //! Times are the simulator's clock (the run starts at 0).
 //!
 //! Crash safety: the bag is split, as rosbag2 splits bags, into one complete MCAP file per
@@ -36,6 +39,8 @@ pub const TOPICS: &[(&str, &str)] = &[
     ("/arm_torque_cmd", "std_msgs/msg/Float64MultiArray"),
     ("/supervisor/mode", "std_msgs/msg/String"),
     ("/tree/active_node", "std_msgs/msg/String"),
+    ("/controller/gains", "std_msgs/msg/Float64MultiArray"),
+    ("/worker_force", "geometry_msgs/msg/WrenchStamped"),
 ];
 
 const JOINTS: [&str; 10] = [
@@ -349,6 +354,45 @@ impl Recorder {
                 data: active_node.to_string(),
             },
         )?;
+        let g = &t.gains;
+        let dim = |label: &str, size: u32| MultiArrayDimension {
+            label: label.into(),
+            size,
+            stride: size,
+        };
+        let mut data = Vec::with_capacity(26);
+        data.extend_from_slice(&g.stiffness);
+        data.extend_from_slice(&g.weights);
+        data.extend_from_slice(&g.correction_weights);
+        self.put(
+            11,
+            now,
+            &Float64MultiArray {
+                layout: MultiArrayLayout {
+                    dim: vec![
+                        dim("stiffness K: x y z (N/m), rx ry rz (N m/rad)", 6),
+                        dim("weights W: base x y yaw, panda_joint1..7", 10),
+                        dim("correction weights: base x y yaw, panda_joint1..7", 10),
+                    ],
+                    data_offset: 0,
+                },
+                data,
+            },
+        )?;
+        let w = t.human_force_world;
+        if w.iter().all(|v| v.is_finite()) {
+            self.put(
+                12,
+                now,
+                &WrenchStamped {
+                    header: h("world"),
+                    wrench: Wrench {
+                        force: v(w[0], w[1], w[2]),
+                        torque: v(0.0, 0.0, 0.0),
+                    },
+                },
+            )?;
+        }
         Ok(())
     }
 

@@ -6,14 +6,15 @@
 //! on the robot ([`crate::software`]); only the world and the statistics of its ground truth are
 //! the simulator's. Deterministic: no clock, no threads.
 
+use crate::carry::{CarrySample, carry_metrics};
 use crate::software::{
-    Acted, ControlLoop, Measurements, Sensed, SoftwareOptions, TaskRunner, load_task,
+    Acted, ControlLoop, Measurements, Sensed, SoftwareOptions, TareOutcome, TaskRunner, load_task,
 };
 use crate::summary::{AxisStats, PhaseSummary, RunSummary};
 use mocaman_control::{ControllerConfig, StepStatus};
 use mocaman_human::AdmittanceConfig;
 use mocaman_robot::{Model, RobotConfig, Se3};
-use mocaman_safety::{Mode, SupervisorParams, SupervisorState, Verdict};
+use mocaman_safety::{Mode, Priority, SupervisorParams, SupervisorState, Verdict};
 use mocaman_sim::{Actuation, Scenario, SimSettings, World};
 use mocaman_tree::{Status, TreeSpec};
 use std::path::{Path, PathBuf};
@@ -21,6 +22,8 @@ use std::path::{Path, PathBuf};
 /// Ticks of the 1 kHz loop per tree tick (100 Hz).
 pub const TREE_EVERY: u64 = 10;
 const DT_NS: u64 = 1_000_000;
+/// The moving average that separates a walk's slow motion from sway (s).
+pub const CARRY_WINDOW_S: f64 = 2.0;
 
 /// Setup errors.
 #[derive(Debug, thiserror::Error)]
@@ -102,10 +105,10 @@ pub struct Tick {
     pub phase: Option<usize>,
     /// The deepest running leaf (node id), if any.
     pub active_leaf: Option<u16>,
-    /// A gesture delivered this step.
+    /// A gesture event decoded this step (an onset of a gesture other than `rest`).
     pub gesture: Option<mocaman_human::Gesture>,
-    /// K_z in effect (N/m).
-    pub stiffness_z_n_per_m: f64,
+    /// The controller's gains in effect: K (N/m x3, N m/rad x3), W and the correction weights.
+    pub gains: mocaman_control::Gains,
     /// An object is held.
     pub holding: bool,
     /// While holding and conjoined: |the worker's force| with MOCA-MAN (ground truth, N) and the
@@ -156,8 +159,8 @@ impl Tick {
             tree_status: Status::Running,
             phase: None,
             active_leaf: None,
-            gesture: m.gesture,
-            stiffness_z_n_per_m: a.stiffness_z_n_per_m,
+            gesture: s.gesture_event,
+            gains: a.gains,
             holding: false,
             effort_with_robot_n: None,
             effort_alone_n: None,
@@ -184,6 +187,8 @@ pub struct SimRun {
     last_gesture: Option<(f64, String)>,
     last_switch: bool,
     wrist_hist: [Option<nalgebra::Vector3<f64>>; 2],
+    carry: Vec<CarrySample>,
+    tare_refused: bool,
 }
 
 /// The robot description, its configuration and the controller settings of `opts`.
@@ -214,9 +219,13 @@ pub fn simulated_world(
         frame(&cfg.frames.end_effector)?,
         frame(&cfg.frames.ft_sensor)?,
     );
+    // The plant as the robot's software assumes it, unless the scenario says otherwise.
     let adm = AdmittanceConfig::default();
+    let plant = &scenario.plant;
+    let nominal_lag_s = cfg.base.as_ref().map_or(0.1, |b| b.velocity_lag_s);
     let settings = SimSettings {
-        interface_mass_kg: adm.payload_mass_kg,
+        base_lag_s: plant.base_lag_s.unwrap_or(nominal_lag_s),
+        interface_mass_kg: plant.interface_mass_kg.unwrap_or(adm.payload_mass_kg),
         interface_com_m: adm.payload_com_m,
         ..SimSettings::default()
     };
@@ -255,6 +264,8 @@ impl SimRun {
             last_gesture: None,
             last_switch: false,
             wrist_hist: [None, None],
+            carry: Vec::new(),
+            tare_refused: false,
         })
     }
 
@@ -274,9 +285,6 @@ impl SimRun {
         let now = self.world.now_ns();
         let t_s = now as f64 * 1e-9;
         let s = self.world.sensors();
-        if let Some(g) = s.gesture {
-            self.last_gesture = Some((t_s, g.name().to_string()));
-        }
         let m = Measurements {
             now_ns: now,
             q: s.q,
@@ -290,6 +298,25 @@ impl SimRun {
             hand_closure: s.hand_closure,
         };
         let sensed = self.control.sense(&m, &self.tree.out);
+        if let Some(g) = sensed.gesture_event {
+            self.last_gesture = Some((t_s, g.name().to_string()));
+        }
+        match sensed.tare {
+            Some(TareOutcome::Refused { force_n, moment_nm }) if !self.tare_refused => {
+                self.tare_refused = true;
+                self.summary.supervisor.push((
+                    t_s,
+                    format!("tare refused ({force_n:.1} N, {moment_nm:.2} N m from the start-up bias: the worker pulls; conjoined mode waits)"),
+                ));
+            }
+            Some(TareOutcome::Taken { force_n, .. }) => {
+                self.tare_refused = false;
+                self.summary
+                    .supervisor
+                    .push((t_s, format!("tare ({force_n:.2} N from the start-up bias)")));
+            }
+            _ => {}
+        }
         let v = sensed.verdict;
         if let Some(e) = v.event {
             self.summary.supervisor.push((t_s, format!("{e:?}")));
@@ -383,6 +410,17 @@ impl SimRun {
             }
         }
         let mut tick = Tick::from_software(&m, &sensed, &acted, &self.control.params);
+        if v.mode == Mode::Conjoined(Priority::Base) && now.is_multiple_of(TREE_EVERY * DT_NS) {
+            let c = &truth.coupling_world;
+            self.carry.push(CarrySample {
+                t_s,
+                base_yaw_rad: m.q[2],
+                world_from_ee: sensed.world_from_ee,
+                arm_base_from_ee_xyz_m: tick.arm_base_from_ee.trans.into(),
+                force_n: f_world.norm(),
+                worker_force_n: (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt(),
+            });
+        }
         tick.tree_status = self.status;
         tick.phase = phase;
         tick.active_leaf = self.tree.active_leaf();
@@ -451,6 +489,7 @@ impl SimRun {
         s.status = self.status.name().to_string();
         s.reason = self.reason.clone();
         s.sim_time_s = self.world.now_ns() as f64 * 1e-9;
+        s.carry = carry_metrics(&self.carry, CARRY_WINDOW_S);
         if let (Some(p), Some((i, _))) = (s.phases.last_mut(), self.phase_open) {
             let st = self.tree.spec.nodes[0]
                 .children

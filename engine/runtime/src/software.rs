@@ -17,12 +17,14 @@ use mocaman_behaviours::{
     pose_from_se3,
 };
 use mocaman_control::{
-    Command, ControlInput, ControllerConfig, Goal, Preset, Reference, WholeBodyController,
+    Command, ControlInput, ControllerConfig, Gains, Goal, Preset, Reference, WholeBodyController,
 };
-use mocaman_human::{AdmittanceConfig, AdmittanceInterface, Gesture};
+use mocaman_human::{
+    AdmittanceConfig, AdmittanceFault, AdmittanceInterface, Gesture, GestureDecoder,
+};
 use mocaman_robot::{Data, Model, RobotConfig, Se3, forward_kinematics, update_frame_placement};
 use mocaman_safety::{
-    EndReason, Event, Mode, MotionPermission, Priority, SensorSample, SupervisorConfig,
+    EndReason, Event, Mode, MotionPermission, Priority, Request, SensorSample, SupervisorConfig,
     SupervisorInput, SupervisorParams, SupervisorState, Verdict,
 };
 use mocaman_tree::{Blackboard, KeyId, Kind, Status, TreeSpec, TreeState, Value};
@@ -48,7 +50,9 @@ pub struct Measurements {
     pub switch_closed: bool,
     /// The worker's wrist pose `world_from_wrist` and its stamp (ns), if any arrived.
     pub wrist: Option<(Se3, u64)>,
-    /// A gesture recognised since the previous cycle.
+    /// The armband's latest gesture sample since the previous cycle: the pose it recognises,
+    /// `rest` included, streamed at about 10 Hz while held (the control loop decodes the stream
+    /// into events: a held fist is one event).
     pub gesture: Option<Gesture>,
     /// SoftHand closure, 0 (open) to 1 (closed).
     pub hand_closure: f64,
@@ -97,12 +101,36 @@ pub struct Sensed {
     pub wrench_sensor: [f64; 6],
     /// See above.
     pub wrench_ee_world: [f64; 6],
+    /// A tare taken or refused this cycle.
+    pub tare: Option<TareOutcome>,
+    /// A gesture event decoded this cycle (an onset; `rest` is not one).
+    pub gesture_event: Option<Gesture>,
     /// The supervisor's verdict and its mode before this cycle.
     pub verdict: Verdict,
     /// See above.
     pub mode_before: Mode,
     /// What the tree reads.
     pub tree_input: TreeInput,
+}
+
+/// A tare the tree asked for (the clamp closing), as the control loop handled it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum TareOutcome {
+    /// Taken: the force and moment it differs from the reference bias by (N, N m).
+    Taken {
+        /// N.
+        force_n: f64,
+        /// N m.
+        moment_nm: f64,
+    },
+    /// Refused (the worker pulls while clamping): the differences (N, N m). Conjoined mode waits
+    /// until a tare is taken; the control loop tries again every cycle.
+    Refused {
+        /// N.
+        force_n: f64,
+        /// N m.
+        moment_nm: f64,
+    },
 }
 
 /// What [`ControlLoop::act`] commanded this cycle.
@@ -112,8 +140,8 @@ pub struct Acted {
     pub command: Command,
     /// The reference the controller was given.
     pub reference: Reference,
-    /// K_z in effect (N/m).
-    pub stiffness_z_n_per_m: f64,
+    /// The gains in effect (the controller's, after their rate limit).
+    pub gains: Gains,
     /// Close the hand.
     pub hand_close: bool,
 }
@@ -137,10 +165,14 @@ pub struct ControlLoop {
     ee: usize,
     sensor: usize,
     arm_base: usize,
-    presets: ControllerConfig,
     sensor_from_ee: Se3,
     no_stiffness_raise: bool,
     tare_seen: u32,
+    /// A tare asked for and not yet taken: conjoined mode waits for it.
+    tare_pending: bool,
+    /// The reference tare (start-up) is taken.
+    tare_reference: bool,
+    decoder: GestureDecoder,
     gesture_seq: u32,
     last_gesture: Option<Gesture>,
     conjoined_end: Option<EndReason>,
@@ -164,7 +196,7 @@ impl ControlLoop {
         let arm_base = model
             .frame_id(&cfg.frames.arm_base)
             .map_err(|e| e.to_string())?;
-        let controller = WholeBodyController::new(model.clone(), cfg, settings.clone(), 1e-3)
+        let controller = WholeBodyController::new(model.clone(), cfg, settings, 1e-3)
             .map_err(|e| e.to_string())?;
         let params = SupervisorParams::new(&SupervisorConfig::default())?;
         let mut data = Data::new(&model);
@@ -181,10 +213,12 @@ impl ControlLoop {
             ee,
             sensor,
             arm_base,
-            presets: settings,
             sensor_from_ee: world_from_sensor.inverse().mul(&world_from_ee),
             no_stiffness_raise: opts.no_stiffness_raise,
             tare_seen: 0,
+            tare_pending: false,
+            tare_reference: false,
+            decoder: GestureDecoder::new(),
             gesture_seq: 0,
             last_gesture: None,
             conjoined_end: None,
@@ -197,9 +231,14 @@ impl ControlLoop {
         update_frame_placement(&self.model, &mut self.data, self.ee)
     }
 
-    /// The autonomous preset's K_z (N/m): the tree's initial stiffness.
+    /// The gains in effect (the controller's).
+    pub fn gains(&self) -> Gains {
+        self.controller.gains()
+    }
+
+    /// The K_z in effect (N/m), where the tree's first stiffness ramp starts.
     pub fn initial_stiffness_z_n_per_m(&self) -> f64 {
-        self.presets.presets.autonomous.stiffness_n_per_m[2]
+        self.controller.stiffness()[2]
     }
 
     /// The robot model.
@@ -212,12 +251,19 @@ impl ControlLoop {
         &self.sup
     }
 
-    /// First half of a cycle: kinematics, the admittance interface, the supervisor (with the
-    /// request of the tree's latest `out`), a tare the tree asked for, the interface started or
+    /// First half of a cycle: the gesture stream decoded, kinematics, a tare the tree asked for
+    /// (before the wrench is compensated and checked, so that the coupling counts from the new
+    /// bias), the admittance interface, the supervisor (with the request of the tree's latest
+    /// `out`; a conjoined request waits while a tare is refused), the interface started or
     /// stopped on conjoined-mode edges.
     pub fn sense(&mut self, m: &Measurements, out: &TreeOutput) -> Sensed {
         let now = m.now_ns;
-        if let Some(g) = m.gesture {
+        let gesture_event = m
+            .gesture
+            .and_then(|g| self.decoder.push_gesture(g, now))
+            .map(|e| e.gesture)
+            .filter(|g| *g != Gesture::Rest);
+        if let Some(g) = gesture_event {
             self.gesture_seq = self.gesture_seq.wrapping_add(1);
             self.last_gesture = Some(g);
         }
@@ -226,6 +272,24 @@ impl ControlLoop {
         let world_from_sensor = update_frame_placement(&self.model, &mut self.data, self.sensor);
         let world_from_arm_base =
             update_frame_placement(&self.model, &mut self.data, self.arm_base);
+        if out.tare_seq != self.tare_seen {
+            self.tare_seen = out.tare_seq;
+            self.tare_pending = true;
+        }
+        let mut tare = None;
+        if self.tare_pending {
+            match self.admittance.tare(&m.ft_raw, &world_from_ee) {
+                Ok(()) => {
+                    self.tare_pending = false;
+                    let (force_n, moment_nm) = self.admittance.bias_from_reference();
+                    tare = Some(TareOutcome::Taken { force_n, moment_nm });
+                }
+                Err(AdmittanceFault::TareRefused { force_n, moment_nm }) => {
+                    tare = Some(TareOutcome::Refused { force_n, moment_nm });
+                }
+                Err(AdmittanceFault::NonFiniteInput) => {}
+            }
+        }
         let (wrench_sensor, wrench_ee_world) =
             match self.admittance.step(&m.ft_raw, &world_from_ee, 1e-3) {
                 Ok(o) => {
@@ -238,6 +302,12 @@ impl ControlLoop {
                 }
                 Err(_) => ([f64::NAN; 6], [0.0; 6]),
             };
+        let request = match out.goal.request() {
+            Request::Conjoined(_) if self.tare_pending && !self.sup.mode.is_conjoined() => {
+                Request::Hold
+            }
+            r => r,
+        };
         let input = SupervisorInput {
             now_ns: now,
             switch_closed: m.switch_closed,
@@ -252,16 +322,19 @@ impl ControlLoop {
                 stamp_ns: stamp,
                 finite: p.trans.iter().all(|v| v.is_finite()),
             }),
-            request: out.goal.request(),
+            request,
         };
         let was = self.sup.mode;
         let v = self.sup.step(&self.params, &input);
         if let Some(Event::ConjoinedEnded(r)) = v.event {
             self.conjoined_end = Some(r);
         }
-        if out.tare_seq != self.tare_seen {
-            self.tare_seen = out.tare_seq;
-            let _ = self.admittance.tare(&m.ft_raw, &world_from_ee);
+        // The reference tare: when the sensors are first ready (nothing attached yet).
+        if !self.tare_reference && v.event == Some(Event::Ready) {
+            self.tare_reference = self
+                .admittance
+                .tare_reference(&m.ft_raw, &world_from_ee)
+                .is_ok();
         }
         if v.mode.is_conjoined() && !was.is_conjoined() {
             self.admittance.start(&world_from_ee);
@@ -280,6 +353,8 @@ impl ControlLoop {
             world_from_arm_base,
             wrench_sensor,
             wrench_ee_world,
+            tare,
+            gesture_event,
             verdict: v,
             mode_before: was,
             tree_input: TreeInput {
@@ -291,6 +366,7 @@ impl ControlLoop {
                     mode: v.mode,
                     conjoined_end: self.conjoined_end,
                     hand_closure: m.hand_closure,
+                    stiffness_z_n_per_m: self.controller.stiffness()[2],
                 },
                 gesture_seq: self.gesture_seq,
                 wrist_fresh,
@@ -305,6 +381,7 @@ impl ControlLoop {
         let preset = match v.mode {
             Mode::Conjoined(Priority::Arm) => Preset::ArmPriority,
             Mode::Conjoined(Priority::Base) => Preset::BasePriority,
+            Mode::Hold => Preset::Hold,
             _ => Preset::Autonomous,
         };
         let reference = match out.goal.motion {
@@ -324,29 +401,19 @@ impl ControlLoop {
                 }
             }
         };
-        let p = match preset {
-            Preset::Autonomous => &self.presets.presets.autonomous,
-            Preset::ArmPriority => &self.presets.presets.arm_priority,
-            Preset::BasePriority => &self.presets.presets.base_priority,
-        };
-        let mut k = [
-            p.stiffness_n_per_m[0],
-            p.stiffness_n_per_m[1],
-            p.stiffness_n_per_m[2],
-            p.stiffness_nm_per_rad[0],
-            p.stiffness_nm_per_rad[1],
-            p.stiffness_nm_per_rad[2],
-        ];
-        let preset_kz = p.stiffness_n_per_m[2];
-        let kz = out.goal.stiffness_z_n_per_m.at(now);
-        if !self.no_stiffness_raise {
-            k[2] = kz;
-        }
+        // The task's K_z ramp (a function of time, evaluated at the control rate), unless the
+        // ablation keeps the preset's.
+        let stiffness_z_n_per_m = out
+            .goal
+            .stiffness_z_n_per_m
+            .filter(|_| !self.no_stiffness_raise)
+            .map(|r| r.at(now));
         let goal = Goal {
             reference,
             preset,
             weights: None,
-            stiffness: Some(k),
+            stiffness: None,
+            stiffness_z_n_per_m,
         };
         let command = self.controller.step(&ControlInput {
             q: m.q,
@@ -358,11 +425,7 @@ impl ControlLoop {
         Acted {
             command,
             reference,
-            stiffness_z_n_per_m: if self.no_stiffness_raise {
-                preset_kz
-            } else {
-                kz
-            },
+            gains: self.controller.gains(),
             hand_close: out.goal.hand == HandCommand::Close,
         }
     }
@@ -382,6 +445,7 @@ impl ControlLoop {
                 preset: Preset::Autonomous,
                 weights: None,
                 stiffness: None,
+                stiffness_z_n_per_m: None,
             },
             permission: MotionPermission::Stop,
         })
@@ -421,8 +485,9 @@ pub fn load_task(task: &Path) -> Result<TreeSpec, String> {
 }
 
 impl TaskRunner {
-    /// The tree of `spec`, its goal holding at `world_from_ee` with K_z `k0_n_per_m`.
-    pub fn new(spec: TreeSpec, world_from_ee: Se3, k0_n_per_m: f64) -> Result<Self, String> {
+    /// The tree of `spec`, its goal holding at `world_from_ee` with the presets' stiffness (K_z
+    /// `kz_n_per_m` in effect).
+    pub fn new(spec: TreeSpec, world_from_ee: Se3, kz_n_per_m: f64) -> Result<Self, String> {
         let leaves = build(&spec).map_err(|e| e.join("\n"))?;
         let key = |name: &str| {
             spec.keys
@@ -431,13 +496,13 @@ impl TaskRunner {
                 .map(|i| KeyId(i as u16))
         };
         let (wrist_key, ee_key) = (key("human_wrist"), key("ee_pose"));
-        let goal = TaskGoal::initial(world_from_ee, k0_n_per_m);
+        let goal = TaskGoal::initial(world_from_ee);
         Ok(Self {
             state: TreeState::new(&spec),
             bb: spec.blackboard(),
             leaves,
             cx: Ctx {
-                snapshot: Snapshot::at_rest(world_from_ee),
+                snapshot: Snapshot::at_rest(world_from_ee, kz_n_per_m),
                 goal,
             },
             wrist_key,
@@ -483,10 +548,7 @@ impl TaskRunner {
                 .set(k, Value::Pose(pose_from_se3(&input.snapshot.world_from_ee)));
         }
         let snapshot = self.cx.snapshot;
-        let d = Driver {
-            leaves: &mut self.leaves,
-            cx: &mut self.cx,
-        };
+        let d = Driver::new(&mut self.leaves, &mut self.cx);
         let r = match &mut self.leaf_calls {
             None => {
                 let mut d = d;
@@ -494,11 +556,7 @@ impl TaskRunner {
                     .tick(&self.spec, &mut self.bb, &mut d, now, &mut ())
             }
             Some(calls) => {
-                let mut rec = mocaman_behaviours::Recorder {
-                    inner: d,
-                    calls,
-                    snapshot,
-                };
+                let mut rec = mocaman_behaviours::Recorder::new(d, calls, snapshot);
                 self.state
                     .tick(&self.spec, &mut self.bb, &mut rec, now, &mut ())
             }

@@ -89,6 +89,8 @@ pub struct RunSummary {
     pub force_with_robot: AxisStats,
     /// See above.
     pub force_alone: AxisStats,
+    /// The carry's quality (conjoined with base priority), if the run carried.
+    pub carry: Option<crate::carry::CarryMetrics>,
 }
 
 impl RunSummary {
@@ -194,6 +196,18 @@ impl RunSummary {
                 self.force_with_robot.peak,
                 self.force_alone.peak,
                 if a > 0.0 { 100.0 * (1.0 - w / a) } else { 0.0 }
+            );
+        }
+        if let Some(c) = &self.carry {
+            let _ = writeln!(
+                s,
+                "carry (base priority, {:.1} s; sway = peak to peak after a 2 s moving average): base yaw against the EE {:.3} rad, EE in the arm base x {:.3} m y {:.3} m; peak force measured {:.2} N, on the worker {:.2} N",
+                c.duration_s,
+                c.yaw_sway_rad,
+                c.ee_sway_m[0],
+                c.ee_sway_m[1],
+                c.peak_force_n,
+                c.peak_worker_force_n
             );
         }
         s.trim_end().to_string()

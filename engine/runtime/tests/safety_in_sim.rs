@@ -184,6 +184,7 @@ fn the_controller_holds_an_unknown_3_1_kg_load_on_its_stiffness() {
             preset: Preset::Autonomous,
             weights: None,
             stiffness: Some(k),
+            stiffness_z_n_per_m: None,
         };
         let cmd = ctl.step(&ControlInput {
             q: sn.q,

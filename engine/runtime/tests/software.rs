@@ -91,27 +91,40 @@ fn stale_joint_states_stop_the_base_at_once_and_fault() {
 }
 
 #[test]
-fn a_gesture_reaches_the_tree_once_and_a_repeated_sequence_number_is_no_new_gesture() {
+fn a_held_gesture_is_one_event_and_after_a_rest_the_next_one_is_new() {
+    // The armband streams the recognised pose at 10 Hz: a fist held for 0.5 s is five samples,
+    // one gesture for the tree; `rest` is no event; the next fist is a new one.
     let (mut c, tree) = software();
     let out = tree.out;
-    let mut m = at(0, 0);
-    m.gesture = Some(Gesture::DoubleTap);
-    let s1 = c.sense(&m, &out);
-    m.gesture = None;
-    m.now_ns = 1_000_000;
-    m.joints_stamp_ns = m.now_ns;
-    let s2 = c.sense(&m, &out);
-    assert_eq!(s1.tree_input.snapshot.gesture, Some(Gesture::DoubleTap));
-    assert_eq!(
-        s1.tree_input.gesture_seq, s2.tree_input.gesture_seq,
-        "no new gesture"
-    );
-    m.gesture = Some(Gesture::DoubleTap);
-    let s3 = c.sense(&m, &out);
-    assert_eq!(
-        s3.tree_input.gesture_seq,
-        s2.tree_input.gesture_seq.wrapping_add(1)
-    );
+    let mut seqs = Vec::new();
+    let samples = [
+        Gesture::DoubleTap,
+        Gesture::DoubleTap,
+        Gesture::DoubleTap,
+        Gesture::DoubleTap,
+        Gesture::DoubleTap,
+        Gesture::Rest,
+        Gesture::Rest,
+        Gesture::DoubleTap,
+    ];
+    for (k, g) in samples.iter().enumerate() {
+        // A sample every 100 ms, cycles without one in between.
+        for ms in 0..100u64 {
+            let now = (k as u64 * 100 + ms) * 1_000_000;
+            let mut m = at(now, now);
+            m.gesture = (ms == 0).then_some(*g);
+            let s = c.sense(&m, &out);
+            if ms == 0 {
+                seqs.push((s.tree_input.gesture_seq, s.gesture_event));
+            } else {
+                assert_eq!(s.gesture_event, None);
+            }
+        }
+    }
+    let events: Vec<_> = seqs.iter().filter_map(|(_, e)| *e).collect();
+    assert_eq!(events, [Gesture::DoubleTap, Gesture::DoubleTap], "{seqs:?}");
+    assert_eq!(seqs[4].0, seqs[0].0, "a held gesture repeats no event");
+    assert_eq!(seqs[7].0, seqs[0].0.wrapping_add(1), "{seqs:?}");
 }
 
 #[test]

@@ -17,6 +17,12 @@ pub struct Waypoint {
     /// Wrist orientation, roll-pitch-yaw (rad).
     #[serde(default)]
     pub rpy_rad: [f64; 3],
+    /// The wrist's velocity when it passes the waypoint, world-aligned `[v (m/s); w (rad/s)]`.
+    /// Default zero: the worker stops there. Between waypoints the path is the quintic with these
+    /// end velocities and zero end accelerations (minimum-jerk when both are zero), so a walk at
+    /// a steady pace is a chain of waypoints with the same velocity.
+    #[serde(default)]
+    pub twist: [f64; 6],
 }
 
 /// The worker.
@@ -61,6 +67,29 @@ pub struct GestureAt {
     pub t_s: f64,
     /// The gesture (`double_tap`, `wave_in`, `wave_out`, `fist`, `fingers_spread`).
     pub gesture: String,
+    /// How long the worker holds it (s), default 0.5 s: the armband streams the recognised pose
+    /// at 10 Hz, this one while held and `rest` otherwise.
+    #[serde(default = "d_hold")]
+    pub hold_s: f64,
+}
+
+fn d_hold() -> f64 {
+    0.5
+}
+
+/// The plant, where it may differ from what the robot's software assumes (for testing the
+/// controller against a robot it does not know exactly).
+#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PlantSpec {
+    /// The base's velocity lag, time constant (s); 0 is an ideal base. Default: 0.1 s, the
+    /// lag the controller assumes (`velocity_lag_s` of robots/moca/moca.ron).
+    #[serde(default)]
+    pub base_lag_s: Option<f64>,
+    /// The interface's mass outboard of the FT sensor (kg). Default: what the admittance
+    /// interface compensates (0.47 kg).
+    #[serde(default)]
+    pub interface_mass_kg: Option<f64>,
 }
 
 /// The worker closes or opens the clamp at a time.
@@ -245,6 +274,9 @@ pub struct Scenario {
     /// would feel without it.
     #[serde(default)]
     pub no_stiffness_raise: bool,
+    /// The plant's departures from the software's model.
+    #[serde(default)]
+    pub plant: PlantSpec,
 }
 
 /// A scenario error: where and what.
@@ -323,7 +355,7 @@ impl Scenario {
         }
         let mut last = f64::NEG_INFINITY;
         for (i, w) in self.human.path.iter().enumerate() {
-            if !(finite(&[w.t_s]) && finite(&w.xyz_m) && finite(&w.rpy_rad)) {
+            if !(finite(&[w.t_s]) && finite(&w.xyz_m) && finite(&w.rpy_rad) && finite(&w.twist)) {
                 return Err(bad(
                     &format!("human.path[{i}]"),
                     "every value must be finite".into(),
@@ -387,6 +419,15 @@ impl Scenario {
                     "must be a finite time >= 0".into(),
                 ));
             }
+            if !(g.hold_s.is_finite() && (0.1..=10.0).contains(&g.hold_s)) {
+                return Err(bad(
+                    &format!("gestures[{i}].hold_s"),
+                    format!(
+                        "{} is not in [0.1, 10] s (the armband samples at 10 Hz)",
+                        g.hold_s
+                    ),
+                ));
+            }
         }
         for (i, c) in self.clamp.iter().enumerate() {
             if !(c.t_s.is_finite() && c.t_s >= 0.0) {
@@ -431,6 +472,16 @@ impl Scenario {
                     &format!("pulls[{i}]"),
                     "t_s must be >= 0, duration_s > 0 and every value finite".into(),
                 ));
+            }
+        }
+        for (name, v, hi) in [
+            ("plant.base_lag_s", self.plant.base_lag_s, 1.0),
+            ("plant.interface_mass_kg", self.plant.interface_mass_kg, 5.0),
+        ] {
+            if let Some(v) = v
+                && !(v.is_finite() && (0.0..=hi).contains(&v))
+            {
+                return Err(bad(name, format!("{v} is not in [0, {hi}]")));
             }
         }
         if !(finite(&self.start.base) && finite(&self.start.arm_rad)) {

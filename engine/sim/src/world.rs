@@ -103,7 +103,8 @@ pub struct Sensors {
     pub ft_stamp_ns: u64,
     /// The latest motion-capture sample of the wrist and its stamp, once one has arrived.
     pub wrist: Option<(Se3, u64)>,
-    /// A gesture delivered this step (the gesture module's 10 Hz).
+    /// The armband's gesture sample delivered this step: every 100 ms the pose held (`rest`
+    /// when none), as a Myo driver streams it.
     pub gesture: Option<Gesture>,
     /// The clamp switch (true = closed).
     pub switch_closed: bool,
@@ -151,7 +152,6 @@ pub struct World {
     clamp_closed: bool,
     clamp_next: usize,
     gesture_pending: Option<Gesture>,
-    gesture_next: usize,
     coupling: Coupling,
     rng: ChaCha8Rng,
     ft_raw: [f64; 6],
@@ -224,7 +224,6 @@ impl World {
             clamp_closed: false,
             clamp_next: 0,
             gesture_pending: None,
-            gesture_next: 0,
             coupling,
             rng,
             ft_raw: [0.0; 6],
@@ -281,14 +280,19 @@ impl World {
             self.clamp_closed = c.closed;
             self.clamp_next += 1;
         }
+        // The armband's 10 Hz stream: the pose held now (the latest gesture begun and not yet
+        // released), else `rest`.
         if self.now_ns.is_multiple_of(100_000_000) {
-            while let Some(g) = self.scenario.gestures.get(self.gesture_next) {
-                if g.t_s > t_s {
-                    break;
-                }
-                self.gesture_pending = Gesture::parse(&g.gesture);
-                self.gesture_next += 1;
-            }
+            let held = self
+                .scenario
+                .gestures
+                .iter()
+                .rev()
+                .find(|g| g.t_s <= t_s && t_s < g.t_s + g.hold_s);
+            self.gesture_pending = Some(
+                held.and_then(|g| Gesture::parse(&g.gesture))
+                    .unwrap_or(Gesture::Rest),
+            );
         }
         // Base: first-order lag towards the commanded twist, within the limits.
         let s = self.settings;
@@ -306,8 +310,10 @@ impl World {
         );
         let mut qdd = [0.0; NV];
         let mut a = [0.0; 3];
+        // A lag below one step is an ideal base: it reaches the command within the step.
+        let lag_s = s.base_lag_s.max(dt);
         for i in 0..3 {
-            a[i] = (target[i] - self.qd[i]) / s.base_lag_s;
+            a[i] = (target[i] - self.qd[i]) / lag_s;
         }
         let an = (a[0] * a[0] + a[1] * a[1]).sqrt();
         if an > s.base_max_accel_m_per_s2 {

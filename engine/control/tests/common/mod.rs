@@ -63,6 +63,7 @@ pub fn goal_at(pose: Se3, preset: Preset) -> Goal {
         preset,
         weights: None,
         stiffness: None,
+        stiffness_z_n_per_m: None,
     }
 }
 
