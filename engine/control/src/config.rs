@@ -22,10 +22,11 @@ pub struct PriorityPreset {
     pub stiffness_n_per_m: [f64; 3],
     /// Rotational stiffness K (N m/rad), world axes.
     pub stiffness_nm_per_rad: [f64; 3],
-    /// The base follows the EE in the null space: keep the base's pose relative to the EE (its
-    /// heading and the EE's place in the base frame, taken when the preset begins) with this
+    /// The base follows the EE: the base's part of the plan keeps its pose relative to the EE
+    /// (its heading and the EE's place in the base frame, taken when the preset begins) with this
     /// stiffness (N/m, N/m, N m/rad), critically damped against the base's virtual inertia, the
-    /// EE's desired twist fed forward. None: the base gets the null-space damping only.
+    /// EE's desired motion fed forward; the arm's corrections keep the EE on its reference. None:
+    /// the base's plan is W's.
     #[serde(default)]
     pub base_follows_ee: Option<[f64; 3]>,
 }

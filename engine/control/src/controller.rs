@@ -253,6 +253,9 @@ struct MotionState {
     disturbance: [f64; NA],
 }
 
+/// A base vector (x, y, yaw).
+type VecB = nalgebra::SVector<f64, NB>;
+
 /// The hold's factor on the base's weights (ln 1e4).
 const HOLD_BASE_LOG_WEIGHT: f64 = 9.210_340_371_976_184;
 
@@ -612,12 +615,16 @@ impl WholeBodyController {
         )
     }
 
-    /// The null-space torque on the base (N, N, N m) that keeps its pose relative to the EE
-    /// (taken on the first tick of the preset): the base's target is the EE's heading minus the
-    /// yaw offset, and the EE's floor position minus its place in the base frame; the target's
-    /// velocity and acceleration follow the EE's desired twist `twist_d` and acceleration
-    /// `accel_d` (world-aligned at the EE). Critically damped against the base's virtual inertia
-    /// `M_adm`, the virtual admittance fed forward.
+    /// The base's planned acceleration (m/s^2, m/s^2, rad/s^2, world) that keeps its pose relative
+    /// to the EE (taken on the first tick of the preset): the target is the EE's heading plus the
+    /// yaw offset, and the EE's floor position minus its place in the base frame; the target moves
+    /// with the EE's desired twist `twist_d` and acceleration `accel_d` (world-aligned at the EE)
+    /// as a rigid body. Through the base's virtual admittance (paper eq. 1),
+    /// `M_adm a = M_adm a_d + D_adm v_d + K e + D (v_d - v)`: the target's motion fed forward (the
+    /// virtual damping's drag included, else the base trails the EE by `D_adm v / K`), a spring
+    /// `K` and a damper critically damped against `M_adm`. The arm's corrections keep the EE on
+    /// its reference while the base moves so: the base never closes the EE's loop, whose lag it
+    /// would add.
     fn base_follows_ee(
         &mut self,
         world_from_ee: &Se3,
@@ -626,7 +633,7 @@ impl WholeBodyController {
         q: &[f64; NV],
         qd: &[f64; NV],
         stiffness: &[f64; NB],
-    ) -> Vector3<f64> {
+    ) -> VecB {
         let r = &world_from_ee.rot;
         let heading = r[(1, 0)].atan2(r[(0, 0)]);
         let ee_xy = Vector2::new(world_from_ee.trans.x, world_from_ee.trans.y);
@@ -652,15 +659,12 @@ impl WholeBodyController {
         let yaw_error = (yaw_d - q[2] + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
             - std::f64::consts::PI;
         let error = [xy_d.x - q[0], xy_d.y - q[1], yaw_error];
-        // The feed-forward of the base's virtual admittance, M_adm a_d + D_adm v_d: what moves the
-        // base with its target (without it the base trails the EE by (M a + D v) / K).
         let (m_adm, d_adm) = (self.limits.m_adm, self.limits.d_adm);
-        Vector3::from_fn(|i, _| {
+        VecB::from_fn(|i, _| {
             let damping = 2.0 * (stiffness[i] * m_adm[i]).sqrt();
-            stiffness[i] * error[i]
-                + damping * (v_d[i] - qd[i])
-                + m_adm[i] * a_d[i]
-                + d_adm[i] * v_d[i]
+            a_d[i]
+                + (d_adm[i] * v_d[i] + stiffness[i] * error[i] + damping * (v_d[i] - qd[i]))
+                    / m_adm[i]
         })
     }
 
@@ -770,17 +774,23 @@ impl WholeBodyController {
             gamma_n[i] = self.config.null_space_stiffness[i] * (self.config.posture[i] - q[i])
                 - self.config.null_space_damping[i] * qd[i];
         }
-        match follows.filter(|_| !holding && goal.weights.is_none()) {
+        let base_plan = match follows.filter(|_| !holding && goal.weights.is_none()) {
             Some(stiffness) => {
-                let base = self.base_follows_ee(&pose, &twist_d, &accel_d, q, qd, &stiffness);
-                gamma_n.fixed_rows_mut::<NB>(0).copy_from(&base);
+                Some(self.base_follows_ee(&pose, &twist_d, &accel_d, q, qd, &stiffness))
             }
-            None => self.state.follow = None,
-        }
+            None => {
+                self.state.follow = None;
+                None
+            }
+        };
         // The plan: W distributes the reference's acceleration and the null space,
-        // `x_plan = Jbar_W b_plan + M^-1 N_W Gamma_n`; the correction weights distribute the rest
-        // of the task, `x = x_plan + Jbar_C (b - J x_plan)` (with W_C = W: the paper's law).
-        let x_plan = wi.closed_form(&j, &b_plan, &gamma_n);
+        // `x_plan = Jbar_W b_plan + M^-1 N_W Gamma_n`; where the base follows the EE, the base's
+        // part of the plan is that task's. The correction weights distribute the rest of the task,
+        // `x = x_plan + Jbar_C (b - J x_plan)` (with W_C = W and no base task: the paper's law).
+        let mut x_plan = wi.closed_form(&j, &b_plan, &gamma_n);
+        if let Some(a) = base_plan {
+            x_plan.fixed_rows_mut::<NB>(0).copy_from(&a);
+        }
         let x_cf = x_plan + wi_c.jbar_w * (b - j * x_plan);
         // The drift of the realised acceleration beyond x: the measured external wrench on every joint
         // and the base's virtual damping, d = M^-1 (J^T F_ext - [D_adm v; 0]). Limits bound x + d.
