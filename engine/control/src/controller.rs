@@ -253,6 +253,58 @@ struct MotionState {
     disturbance: [f64; NA],
 }
 
+/// The share of `torque rate / M_ii` the braking envelope counts on as the joint's jerk (the rest
+/// is left to the coupling of the other joints' torques through M).
+const JERK_FRACTION: f64 = 0.5;
+
+/// Distance (rad) a joint covers before it stops, from speed `v` and acceleration `a` (towards
+/// the limit positive), turning its acceleration at `jerk` (rad/s^3) down to `-brake`, then braking
+/// at `brake` (rad/s^2).
+fn stopping_distance(v: f64, a: f64, jerk: f64, brake: f64) -> f64 {
+    let t1 = ((a + brake) / jerk).max(0.0);
+    // It may stop while the acceleration turns: v + a t - jerk t^2 / 2 = 0.
+    let disc = a * a + 2.0 * jerk * v;
+    if v <= 0.0 && a <= 0.0 {
+        return 0.0;
+    }
+    if disc >= 0.0 {
+        let t_stop = (a + disc.sqrt()) / jerk;
+        if t_stop <= t1 {
+            return v * t_stop + a * t_stop * t_stop / 2.0 - jerk * t_stop.powi(3) / 6.0;
+        }
+    }
+    let d1 = v * t1 + a * t1 * t1 / 2.0 - jerk * t1.powi(3) / 6.0;
+    let v1 = v + a * t1 - jerk * t1 * t1 / 2.0;
+    d1 + v1.max(0.0).powi(2) / (2.0 * brake)
+}
+
+/// The largest acceleration in `[-cap, cap]` towards a limit `distance` ahead (speed `v` towards
+/// it) after which the joint can still stop before the limit (bisection, 40 steps; `-cap` when
+/// even that cannot).
+fn max_accel_towards(distance: f64, v: f64, jerk: f64, brake: f64, dt: f64, cap: f64) -> f64 {
+    let stops = |a: f64| {
+        let v1 = v + a * dt;
+        let d1 = distance - (v + v1) * 0.5 * dt;
+        d1 >= 0.0 && stopping_distance(v1, a, jerk, brake) <= d1
+    };
+    if stops(cap) {
+        return cap;
+    }
+    if !stops(-cap) {
+        return -cap;
+    }
+    let (mut lo, mut hi) = (-cap, cap);
+    for _ in 0..40 {
+        let mid = 0.5 * (lo + hi);
+        if stops(mid) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    lo
+}
+
 /// A base vector (x, y, yaw).
 type VecB = nalgebra::SVector<f64, NB>;
 
@@ -501,24 +553,38 @@ impl WholeBodyController {
         (lo, hi)
     }
 
-    /// Bounds of the arm accelerations: braking before position limits, velocity and acceleration.
-    fn joint_bounds(&self, q: &[f64; NV], qd: &[f64; NV]) -> ([f64; NA], [f64; NA]) {
+    /// Bounds of the arm accelerations (rad/s^2): braking before position limits, velocity and
+    /// acceleration. Towards a position limit the acceleration is bounded so that the joint can
+    /// still stop before it, braking at `braking_fraction` of its acceleration limit after the
+    /// acceleration has turned at the jerk the torque rate allows (`jerk_fraction` of
+    /// `torque rate / M_ii`, M_ii the joint's own inertia): a braking envelope that assumed the
+    /// braking acceleration at once let a joint pass its limit by 3 mrad when its torque had to
+    /// reverse (engine/control/tests/properties.rs, `no_joint_passes_its_position_limit_under_a_push`).
+    fn joint_bounds(
+        &self,
+        q: &[f64; NV],
+        qd: &[f64; NV],
+        m_arm_diag: &[f64; NA],
+    ) -> ([f64; NA], [f64; NA]) {
         let (mut lo, mut hi) = ([0.0; NA], [0.0; NA]);
         let dt = self.dt_s;
         let l = &self.limits;
         for i in 0..NA {
             let (qi, vi) = (q[NB + i], qd[NB + i]);
             let brake = self.config.braking_fraction * l.qdd_max[i];
-            let envelope = |distance: f64| -> f64 {
+            let jerk = JERK_FRACTION * l.tau_step / dt / m_arm_diag[i].max(1e-9);
+            // The largest acceleration towards a limit `distance` ahead at speed `v` towards it.
+            let towards = |distance: f64, v: f64| -> f64 {
                 if distance >= 0.0 {
-                    (2.0 * brake * distance).sqrt().min(distance / dt)
+                    max_accel_towards(distance, v, jerk, brake, dt, l.qdd_max[i])
                 } else {
-                    -(self.config.limit_return_gain_per_s * -distance).min(l.qd_max[i])
+                    // Beyond the limit: back at a speed proportional to the excess.
+                    let v_back = (self.config.limit_return_gain_per_s * -distance).min(l.qd_max[i]);
+                    (-v_back - v) / dt
                 }
             };
-            let v_hi = envelope(l.q_max[i] - qi).min(l.qd_max[i]);
-            let v_lo = (-envelope(qi - l.q_min[i])).max(-l.qd_max[i]);
-            let (mut a_lo, mut a_hi) = ((v_lo - vi) / dt, (v_hi - vi) / dt);
+            let mut a_hi = towards(l.q_max[i] - qi, vi).min((l.qd_max[i] - vi) / dt);
+            let mut a_lo = (-towards(qi - l.q_min[i], -vi)).max((-l.qd_max[i] - vi) / dt);
             if a_lo > a_hi {
                 let mid = 0.5 * (a_lo + a_hi);
                 a_lo = mid;
@@ -801,7 +867,8 @@ impl WholeBodyController {
         }
         let d = wi.m_inv * gamma_d;
         let (tau_lo, tau_hi) = self.torque_bounds(&g_r);
-        let (mut j_lo, mut j_hi) = self.joint_bounds(q, qd);
+        let m_arm_diag: [f64; NA] = std::array::from_fn(|i| m[(NB + i, NB + i)]);
+        let (mut j_lo, mut j_hi) = self.joint_bounds(q, qd, &m_arm_diag);
         // The disturbance estimate: realised minus predicted acceleration, low-passed.
         if let Some(prev) = self.state.prev_qd_arm {
             let alpha =

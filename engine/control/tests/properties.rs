@@ -404,3 +404,121 @@ fn stiffness_changes_ramp_over_0_2_s() {
     assert!(seen.windows(2).all(|w| w[1] >= w[0]), "monotone");
     let _ = Vector6::<f64>::zeros();
 }
+
+#[test]
+fn the_gains_follow_a_moving_target_exactly() {
+    // A task's ramp, K_z 300 -> 1800 N/m over 1 s, handed over a new target every tick: the
+    // stiffness in effect is the target on every tick (the old ramp restarted on every new
+    // target and stayed at 300 N/m until the target stopped moving).
+    let mut c = controller();
+    let pose = ee_pose(&c, &READY);
+    let mut g = goal_at(pose, Preset::ArmPriority);
+    for _ in 0..400 {
+        c.step(&input(READY, [0.0; 10], g));
+    }
+    assert_eq!(c.stiffness()[2], 300.0);
+    let mut worst: f64 = 0.0;
+    for k in 0..=1200 {
+        let target = 300.0 + 1500.0 * (k as f64 / 1000.0).min(1.0);
+        g.stiffness_z_n_per_m = Some(target);
+        c.step(&input(READY, [0.0; 10], g));
+        worst = worst.max((c.stiffness()[2] - target).abs());
+    }
+    assert!(
+        worst < 1e-9,
+        "K_z in effect off its moving target by {worst} N/m"
+    );
+    // The weights follow a moving target too: the in-effect gains are reported with it.
+    let gains = c.gains();
+    assert_eq!(gains.stiffness[2], 1800.0);
+    assert!((gains.weights[0] - 20.0).abs() < 1e-9, "{gains:?}");
+}
+
+/// A diagonal move of the goal: the base's commanded acceleration never exceeds the base's own
+/// limit, a bound on the norm (a per-axis bound in the base frame would allow sqrt(2) times it
+/// along a diagonal). With an ideal base (no lag to lead) the twist is the planned velocity.
+#[test]
+fn the_base_acceleration_is_bounded_in_its_norm() {
+    let (mut cfg, model) = robot();
+    if let Some(b) = cfg.base.as_mut() {
+        b.velocity_lag_s = 0.0;
+    }
+    let mut c = WholeBodyController::new(model, &cfg, settings(), 1e-3).unwrap();
+    let mut plant = Plant::new(READY);
+    plant.lag_s = 0.0;
+    let ee = c.ee_frame();
+    let mut target = ee_pose(&c, &READY);
+    target.trans += nalgebra::Vector3::new(2.0, 2.0, 0.0);
+    let goal = goal_at(target, Preset::Autonomous);
+    let a_max = cfg.base.as_ref().unwrap().max_accel_m_per_s2;
+    let (mut prev, mut worst): ([f64; 2], f64) = ([0.0; 2], 0.0);
+    for _ in 0..1500 {
+        let cmd = c.step(&input(plant.q, plant.qd, goal));
+        let (s, co) = plant.q[2].sin_cos();
+        let t = cmd.base_twist;
+        let v = [co * t[0] - s * t[1], s * t[0] + co * t[1]];
+        let a = ((v[0] - prev[0]).powi(2) + (v[1] - prev[1]).powi(2)).sqrt() / 1e-3;
+        worst = worst.max(a);
+        prev = v;
+        plant.step(&cmd, ee, &[0.0; 6]);
+    }
+    println!("largest base acceleration {worst:.4} m/s^2 (limit {a_max})");
+    assert!(worst <= a_max * (1.0 + 1e-6), "{worst} m/s^2 above {a_max}");
+    assert!(worst > 0.9 * a_max, "the limit never bound: {worst}");
+}
+
+/// Random states within the braking envelope near a joint's limit, moving towards it, with a goal
+/// beyond the limit and a random push at the EE (up to 40 N and 2 N m, the clamp's capacity, held
+/// for the whole second): over a closed-loop second on the full rigid-body plant the joint never
+/// passes its position limit. The joint rows of the QP are soft (an exact penalty, for states
+/// beyond a limit); this is the evidence that from within they act as hard limits
+/// (docs/controller.md, "Joint limits").
+fn near_a_limit() -> impl Strategy<Value = (usize, bool, f64, f64, [f64; 6])> {
+    (
+        0..7usize,
+        any::<bool>(),
+        0.0..1.0f64,
+        0.0..1.0f64,
+        proptest::array::uniform6(-1.0..1.0f64),
+    )
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(96))]
+
+    #[test]
+    fn no_joint_passes_its_position_limit_under_a_push((joint, upper, gap, speed, push) in near_a_limit()) {
+        let lo = [-2.8973, -1.7628, -2.8973, -3.0718, -2.8973, -0.0175, -2.8973];
+        let hi = [2.8973, 1.7628, 2.8973, -0.0698, 2.8973, 3.7525, 2.8973];
+        let vmax = [2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61];
+        let amax = [15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0];
+        let mut q = READY;
+        // Within 0.2 rad of the limit, moving towards it no faster than the envelope allows.
+        let d = 0.2 * gap;
+        let side = if upper { 1.0 } else { -1.0 };
+        q[3 + joint] = if upper { hi[joint] - d } else { lo[joint] + d };
+        let v_env = (2.0 * 0.5 * amax[joint] * d).sqrt().min(d / 1e-3).min(vmax[joint]);
+        let mut plant = Plant::new(q);
+        plant.qd[3 + joint] = side * v_env * speed;
+        let mut c = controller();
+        let ee = c.ee_frame();
+        // A goal that drives the joint on past its limit: where the EE would be 0.5 rad beyond.
+        let mut beyond = q;
+        beyond[3 + joint] += side * 0.5;
+        let goal = goal_at(ee_pose(&c, &beyond), Preset::ArmPriority);
+        let f = [40.0 * push[0] / 3f64.sqrt(), 40.0 * push[1] / 3f64.sqrt(), 40.0 * push[2] / 3f64.sqrt(),
+                 2.0 * push[3] / 3f64.sqrt(), 2.0 * push[4] / 3f64.sqrt(), 2.0 * push[5] / 3f64.sqrt()];
+        let mut worst = f64::NEG_INFINITY;
+        for _ in 0..1000 {
+            let mut inp = input(plant.q, plant.qd, goal);
+            inp.external_wrench = f;
+            let cmd = c.step(&inp);
+            prop_assert!(!matches!(cmd.status, StepStatus::Fallback(_)), "{:?}", cmd.status);
+            plant.step(&cmd, ee, &f);
+            for i in 0..7 {
+                worst = worst.max(plant.q[3 + i] - hi[i]).max(lo[i] - plant.q[3 + i]);
+            }
+        }
+        prop_assert!(worst <= 1e-3, "a joint passed its limit by {worst} rad (joint {joint}, push {f:?})");
+    }
+}
