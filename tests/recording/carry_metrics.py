@@ -7,8 +7,9 @@ a centred 2 s moving average (the walk's slow motion, a turn the worker leads) a
 (sway); reported as the residual's peak to peak:
 - the base's yaw (`/base_pose`) relative to the EE's heading (`/ee_pose`, its x axis on the floor);
 - the EE in the arm-base frame (`/base_pose` and the mount of robots/moca/moca.ron), x and y;
-and the largest |interaction force| (`/interaction_force`, measured) and, when the bag has it, the
-largest |force on the worker| (`/worker_force`, the simulator's ground truth).
+and the largest |interaction force| and |moment| (`/interaction_force`, measured) and, when the bag
+has it, the largest |force on the worker| (`/worker_force`, the simulator's ground truth); the
+measured F_z's mean and standard deviation (the paper's figure) and the worker's mean F_z.
 Same definitions as engine/runtime/src/carry.rs (the window narrows symmetrically at the ends).
 
 Usage: carry_metrics.py BAG_DIR [--json] [--csv FILE] [--expect-rust "SUMMARY LINE"]
@@ -90,7 +91,7 @@ def read(bag):
 
 def metrics(rows):
     (mx, my, mz), myaw = mount()
-    t, base_yaw, ee_heading, ab_x, ab_y, force, worker = [], [], [], [], [], [], []
+    t, base_yaw, ee_heading, ab_x, ab_y, force, moment, worker, fz, worker_fz = [], [], [], [], [], [], [], [], [], []
     for r in rows:
         mode = r.get("/supervisor/mode")
         if mode is None or mode.data != "Conjoined(Base)" or "/base_pose" not in r or "/ee_pose" not in r:
@@ -113,8 +114,12 @@ def metrics(rows):
         ab_y.append(-sa * dx + ca * dy)
         f = r["/interaction_force"].wrench.force
         force.append(math.sqrt(f.x * f.x + f.y * f.y + f.z * f.z))
+        fz.append(f.z)
+        tq = r["/interaction_force"].wrench.torque
+        moment.append(math.sqrt(tq.x * tq.x + tq.y * tq.y + tq.z * tq.z))
         w = r.get("/worker_force")
         worker.append(math.sqrt(w.wrench.force.x ** 2 + w.wrench.force.y ** 2 + w.wrench.force.z ** 2) if w else math.nan)
+        worker_fz.append(w.wrench.force.z if w else math.nan)
     if not t:
         return None, None
     rel = [b - e for b, e in zip(unwrap(base_yaw), unwrap(ee_heading))]
@@ -124,7 +129,11 @@ def metrics(rows):
         "ee_sway_x_m": residual_peak_to_peak(t, ab_x),
         "ee_sway_y_m": residual_peak_to_peak(t, ab_y),
         "peak_force_n": max(force),
+        "peak_moment_nm": max(moment),
         "peak_worker_force_n": max(worker) if not all(math.isnan(w) for w in worker) else math.nan,
+        "fz_mean_n": sum(fz) / len(fz),
+        "fz_std_n": math.sqrt(max(0.0, sum(v * v for v in fz) / len(fz) - (sum(fz) / len(fz)) ** 2)),
+        "worker_fz_mean_n": sum(worker_fz) / len(worker_fz),
     }
     return m, list(zip(t, base_yaw, ee_heading, ab_x, ab_y, force))
 
@@ -146,6 +155,8 @@ def main():
         line = next(l for l in text.splitlines() if l.startswith("carry ("))
         nums = [float(v) for v in re.findall(r"[-+]?\d+\.\d+", line.split("):", 1)[1])]
         ours = [m["yaw_sway_rad"], m["ee_sway_x_m"], m["ee_sway_y_m"], m["peak_force_n"]]
+        ours_moment = m["peak_moment_nm"]
+        assert abs(ours_moment - nums[5]) <= 1.5e-3 + 1e-3 * abs(nums[5]), f"moment: bag {ours_moment:.4f} != summary {nums[5]:.4f}"
         for a, b, name in zip(ours, nums[:4], ["yaw", "x", "y", "force"]):
             assert abs(a - b) <= 1.5e-3 + 1e-3 * abs(b), f"{name}: bag {a:.4f} != summary {b:.4f}"
         print(f"carry metrics: bag (rosbags) and summary (Rust) agree: {line}")
@@ -155,7 +166,7 @@ def main():
         print(
             f"{bag}: carry {m['duration_s']:.1f} s: base yaw against the EE {m['yaw_sway_rad']:.3f} rad, "
             f"EE in the arm base x {m['ee_sway_x_m']:.3f} m y {m['ee_sway_y_m']:.3f} m; peak force measured "
-            f"{m['peak_force_n']:.2f} N, on the worker {m['peak_worker_force_n']:.2f} N"
+            f"{m['peak_force_n']:.2f} N, on the worker {m['peak_worker_force_n']:.2f} N; peak moment {m['peak_moment_nm']:.2f} N m"
         )
 
 

@@ -7,7 +7,8 @@ wrote it).
 Mismatches (the robot's software always assumes the nominal plant): the base's velocity lag at
 0 (an ideal base), 0.05 and 0.2 s (the controller assumes 0.1 s); the case 30 % heavier and
 lighter; the interface 0.1 kg heavier and lighter than the 0.47 kg the admittance compensates;
-the worker's arm stiffness at 200 and 800 N/m (nominal 400).
+the worker's arm stiffness at 200 and 800 N/m (nominal 400); and the ablation without the stiffness
+raise on grasping (K_z stays 300 N/m).
 
 Usage: carry_table.py MOCAMAN_BINARY OUT_DIR [--walks NAME,NAME] [--mismatches NAME,NAME]
 Prints a Markdown table (one row per walk and mismatch) and writes OUT_DIR/carry_table.json.
@@ -35,6 +36,7 @@ MISMATCHES = {
     "interface -0.1 kg": {"plant": "interface_mass_kg: Some(0.37)"},
     "worker 200 N/m": {"worker_n_per_m": 200.0},
     "worker 800 N/m": {"worker_n_per_m": 800.0},
+    "no stiffness raise (ablation)": {"no_raise": True},
 }
 
 
@@ -49,6 +51,8 @@ def variant(text, m):
             lambda g: f"mass_kg: {float(g.group(1)) * m['mass_factor']:.3f}",
             text,
         )
+    if m.get("no_raise"):
+        text = text.replace("    objects: [", "    no_stiffness_raise: true,\n    objects: [", 1)
     if "worker_n_per_m" in m:
         text = text.replace("    human: (", f"    human: (\n        stiffness_n_per_m: {m['worker_n_per_m']},", 1)
     return text
@@ -85,8 +89,8 @@ def main():
         keep = args[args.index("--mismatches") + 1].split(",")
         mismatches = {k: v for k, v in MISMATCHES.items() if k in keep}
     rows = []
-    print("| walk | plant | result | base yaw sway (rad) | EE sway x (m) | EE sway y (m) | peak force (N) | peak on the worker (N) |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("| walk | plant | result | base yaw sway (rad) | EE sway x (m) | EE sway y (m) | peak force (N) | peak on the worker (N) | peak moment (N m) | F_z (N) |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for w in walks:
         name = name_of(w)
         for label, m in mismatches.items():
@@ -99,11 +103,12 @@ def main():
             if metrics:
                 print(
                     f"| {name} | {label} | {result} | {metrics['yaw_sway_rad']:.3f} | {metrics['ee_sway_x_m']:.3f} | "
-                    f"{metrics['ee_sway_y_m']:.3f} | {metrics['peak_force_n']:.1f} | {metrics['peak_worker_force_n']:.1f} |",
+                    f"{metrics['ee_sway_y_m']:.3f} | {metrics['peak_force_n']:.1f} | {metrics['peak_worker_force_n']:.1f} | "
+                    f"{metrics['peak_moment_nm']:.2f} | {metrics['fz_mean_n']:+.2f} +- {metrics['fz_std_n']:.2f} |",
                     flush=True,
                 )
             else:
-                print(f"| {name} | {label} | {result} | - | - | - | - | - |", flush=True)
+                print(f"| {name} | {label} | {result} | - | - | - | - | - | - | - |", flush=True)
     (out / "carry_table.json").write_text(json.dumps(rows, indent=1))
 
 

@@ -21,8 +21,10 @@
 //! Why the centre of compliance (a deviation from the paper, which applies eq. 8 at the EE): with the
 //! admittance at the EE origin, a pure pull at the clamp, 0.21 m from it, is also a moment about the
 //! EE (7 N give 1.5 N m), which the rotational admittance (0.1 kg m^2, 0.5 N m s/rad) turns into
-//! EE rotation that swings the clamp sideways under the worker; at the clamp, a pull translates what
-//! the worker holds and a twist of the forearm turns it (docs/admittance.md, with the figures).
+//! EE rotation until the worker's forearm resists it with a twist: the walks' peak moment at the
+//! clamp is 0.66-1.47 N m at the EE against 0.05-0.45 N m at the clamp (the clamp lets go at
+//! 2.1 N m; docs/admittance.md). At the clamp, a pull translates what the worker holds and a twist
+//! of the forearm turns it.
 //! `ee_from_compliance_centre_xyz_m: (0, 0, 0)` gives the paper's form.
 //!
 //! The tare (clamp closing) is bounded: a reading that differs from the reference bias (the tare at

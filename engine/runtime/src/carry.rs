@@ -10,8 +10,8 @@
 //! - the EE's position in the arm-base frame, forward (x) and lateral (y) (m): how much the arm
 //!   moves on the base while the worker walks straight;
 //!
-//! and the largest interaction force (N): the measured one (FT sensor, compensated) and, in the
-//! simulator, the worker's (ground truth at the clamp).
+//! and the largest interaction force (N) and moment (N m) the FT sensor measures (compensated) and,
+//! in the simulator, the largest force on the worker (ground truth at the clamp).
 
 use mocaman_robot::Se3;
 
@@ -26,8 +26,11 @@ pub struct CarrySample {
     pub world_from_ee: Se3,
     /// The EE in the arm-base frame, `arm_base_from_ee` translation (m).
     pub arm_base_from_ee_xyz_m: [f64; 3],
-    /// |measured interaction force| (N), FT sensor compensated.
+    /// |measured interaction force| (N) and |moment| about the sensor (N m), FT sensor
+    /// compensated: what the supervisor compares with the clamp's capacity.
     pub force_n: f64,
+    /// See above.
+    pub moment_nm: f64,
     /// |the worker's force| (N), ground truth; NaN when unknown (a robot run).
     pub worker_force_n: f64,
 }
@@ -47,8 +50,10 @@ pub struct CarryMetrics {
     pub yaw_sway_rad: f64,
     /// Peak to peak of the residual of the EE in the arm-base frame, x (forward) and y (m).
     pub ee_sway_m: [f64; 2],
-    /// The largest |measured interaction force| (N).
+    /// The largest |measured interaction force| (N) and moment (N m).
     pub peak_force_n: f64,
+    /// See above.
+    pub peak_moment_nm: f64,
     /// The largest |worker's force| (N), ground truth; NaN when unknown.
     pub peak_worker_force_n: f64,
 }
@@ -120,6 +125,7 @@ pub fn carry_metrics(samples: &[CarrySample], window_s: f64) -> Option<CarryMetr
             residual_peak_to_peak(&t, &axis(1), window_s),
         ],
         peak_force_n: peak(|s| s.force_n),
+        peak_moment_nm: peak(|s| s.moment_nm),
         peak_worker_force_n: peak(|s| s.worker_force_n),
     })
 }
@@ -161,6 +167,7 @@ mod tests {
                     },
                     arm_base_from_ee_xyz_m: [0.5, 0.0, 0.4],
                     force_n: 1.0,
+                    moment_nm: 0.1,
                     worker_force_n: f64::NAN,
                 }
             })

@@ -4,7 +4,7 @@
 //!
 //! Topics, at the tree's 100 Hz: `/joint_states` (base x, y, yaw and the arm; effort = commanded
 //! arm torque), `/ft_sensor/wrench` (raw, sensor frame), `/interaction_force` (compensated, world
-//! axes), `/cmd_vel` (the base twist), `/ee_pose`, `/ee_pose_desired`, `/human_wrist` (ground
+//! axes, the moment about the sensor's origin), `/cmd_vel` (the base twist), `/ee_pose`, `/ee_pose_desired`, `/human_wrist` (ground
 //! truth), `/base_pose` (world), `/arm_torque_cmd`, `/supervisor/mode`, `/tree/active_node`,
 //! `/controller/gains` (the gains in effect: K (N/m x3, N m/rad x3), W (10), the corrections'
 //! W (10)), `/worker_force` (the force the worker applies at the clamp, world axes: the
@@ -262,7 +262,7 @@ impl Recorder {
                 },
             },
         )?;
-        let g = t.force_world;
+        let (g, gm) = (t.force_world, t.moment_world);
         self.put(
             2,
             now,
@@ -270,7 +270,7 @@ impl Recorder {
                 header: h("world"),
                 wrench: Wrench {
                     force: v(g[0], g[1], g[2]),
-                    torque: v(0.0, 0.0, 0.0),
+                    torque: v(gm[0], gm[1], gm[2]),
                 },
             },
         )?;

@@ -83,10 +83,13 @@ pub struct Tick {
     pub arm_base_from_ee: Se3,
     /// See above.
     pub arm_base_from_ee_desired: Se3,
-    /// The raw FT reading (sensor frame) and the compensated interaction force in world axes (N).
+    /// The raw FT reading (sensor frame), the compensated interaction force (N) and moment at the
+    /// sensor (N m) in world axes.
     pub ft_raw: [f64; 6],
     /// See above.
     pub force_world: [f64; 3],
+    /// See above.
+    pub moment_world: [f64; 3],
     /// The worker's wrist (ground truth) and the force the worker applies (ground truth, N).
     pub world_from_wrist: Se3,
     /// See above.
@@ -134,6 +137,7 @@ impl Tick {
         let arm_base_from_world = s.world_from_arm_base.inverse();
         let ws = s.wrench_sensor;
         let f_world = s.world_from_sensor.rot * nalgebra::Vector3::new(ws[0], ws[1], ws[2]);
+        let m_world = s.world_from_sensor.rot * nalgebra::Vector3::new(ws[3], ws[4], ws[5]);
         let cmd = &a.command;
         Tick {
             now_ns: m.now_ns,
@@ -147,6 +151,7 @@ impl Tick {
             arm_base_from_ee_desired: arm_base_from_world.mul(&a.reference.world_from_ee),
             ft_raw: m.ft_raw,
             force_world: [f_world.x, f_world.y, f_world.z],
+            moment_world: [m_world.x, m_world.y, m_world.z],
             world_from_wrist: m.wrist.map(|w| w.0).unwrap_or(Se3 {
                 rot: nalgebra::Matrix3::from_element(f64::NAN),
                 trans: nalgebra::Vector3::from_element(f64::NAN),
@@ -418,6 +423,7 @@ impl SimRun {
                 world_from_ee: sensed.world_from_ee,
                 arm_base_from_ee_xyz_m: tick.arm_base_from_ee.trans.into(),
                 force_n: f_world.norm(),
+                moment_nm: nalgebra::Vector3::from(tick.moment_world).norm(),
                 worker_force_n: (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt(),
             });
         }

@@ -201,13 +201,14 @@ impl RunSummary {
         if let Some(c) = &self.carry {
             let _ = writeln!(
                 s,
-                "carry (base priority, {:.1} s; sway = peak to peak after a 2 s moving average): base yaw against the EE {:.3} rad, EE in the arm base x {:.3} m y {:.3} m; peak force measured {:.2} N, on the worker {:.2} N",
+                "carry (base priority, {:.1} s; sway = peak to peak after a 2 s moving average): base yaw against the EE {:.3} rad, EE in the arm base x {:.3} m y {:.3} m; peak force measured {:.2} N, on the worker {:.2} N; peak moment {:.3} N m",
                 c.duration_s,
                 c.yaw_sway_rad,
                 c.ee_sway_m[0],
                 c.ee_sway_m[1],
                 c.peak_force_n,
-                c.peak_worker_force_n
+                c.peak_worker_force_n,
+                c.peak_moment_nm
             );
         }
         s.trim_end().to_string()

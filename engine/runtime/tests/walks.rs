@@ -24,18 +24,29 @@ const MISMATCHES: [Mismatch; 10] = [
     ("ideal base (lag 0)", |s| s.plant.base_lag_s = Some(0.0)),
     ("base lag 0.05 s", |s| s.plant.base_lag_s = Some(0.05)),
     ("base lag 0.2 s", |s| s.plant.base_lag_s = Some(0.2)),
-    ("case +30 %", |s| s.objects.iter_mut().for_each(|o| o.mass_kg *= 1.3)),
-    ("case -30 %", |s| s.objects.iter_mut().for_each(|o| o.mass_kg *= 0.7)),
-    ("interface +0.1 kg", |s| s.plant.interface_mass_kg = Some(0.57)),
-    ("interface -0.1 kg", |s| s.plant.interface_mass_kg = Some(0.37)),
+    ("case +30 %", |s| {
+        s.objects.iter_mut().for_each(|o| o.mass_kg *= 1.3)
+    }),
+    ("case -30 %", |s| {
+        s.objects.iter_mut().for_each(|o| o.mass_kg *= 0.7)
+    }),
+    ("interface +0.1 kg", |s| {
+        s.plant.interface_mass_kg = Some(0.57)
+    }),
+    ("interface -0.1 kg", |s| {
+        s.plant.interface_mass_kg = Some(0.37)
+    }),
     ("worker 200 N/m", |s| s.human.stiffness_n_per_m = 200.0),
     ("worker 800 N/m", |s| s.human.stiffness_n_per_m = 800.0),
 ];
 
-/// The sway targets (rad, m) and the peak force (N).
+/// The sway targets (rad, m), the peak force (N) and the peak moment (N m: half the clamp's
+/// 2.1 N m; the centre of compliance at the clamp keeps it below 0.5 N m, at the EE it reaches
+/// 1.5 N m in the 90 degree turn).
 const YAW_SWAY_RAD: f64 = 0.05;
 const EE_SWAY_M: f64 = 0.05;
 const PEAK_FORCE_N: f64 = 15.0;
+const PEAK_MOMENT_NM: f64 = 1.05;
 
 /// Every mismatch on one walk; `peak_n` is the walk's peak-force bound.
 fn walk(name: &str, peak_n: f64) {
@@ -44,8 +55,12 @@ fn walk(name: &str, peak_n: f64) {
     for (label, change) in MISMATCHES {
         let mut s = Scenario::load(&path).unwrap();
         change(&mut s);
-        let mut run =
-            SimRun::new(&root().join("tasks/co_carry.ron"), s, &RunOptions::moca(root())).unwrap();
+        let mut run = SimRun::new(
+            &root().join("tasks/co_carry.ron"),
+            s,
+            &RunOptions::moca(root()),
+        )
+        .unwrap();
         let mut ended = None;
         while !run.done() {
             let t = run.step();
@@ -61,20 +76,22 @@ fn walk(name: &str, peak_n: f64) {
             continue;
         };
         println!(
-            "{name}, {label}: {}, yaw {:.3} rad, EE x {:.3} m y {:.3} m, peak {:.2} N (worker {:.2} N)",
+            "{name}, {label}: {}, yaw {:.3} rad, EE x {:.3} m y {:.3} m, peak {:.2} N (worker {:.2} N), {:.2} N m",
             summary.status,
             c.yaw_sway_rad,
             c.ee_sway_m[0],
             c.ee_sway_m[1],
             c.peak_force_n,
-            c.peak_worker_force_n
+            c.peak_worker_force_n,
+            c.peak_moment_nm
         );
         let ok = summary.status == "SUCCESS"
             && ended.is_none()
             && summary.clamp_held
             && c.yaw_sway_rad <= YAW_SWAY_RAD
             && c.ee_sway_m.iter().all(|v| *v <= EE_SWAY_M)
-            && c.peak_force_n <= peak_n;
+            && c.peak_force_n <= peak_n
+            && c.peak_moment_nm <= PEAK_MOMENT_NM;
         if !ok {
             failures.push(format!(
                 "{label}: ended {ended:?}, {c:?}\n{}",
