@@ -75,16 +75,9 @@ fn walk(name: &str, peak_n: f64) {
             failures.push(format!("{label}: no carry\n{}", summary.text()));
             continue;
         };
-        println!(
-            "{name}, {label}: {}, yaw {:.3} rad, EE x {:.3} m y {:.3} m, peak {:.2} N (worker {:.2} N), {:.2} N m",
-            summary.status,
-            c.yaw_sway_rad,
-            c.ee_sway_m[0],
-            c.ee_sway_m[1],
-            c.peak_force_n,
-            c.peak_worker_force_n,
-            c.peak_moment_nm
-        );
+        let text = summary.text();
+        let line = text.lines().find(|l| l.starts_with("carry (")).unwrap_or("");
+        println!("{name}, {label}: {}, {line}", summary.status);
         let ok = summary.status == "SUCCESS"
             && ended.is_none()
             && summary.clamp_held
