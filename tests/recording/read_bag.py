@@ -3,7 +3,8 @@
 every message with its ROS 2 Jazzy type store. Fails if a message does not decode, a topic is
 missing or empty, or the decoded values are implausible.
 
-Usage: read_bag.py BAG_DIR [--expect-success]
+Usage: read_bag.py BAG_DIR [--expect-success] [--sim]
+  --sim: a simulator run, whose ground-truth topics (/worker_force) must have messages too
 """
 import math
 import sys
@@ -27,6 +28,8 @@ EXPECTED = {
     "/controller/gains": "std_msgs/msg/Float64MultiArray",
     "/worker_force": "geometry_msgs/msg/WrenchStamped",
 }
+# Topics a robot run has no data for: the simulator's ground truth.
+GROUND_TRUTH = {"/worker_force"}
 
 
 def main():
@@ -57,7 +60,7 @@ def main():
             elif conn.topic == "/arm_torque_cmd":
                 assert len(msg.data) == 7 and all(abs(x) <= 87.0 for x in msg.data)
     for t, n in counts.items():
-        assert n > 0, f"{t}: no messages"
+        assert n > 0 or (t in GROUND_TRUTH and "--sim" not in sys.argv), f"{t}: no messages"
     total = sum(counts.values())
     if "--expect-success" in sys.argv:
         assert {"Autonomous", "Conjoined", "Hold"} <= modes, modes
