@@ -41,6 +41,19 @@ impl Diagnostic {
             note: None,
         }
     }
+    /// A diagnostic about a whole file (or a folder), at 1:1, with no excerpt.
+    pub fn without_source(file: &str, message: impl Into<String>) -> Self {
+        Self::new(
+            file,
+            "",
+            Pos {
+                line: 1,
+                col: 1,
+                offset: 0,
+            },
+            message,
+        )
+    }
     /// With a suggestion.
     pub fn help(mut self, h: impl Into<String>) -> Self {
         self.help = Some(h.into());
@@ -55,41 +68,43 @@ impl Diagnostic {
 
 impl fmt::Display for Diagnostic {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        writeln!(
+        write!(
             f,
             "{}:{}:{}: error: {}",
             self.file, self.pos.line, self.pos.col, self.message
         )?;
         let num = self.pos.line.to_string();
         let pad = " ".repeat(num.len());
-        let line: String = self.source_line.chars().take(160).collect();
-        writeln!(f, "{pad} |")?;
-        writeln!(f, "{num} | {line}")?;
-        let caret: String = self
-            .source_line
-            .chars()
-            .take(self.pos.col.saturating_sub(1) as usize)
-            .map(|c| if c == '\t' { '\t' } else { ' ' })
-            .collect();
-        // Underline the token at the position: a name, a number or a quoted string.
-        let rest: Vec<char> = self
-            .source_line
-            .chars()
-            .skip(self.pos.col.saturating_sub(1) as usize)
-            .collect();
-        let len = match rest.first() {
-            Some('"') => rest
-                .iter()
-                .skip(1)
-                .position(|c| *c == '"')
-                .map_or(1, |i| i + 2),
-            Some(c) if c.is_alphanumeric() || *c == '_' || *c == '-' || *c == '.' => rest
-                .iter()
-                .take_while(|c| c.is_alphanumeric() || **c == '_' || **c == '-' || **c == '.')
-                .count(),
-            _ => 1,
-        };
-        write!(f, "{pad} | {caret}{}", "^".repeat(len.clamp(1, 80)))?;
+        // Nothing to quote for a whole-file error, or a file whose text is not shown.
+        if !self.source_line.is_empty() {
+            let line: String = self.source_line.chars().take(160).collect();
+            write!(f, "\n{pad} |\n{num} | {line}\n")?;
+            let caret: String = self
+                .source_line
+                .chars()
+                .take(self.pos.col.saturating_sub(1) as usize)
+                .map(|c| if c == '\t' { '\t' } else { ' ' })
+                .collect();
+            // Underline the token at the position: a name, a number or a quoted string.
+            let rest: Vec<char> = self
+                .source_line
+                .chars()
+                .skip(self.pos.col.saturating_sub(1) as usize)
+                .collect();
+            let len = match rest.first() {
+                Some('"') => rest
+                    .iter()
+                    .skip(1)
+                    .position(|c| *c == '"')
+                    .map_or(1, |i| i + 2),
+                Some(c) if c.is_alphanumeric() || *c == '_' || *c == '-' || *c == '.' => rest
+                    .iter()
+                    .take_while(|c| c.is_alphanumeric() || **c == '_' || **c == '-' || **c == '.')
+                    .count(),
+                _ => 1,
+            };
+            write!(f, "{pad} | {caret}{}", "^".repeat(len.clamp(1, 80)))?;
+        }
         if let Some(n) = &self.note {
             write!(f, "\n{pad} = note: {n}")?;
         }

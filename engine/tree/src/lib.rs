@@ -1,6 +1,6 @@
 //! mocaman-tree: the behaviour-tree runtime.
 //!
-//! - [`ron_reader`]: RON with positions; [`load`]: task files to a checked [`TreeSpec`], every error
+//! - [`ron_reader`]: RON with positions; [`source`]: bounded reads of regular files only; [`load`]: task files to a checked [`TreeSpec`], every error
 //!   a [`Diagnostic`] with `file:line:col`.
 //! - [`spec`]: the immutable definition; [`tick`]: the run-time state and the allocation-free tick.
 //! - [`manifest`]: what leaves declare; [`blackboard`]: typed keys.
@@ -15,12 +15,13 @@ pub mod load;
 pub mod manifest;
 pub mod reference;
 pub mod ron_reader;
+pub mod source;
 pub mod spec;
 pub mod tick;
 
 pub use blackboard::{BbType, Blackboard, KeyId, PoseValue, Value};
 pub use diag::Diagnostic;
-pub use load::{load_file, load_str};
+pub use load::{LoadOptions, load_file, load_file_with, load_str};
 pub use manifest::{Catalogue, Direction, Manifest, Outcomes, ParamSpec, ParamType, PortSpec};
 pub use spec::{Kind, LeafSpec, NodeId, ParamValue, ScriptStatus, TreeSpec};
 pub use tick::{

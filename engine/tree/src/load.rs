@@ -9,13 +9,25 @@ use crate::spec::{
     KeySpec, Kind, LeafSpec, NodeId, NodeSpec, Origin, ParallelPolicy, ParamValue, RunOncePolicy,
     ScriptStatus, TreeSpec,
 };
+use crate::source::{self, ReadError};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
+use std::rc::Rc;
 
-/// Deepest chain of subtree includes.
+/// Deepest chain of subtree includes (files including files).
 pub const MAX_INCLUDE_DEPTH: usize = 32;
-/// Most nodes in one tree (node ids are 16-bit).
+/// Most nodes in one tree (node ids are 16-bit). Counted while subtrees are expanded: a subtree
+/// included many times, directly or through others, stops the load at the limit, not after.
 pub const MAX_NODES: usize = 60_000;
+/// Deepest nesting of nodes in the expanded tree (across subtrees), so that the loader, the tick
+/// and the checks, which recurse, stay far from the stack's end.
+pub const MAX_TREE_DEPTH: usize = 256;
+/// Most blackboard keys in one tree (key ids are 16-bit; each include has its own private keys).
+pub const MAX_KEYS: usize = 60_000;
+/// Most distinct files in one tree.
+pub const MAX_FILES: usize = 256;
+/// Most bytes of all the files of one tree together (each file: [`ron_reader::MAX_BYTES`]).
+pub const MAX_TOTAL_BYTES: usize = 8 << 20;
 
 /// The control-flow node names (composites, decorators, `Subtree`).
 pub const CONTROL_NODES: &[&str] = &[
@@ -59,35 +71,73 @@ const SYNONYMS: &[(&str, &str)] = &[
     ("Include", "Subtree(file: \"...\")"),
 ];
 
-/// Load and check the task file at `path`.
+/// How a task file is loaded.
+#[derive(Clone, Debug, Default)]
+pub struct LoadOptions {
+    /// Folders, besides the top-level task's own folder, from which subtrees may be included.
+    /// A subtree file must be inside one of them (after symbolic links are resolved).
+    pub include_dirs: Vec<PathBuf>,
+}
+
+/// Load and check the task file at `path`. Subtrees may come from its folder and below.
 pub fn load_file(path: &Path, cat: &dyn Catalogue) -> Result<TreeSpec, Vec<Diagnostic>> {
-    let mut l = Loader::new(cat);
+    load_file_with(path, cat, &LoadOptions::default())
+}
+
+/// Load and check the task file at `path`, with subtrees also from `opts.include_dirs`.
+pub fn load_file_with(
+    path: &Path,
+    cat: &dyn Catalogue,
+    opts: &LoadOptions,
+) -> Result<TreeSpec, Vec<Diagnostic>> {
+    let mut roots: Vec<PathBuf> = Vec::new();
+    if let Some(dir) = std::fs::canonicalize(path)
+        .ok()
+        .and_then(|p| p.parent().map(Path::to_path_buf))
+    {
+        roots.push(dir);
+    }
+    let mut l = Loader::new(cat, roots);
+    for d in &opts.include_dirs {
+        match std::fs::canonicalize(d) {
+            Ok(c) if c.is_dir() => l.roots.push(c),
+            Ok(_) => l.diags.push(Diagnostic::without_source(
+                &d.display().to_string(),
+                "`--include-dir`: not a directory",
+            )),
+            Err(e) => l.diags.push(Diagnostic::without_source(
+                &d.display().to_string(),
+                format!("`--include-dir`: {e}"),
+            )),
+        }
+    }
     let root = l.include(path, None, None);
     l.finish(root)
 }
 
 /// Load and check a task given as text (`display` names it in messages; subtrees are found
-/// relative to `dir`).
+/// relative to `dir`, and only there and below).
 pub fn load_str(
     display: &str,
     src: &str,
     dir: &Path,
     cat: &dyn Catalogue,
 ) -> Result<TreeSpec, Vec<Diagnostic>> {
-    let mut l = Loader::new(cat);
-    let root = l.tree_from_source(
-        PathBuf::from(display),
-        display.to_string(),
-        src.to_string(),
-        dir.to_path_buf(),
-        None,
-    );
+    let roots = std::fs::canonicalize(dir).into_iter().collect();
+    let mut l = Loader::new(cat, roots);
+    let src = src.strip_prefix('\u{feff}').unwrap_or(src);
+    let file = l.add_source(PathBuf::from(display), display.to_string(), src.to_string(), true);
+    let root = l.tree_from_source(file, dir.to_path_buf(), None);
     l.finish(root)
 }
 
+/// One distinct file of the tree, read and parsed once however often it is included.
 struct SourceFile {
     display: String,
     src: String,
+    /// Its lines may be quoted in diagnostics (a task file, or text the caller gave).
+    quote: bool,
+    parsed: Option<Rc<Spanned>>,
 }
 
 /// A value given for a subtree parameter (or its default), with the file it was written in.
@@ -101,6 +151,8 @@ struct ParamBinding {
 struct Scope {
     file: u16,
     dir: PathBuf,
+    /// Which include this is (0: the top-level file).
+    instance: usize,
     params: HashMap<String, ParamBinding>,
     keys: HashMap<String, KeyId>,
 }
@@ -118,35 +170,57 @@ struct Loader<'c> {
     diags: Vec<Diagnostic>,
     files: Vec<SourceFile>,
     paths: Vec<PathBuf>,
+    /// File index by canonical path.
+    by_path: HashMap<PathBuf, u16>,
+    /// Folders subtrees may come from (canonical).
+    roots: Vec<PathBuf>,
+    total_bytes: usize,
     stack: Vec<PathBuf>,
     nodes: Vec<NodeSpec>,
     leaves: Vec<LeafSpec>,
     keys: Vec<KeySpec>,
     tree_name: Option<String>,
     instances: usize,
-    overflow: bool,
+    /// Nodes met so far while expanding, whether or not they loaded.
+    visited: usize,
+    /// Current nesting of nodes (across subtrees).
+    depth: usize,
+    /// A limit was hit: expansion stops everywhere.
+    stopped: bool,
+    /// Explicit leaf names per include instance, and where each was first given.
+    leaf_names: HashMap<(usize, String), (u16, Pos)>,
 }
 
 impl<'c> Loader<'c> {
-    fn new(cat: &'c dyn Catalogue) -> Self {
+    fn new(cat: &'c dyn Catalogue, roots: Vec<PathBuf>) -> Self {
         Self {
             cat,
             diags: Vec::new(),
             files: Vec::new(),
             paths: Vec::new(),
+            by_path: HashMap::new(),
+            roots,
+            total_bytes: 0,
             stack: Vec::new(),
             nodes: Vec::new(),
             leaves: Vec::new(),
             keys: Vec::new(),
             tree_name: None,
             instances: 0,
-            overflow: false,
+            visited: 0,
+            depth: 0,
+            stopped: false,
+            leaf_names: HashMap::new(),
         }
     }
 
     fn diag(&self, file: u16, pos: Pos, msg: impl Into<String>) -> Diagnostic {
         let f = &self.files[file as usize];
-        Diagnostic::new(&f.display, &f.src, pos, msg)
+        if f.quote {
+            Diagnostic::new(&f.display, &f.src, pos, msg)
+        } else {
+            Diagnostic::new(&f.display, "", pos, msg)
+        }
     }
 
     fn error(&mut self, file: u16, pos: Pos, msg: impl Into<String>) {
@@ -160,6 +234,14 @@ impl<'c> Loader<'c> {
         self.diags.push(d);
     }
 
+    /// `file:line:col` of a place, for notes.
+    fn place(&self, file: u16, pos: Pos) -> String {
+        format!(
+            "{}:{}:{}",
+            self.files[file as usize].display, pos.line, pos.col
+        )
+    }
+
     fn finish(mut self, root: Option<NodeId>) -> Result<TreeSpec, Vec<Diagnostic>> {
         // The data-flow and guard checks also run on a tree with other errors (over the nodes that
         // loaded), so that one run reports everything.
@@ -167,8 +249,15 @@ impl<'c> Loader<'c> {
         self.check_guards();
         if !self.diags.is_empty() || root.is_none() {
             self.diags.sort_by(|a, b| {
-                (&a.file, a.pos.line, a.pos.col).cmp(&(&b.file, b.pos.line, b.pos.col))
+                (&a.file, a.pos.line, a.pos.col, &a.message).cmp(&(
+                    &b.file,
+                    b.pos.line,
+                    b.pos.col,
+                    &b.message,
+                ))
             });
+            // A subtree included twice reports its errors once.
+            self.diags.dedup();
             return Err(self.diags);
         }
         Ok(TreeSpec {
@@ -180,6 +269,23 @@ impl<'c> Loader<'c> {
         })
     }
 
+    fn add_source(&mut self, path: PathBuf, display: String, src: String, quote: bool) -> u16 {
+        let parsed = ron_reader::parse(&src);
+        self.files.push(SourceFile {
+            display,
+            src,
+            quote,
+            parsed: None,
+        });
+        self.paths.push(path);
+        let file = (self.files.len() - 1) as u16;
+        match parsed {
+            Ok(v) => self.files[file as usize].parsed = Some(Rc::new(v)),
+            Err(e) => self.error(file, e.pos, format!("syntax: {}", e.message)),
+        }
+        file
+    }
+
     /// Read and load a file (the main file, or a subtree from `args.at`).
     fn include(
         &mut self,
@@ -187,13 +293,48 @@ impl<'c> Loader<'c> {
         args: Option<IncludeArgs>,
         includer_dir: Option<&Path>,
     ) -> Option<NodeId> {
+        if self.stopped {
+            return None;
+        }
         let full = match includer_dir {
             Some(d) => d.join(path),
             None => path.to_path_buf(),
         };
         let display = full.display().to_string();
-        let canonical = std::fs::canonicalize(&full).unwrap_or_else(|_| full.clone());
+        let canonical = match std::fs::canonicalize(&full) {
+            Ok(c) => c,
+            Err(e) => {
+                self.error_at_include(&args, &display, format!("cannot read `{display}`: {e}"));
+                return None;
+            }
+        };
         if let Some(a) = &args {
+            if full.extension().is_none_or(|x| x != "ron") {
+                self.error_help(
+                    a.at.0,
+                    a.at.1,
+                    format!("`{display}` is not a task file: a subtree's file name ends in `.ron`"),
+                    None,
+                );
+                return None;
+            }
+            if !self.roots.iter().any(|r| canonical.starts_with(r)) {
+                let folders: Vec<String> = self
+                    .roots
+                    .iter()
+                    .map(|r| format!("`{}`", r.display()))
+                    .collect();
+                self.error_help(
+                    a.at.0,
+                    a.at.1,
+                    format!(
+                        "`{display}` is outside the task's folder: subtrees are included from {} and below",
+                        if folders.is_empty() { "the task's folder".to_string() } else { folders.join(", ") }
+                    ),
+                    Some("move the subtree under the task's folder, or name its folder with `--include-dir`".into()),
+                );
+                return None;
+            }
             if self.stack.contains(&canonical) {
                 let mut chain: Vec<String> = self.stack.iter().map(|p| file_name(p)).collect();
                 chain.push(file_name(&canonical));
@@ -214,29 +355,103 @@ impl<'c> Loader<'c> {
                 return None;
             }
         }
-        let src = match std::fs::read(&full) {
-            Ok(bytes) => match String::from_utf8(bytes) {
-                Ok(s) => s,
-                Err(e) => {
-                    let msg = format!(
-                        "`{display}` is not UTF-8 text (first bad byte at offset {})",
-                        e.utf8_error().valid_up_to()
-                    );
-                    self.error_at_include(&args, &display, msg);
-                    return None;
-                }
-            },
+        let file = match self.by_path.get(&canonical) {
+            Some(f) => *f,
+            None => {
+                let f = self.read_source(&full, &display, &args)?;
+                self.by_path.insert(canonical.clone(), f);
+                f
+            }
+        };
+        if !self.files[file as usize].quote {
+            // Read, but not a task file: say so without quoting it.
+            let msg = format!("`{display}` is not a task file: it does not begin with `Tree(`");
+            self.error_at_include(&args, &display, msg);
+            return None;
+        }
+        let dir = full.parent().map(Path::to_path_buf).unwrap_or_default();
+        self.stack.push(canonical);
+        let r = self.tree_from_source(file, dir, args);
+        self.stack.pop();
+        r
+    }
+
+    /// Read a file not read before, within the limits; its index in `files`.
+    fn read_source(
+        &mut self,
+        full: &Path,
+        display: &str,
+        args: &Option<IncludeArgs>,
+    ) -> Option<u16> {
+        if self.files.len() >= MAX_FILES {
+            self.stopped = true;
+            let msg = format!("the tree is made of more than {MAX_FILES} files");
+            self.error_at_include(args, display, msg);
+            return None;
+        }
+        let left = MAX_TOTAL_BYTES.saturating_sub(self.total_bytes);
+        let limit = left.min(ron_reader::MAX_BYTES);
+        let bytes = match source::read_bytes(full, limit) {
+            Ok(b) => b,
+            Err(ReadError::TooLarge { .. }) if limit < ron_reader::MAX_BYTES => {
+                self.stopped = true;
+                let msg = format!(
+                    "the tree's files together are larger than {} kB (at `{display}`)",
+                    MAX_TOTAL_BYTES / 1024
+                );
+                self.error_at_include(args, display, msg);
+                return None;
+            }
+            Err(ReadError::TooLarge { .. }) => {
+                let msg = format!(
+                    "`{display}` is larger than {} kB: task files are a few kB (split it into subtrees)",
+                    ron_reader::MAX_BYTES / 1024
+                );
+                self.error_at_include(args, display, msg);
+                return None;
+            }
             Err(e) => {
                 let msg = format!("cannot read `{display}`: {e}");
-                self.error_at_include(&args, &display, msg);
+                self.error_at_include(args, display, msg);
                 return None;
             }
         };
-        let dir = full.parent().map(Path::to_path_buf).unwrap_or_default();
-        self.stack.push(canonical);
-        let r = self.tree_from_source(full, display, src, dir, args);
-        self.stack.pop();
-        r
+        self.total_bytes += bytes.len();
+        let src = match source::text(bytes) {
+            Ok(s) => s,
+            Err(e) => {
+                let pos = match e {
+                    ReadError::NotUtf8 { line, col, .. } => Pos {
+                        line,
+                        col,
+                        offset: 0,
+                    },
+                    _ => Pos::default(),
+                };
+                let d = Diagnostic::new(display, "", pos, format!("`{display}`: {e}"));
+                match args {
+                    Some(a) => {
+                        let d2 = self.diag(a.at.0, a.at.1, format!("cannot include `{display}`: {e}"));
+                        self.diags.push(d2);
+                    }
+                    None => self.diags.push(d),
+                }
+                return None;
+            }
+        };
+        let quote = ron_reader::begins_with_ident(&src, "Tree");
+        if !quote {
+            // Not parsed: nothing of it is quoted or interpreted.
+            self.files.push(SourceFile {
+                display: display.to_string(),
+                src: String::new(),
+                quote: false,
+                parsed: None,
+            });
+            self.paths.push(full.to_path_buf());
+            return Some((self.files.len() - 1) as u16);
+        }
+        Some(self.add_source(full.to_path_buf(), display.to_string(), src, true))
     }
 
     fn error_at_include(&mut self, args: &Option<IncludeArgs>, display: &str, msg: String) {
@@ -257,23 +472,11 @@ impl<'c> Loader<'c> {
 
     fn tree_from_source(
         &mut self,
-        path: PathBuf,
-        display: String,
-        src: String,
+        file: u16,
         dir: PathBuf,
         args: Option<IncludeArgs>,
     ) -> Option<NodeId> {
-        let file = self.files.len() as u16;
-        let parsed = ron_reader::parse(&src);
-        self.files.push(SourceFile { display, src });
-        self.paths.push(path);
-        let v = match parsed {
-            Ok(v) => v,
-            Err(e) => {
-                self.error(file, e.pos, format!("syntax: {}", e.message));
-                return None;
-            }
-        };
+        let v = self.files[file as usize].parsed.clone()?;
         let Val::Struct(ref top, ref fields) = v.value else {
             self.error_help(
                 file,
@@ -316,15 +519,16 @@ impl<'c> Loader<'c> {
         let mut scope = Scope {
             file,
             dir,
+            instance,
             params: HashMap::new(),
             keys: HashMap::new(),
         };
         // Parameters declared by this file, and the values given by the includer.
-        let declared = f.take("params").cloned();
-        self.bind_params(&mut scope, declared.as_ref(), args.as_ref());
-        let bb = f.take("blackboard").cloned();
-        self.declare_keys(&mut scope, bb.as_ref(), args.as_ref(), &name, instance);
-        let root = f.take("root").cloned();
+        let declared = f.take("params");
+        self.bind_params(&mut scope, declared, args.as_ref());
+        let bb = f.take("blackboard");
+        self.declare_keys(&mut scope, bb, args.as_ref(), &name, instance);
+        let root = f.take("root");
         for (fname, pos) in f.unused() {
             let help = did_you_mean(&fname, ["name", "doc", "params", "blackboard", "root"]);
             self.error_help(file, pos, format!("`Tree` has no field `{fname}`"), help);
@@ -333,7 +537,7 @@ impl<'c> Loader<'c> {
             self.tree_name = Some(name);
         }
         match root {
-            Some(r) => self.node(&r, &scope, None),
+            Some(r) => self.node(r, &scope, None),
             None => {
                 self.error_help(
                     file,
@@ -403,6 +607,13 @@ impl<'c> Loader<'c> {
                                     dv.value.kind()
                                 ),
                             );
+                        }
+                        if let Some(first) = decls.iter().find(|d| &d.0 == key) {
+                            let d = self
+                                .diag(file, k.pos, format!("parameter `{key}` given twice"))
+                                .note(format!("first given at {}", self.place(file, first.1)));
+                            self.diags.push(d);
+                            continue;
                         }
                         decls.push((key.clone(), k.pos, default, ty));
                     }
@@ -491,12 +702,15 @@ impl<'c> Loader<'c> {
                     self.error(file, k.pos, "blackboard keys are strings: `\"human_wrist\": Pose(external: \"human_wrist\")`");
                     continue;
                 };
-                if declared.iter().any(|d| &d.0 == key) {
-                    self.error(
-                        file,
-                        k.pos,
-                        format!("blackboard key `{key}` declared twice"),
-                    );
+                if let Some(first) = declared.iter().find(|d| &d.0 == key) {
+                    let d = self
+                        .diag(
+                            file,
+                            k.pos,
+                            format!("blackboard key `{key}` declared twice"),
+                        )
+                        .note(format!("first given at {}", self.place(file, first.1)));
+                    self.diags.push(d);
                     continue;
                 }
                 let Some((ty, init, external)) = self.key_decl(file, v) else {
@@ -513,6 +727,17 @@ impl<'c> Loader<'c> {
                             self.error(at, *rpos, format!("remap `{key}` -> `{oname}`: the subtree's key is a {}, the outer key a {}", ty.name(), oty.name()));
                         }
                         *outer
+                    }
+                    None if self.keys.len() >= MAX_KEYS => {
+                        if !self.stopped {
+                            self.stopped = true;
+                            self.error(
+                                file,
+                                k.pos,
+                                format!("the tree has more than {MAX_KEYS} blackboard keys (each include of a subtree has its own)"),
+                            );
+                        }
+                        continue;
                     }
                     None => {
                         let name = if instance == 0 {
@@ -733,14 +958,8 @@ impl<'c> Loader<'c> {
         origin: Origin,
     ) -> Option<NodeId> {
         if self.nodes.len() >= MAX_NODES {
-            if !self.overflow {
-                self.overflow = true;
-                self.error(
-                    origin.file,
-                    origin.pos,
-                    format!("the tree has more than {MAX_NODES} nodes"),
-                );
-            }
+            // Not reached: `node` counts every node before it is pushed.
+            self.stopped = true;
             return None;
         }
         self.nodes.push(NodeSpec {
@@ -784,7 +1003,37 @@ impl<'c> Loader<'c> {
         Some((v.clone(), scope.file))
     }
 
+    /// Load a node and its children. Every node met counts against [`MAX_NODES`] at once, so
+    /// that an expansion that would exceed it stops there.
     fn node(&mut self, v: &Spanned, scope: &Scope, parent: Option<NodeId>) -> Option<NodeId> {
+        if self.stopped {
+            return None;
+        }
+        self.visited += 1;
+        if self.visited > MAX_NODES {
+            self.stopped = true;
+            let d = self
+                .diag(scope.file, v.pos, format!("the tree has more than {MAX_NODES} nodes (counted while its subtrees are expanded)"))
+                .help("a subtree included several times, directly or through other subtrees, multiplies its nodes");
+            self.diags.push(d);
+            return None;
+        }
+        if self.depth >= MAX_TREE_DEPTH {
+            self.error_help(
+                scope.file,
+                v.pos,
+                format!("nodes nested deeper than {MAX_TREE_DEPTH} levels (counted across subtrees)"),
+                Some("flatten the tree: a sequence of sequences is one sequence".into()),
+            );
+            return None;
+        }
+        self.depth += 1;
+        let r = self.node_inner(v, scope, parent);
+        self.depth -= 1;
+        r
+    }
+
+    fn node_inner(&mut self, v: &Spanned, scope: &Scope, parent: Option<NodeId>) -> Option<NodeId> {
         let file = scope.file;
         let (kind, fields): (&str, &[Field]) = match &v.value {
             Val::Struct(k, f) => (k, f),
@@ -827,6 +1076,24 @@ impl<'c> Loader<'c> {
             None => None,
         };
         let origin = Origin { file, pos: v.pos };
+        if let Some(n) = &given_name
+            && self.cat.manifest(kind).is_some()
+        {
+            let npos = fields_pos(&f, "name").unwrap_or(v.pos);
+            match self.leaf_names.get(&(scope.instance, n.clone())) {
+                Some((ffile, fpos)) => {
+                    let d = self
+                        .diag(file, npos, format!("leaf name `{n}` given twice"))
+                        .note(format!("first given at {}", self.place(*ffile, *fpos)))
+                        .help("scripts, traces and recordings name leaves: give each leaf its own `name:`");
+                    self.diags.push(d);
+                }
+                None => {
+                    self.leaf_names
+                        .insert((scope.instance, n.clone()), (file, npos));
+                }
+            }
+        }
         let display = given_name.unwrap_or_else(|| kind.to_string());
         let r = match kind {
             "Sequence" | "Fallback" => self.composite(kind, &mut f, scope, parent, origin, display),
@@ -988,6 +1255,9 @@ impl<'c> Loader<'c> {
         let mut out = Vec::new();
         let mut ok = true;
         for it in items {
+            if self.stopped {
+                return None;
+            }
             match self.node(it, scope, id) {
                 Some(n) => out.push(n),
                 None => ok = false,
@@ -1376,13 +1646,20 @@ impl<'c> Loader<'c> {
             }
         };
         let at_pos = fields_pos(f, "file").unwrap_or(origin.pos);
-        let mut params = Vec::new();
+        let mut params: Vec<(String, ParamBinding, Pos)> = Vec::new();
         if let Some(p) = f.take("params").cloned() {
             match &p.value {
                 Val::Map(entries) => {
                     for (k, v) in entries {
                         match &k.value {
                             Val::Str(name) => {
+                                if let Some(first) = params.iter().find(|p| &p.0 == name) {
+                                    let d = self
+                                        .diag(file, k.pos, format!("parameter `{name}` given twice"))
+                                        .note(format!("first given at {}", self.place(file, first.2)));
+                                    self.diags.push(d);
+                                    continue;
+                                }
                                 if let Some((val, vfile)) = self.resolve(scope, v) {
                                     params.push((
                                         name.clone(),
@@ -1409,16 +1686,26 @@ impl<'c> Loader<'c> {
         if let Some(r) = f.take("remap").cloned() {
             match &r.value {
                 Val::Map(entries) => {
+                    let mut seen: Vec<(String, Pos)> = Vec::new();
                     for (k, v) in entries {
-                        match (&k.value, &v.value) {
-                            (Val::Str(inner), Val::Str(outer)) => match scope.keys.get(outer) {
-                                Some(id) => remap.push((inner.clone(), *id, k.pos)),
-                                None => {
-                                    let help = did_you_mean(outer, scope.keys.keys().map(String::as_str));
-                                    self.error_help(file, v.pos, format!("remap to `{outer}`: no such key in this tree's `blackboard`"), help);
-                                }
-                            },
-                            _ => self.error(file, k.pos, "`remap` maps the subtree's key to this tree's key: `{\"target\": \"human_wrist\"}`"),
+                        let (Val::Str(inner), Val::Str(outer)) = (&k.value, &v.value) else {
+                            self.error(file, k.pos, "`remap` maps the subtree's key to this tree's key: `{\"target\": \"human_wrist\"}`");
+                            continue;
+                        };
+                        if let Some((_, first)) = seen.iter().find(|r| &r.0 == inner) {
+                            let d = self
+                                .diag(file, k.pos, format!("remap of `{inner}` given twice"))
+                                .note(format!("first given at {}", self.place(file, *first)));
+                            self.diags.push(d);
+                            continue;
+                        }
+                        seen.push((inner.clone(), k.pos));
+                        match scope.keys.get(outer) {
+                            Some(id) => remap.push((inner.clone(), *id, k.pos)),
+                            None => {
+                                let help = did_you_mean(outer, scope.keys.keys().map(String::as_str));
+                                self.error_help(file, v.pos, format!("remap to `{outer}`: no such key in this tree's `blackboard`"), help);
+                            }
                         }
                     }
                 }
@@ -1796,31 +2083,25 @@ impl<'c> Loader<'c> {
     /// A key is read only after something can have written it: an `init` value, an external
     /// source, or a writer earlier in depth-first order (the order in which a tick reaches leaves).
     fn check_data_flow(&mut self) {
+        // One pass over the leaves (in node order): the first writer and first reader of each key.
+        let mut first_writer: Vec<Option<NodeId>> = vec![None; self.keys.len()];
+        let mut first_reader: Vec<Option<NodeId>> = vec![None; self.keys.len()];
+        for leaf in &self.leaves {
+            for (pi, b) in leaf.ports.iter().enumerate() {
+                let Some(k) = b else { continue };
+                let slot = match leaf.manifest.ports[pi].dir {
+                    Direction::Out => &mut first_writer[k.0 as usize],
+                    Direction::In => &mut first_reader[k.0 as usize],
+                };
+                *slot = Some(slot.map_or(leaf.node, |w| w.min(leaf.node)));
+            }
+        }
         for (ki, key) in self.keys.iter().enumerate() {
             if key.init.is_some() || key.external.is_some() {
                 continue;
             }
-            let kid = KeyId(ki as u16);
-            let mut first_writer: Option<NodeId> = None;
-            let mut first_reader: Option<(NodeId, usize)> = None;
-            for leaf in &self.leaves {
-                for (pi, b) in leaf.ports.iter().enumerate() {
-                    if *b != Some(kid) {
-                        continue;
-                    }
-                    match leaf.manifest.ports[pi].dir {
-                        Direction::Out => {
-                            first_writer =
-                                Some(first_writer.map_or(leaf.node, |w| w.min(leaf.node)))
-                        }
-                        Direction::In => {
-                            if first_reader.is_none_or(|r| leaf.node < r.0) {
-                                first_reader = Some((leaf.node, pi));
-                            }
-                        }
-                    }
-                }
-            }
+            let first_writer = first_writer[ki];
+            let first_reader = first_reader[ki].map(|r| (r, ()));
             let Some((reader, _)) = first_reader else {
                 continue;
             };
@@ -1855,20 +2136,30 @@ impl<'c> Loader<'c> {
         }
     }
 
-    fn instant(&self, n: NodeId) -> bool {
-        let node = &self.nodes[n.0 as usize];
-        match node.kind {
-            Kind::Leaf(i) => !self.leaves[i as usize].manifest.outcomes.running,
-            Kind::Retry { .. } | Kind::Repeat { .. } | Kind::Delay { .. } => false,
-            _ => node.children.iter().all(|c| self.instant(*c)),
+    /// Whether each node completes in one tick, computed once, children before parents (a
+    /// child's id is larger than its parent's).
+    fn instant_all(&self) -> Vec<bool> {
+        let mut out = vec![false; self.nodes.len()];
+        for i in (0..self.nodes.len()).rev() {
+            let node = &self.nodes[i];
+            out[i] = match node.kind {
+                Kind::Leaf(l) => !self.leaves[l as usize].manifest.outcomes.running,
+                Kind::Retry { .. } | Kind::Repeat { .. } | Kind::Delay { .. } => false,
+                _ => node
+                    .children
+                    .iter()
+                    .all(|c| out.get(c.0 as usize).copied().unwrap_or(false)),
+            };
         }
+        out
     }
 
     fn check_guards(&mut self) {
+        let instant = self.instant_all();
         for i in 0..self.nodes.len() {
             if self.nodes[i].kind == Kind::Guard && self.nodes[i].children.len() == 2 {
                 let c = self.nodes[i].children[0];
-                if !self.instant(c) {
+                if !instant[c.0 as usize] {
                     let o = self.nodes[c.0 as usize].origin;
                     let d = self
                         .diag(o.file, o.pos, "a guard's condition must complete in one tick, but this node can return Running")

@@ -100,8 +100,34 @@ pub struct SyntaxError {
     pub message: String,
 }
 
-/// Parse one RON value (the whole input, trailing whitespace and comments allowed).
+/// Whether the first token of `src` (after a byte-order mark, whitespace and comments) is the
+/// name `ident`: how a task file (`Tree(...)`) or a scenario (`Scenario(...)`) begins. A file that
+/// does not is not parsed, and nothing of it is quoted in messages.
+pub fn begins_with_ident(src: &str, ident: &str) -> bool {
+    let src = src.strip_prefix('\u{feff}').unwrap_or(src);
+    let mut p = Parser {
+        src,
+        bytes: src.as_bytes(),
+        i: 0,
+        line: 1,
+        col: 1,
+        depth: 0,
+    };
+    if p.skip_ws().is_err() {
+        return false;
+    }
+    let rest = &src[p.i..];
+    rest.starts_with(ident)
+        && !rest[ident.len()..]
+            .bytes()
+            .next()
+            .is_some_and(|c| c == b'_' || c.is_ascii_alphanumeric())
+}
+
+/// Parse one RON value (the whole input, trailing whitespace and comments allowed; a leading
+/// byte-order mark is skipped).
 pub fn parse(src: &str) -> Result<Spanned, SyntaxError> {
+    let bom = if src.starts_with('\u{feff}') { '\u{feff}'.len_utf8() } else { 0 };
     if src.len() > MAX_BYTES {
         return Err(SyntaxError {
             pos: Pos {
@@ -119,7 +145,7 @@ pub fn parse(src: &str) -> Result<Spanned, SyntaxError> {
     let mut p = Parser {
         src,
         bytes: src.as_bytes(),
-        i: 0,
+        i: bom,
         line: 1,
         col: 1,
         depth: 0,
@@ -234,11 +260,18 @@ impl Parser<'_> {
         }
     }
     fn err_found(&self, expected: &str) -> SyntaxError {
-        let found = match self.src[self.i..].chars().next() {
+        let c = self.src[self.i..].chars().next();
+        let found = match c {
             None => "the end of the file".to_string(),
             Some(c) => format!("`{c}`"),
         };
-        self.err_here(&format!("expected {expected}, found {found}"))
+        let hint = c.and_then(lookalike).map_or(String::new(), |(name, ascii)| {
+            format!(
+                " ({name}, U+{:04X}, which looks like `{ascii}`: write the ASCII `{ascii}`)",
+                c.map_or(0, u32::from)
+            )
+        });
+        self.err_here(&format!("expected {expected}, found {found}{hint}"))
     }
     fn enter(&mut self) -> Result<(), SyntaxError> {
         self.depth += 1;
@@ -359,10 +392,13 @@ impl Parser<'_> {
                 return Err(self.err_found("a field name or `)`"));
             }
             let fname = self.ident();
-            if fields.iter().any(|f| f.name == fname) {
+            if let Some(first) = fields.iter().find(|f| f.name == fname) {
                 return Err(SyntaxError {
                     pos,
-                    message: format!("field `{fname}` given twice"),
+                    message: format!(
+                        "field `{fname}` given twice (first at line {}, column {})",
+                        first.pos.line, first.pos.col
+                    ),
                 });
             }
             self.expect(b':', "`:` after the field name")?;
@@ -504,11 +540,29 @@ impl Parser<'_> {
             {
                 end += 1;
             }
+            let word = &self.src[start..end];
+            let digits = word.trim_start_matches(['-', '+']);
+            if matches!(digits, "inf" | "NaN" | "infinity" | "nan") {
+                return Err(SyntaxError {
+                    pos,
+                    message: format!("`{word}` is not accepted: every number must be finite"),
+                });
+            }
+            if let Some(radix) = ["0x", "0b", "0o"].iter().find(|r| digits.starts_with(**r)) {
+                let base = match *radix {
+                    "0x" => "hexadecimal",
+                    "0b" => "binary",
+                    _ => "octal",
+                };
+                return Err(SyntaxError {
+                    pos,
+                    message: format!("`{word}` is a {base} literal: task files take decimal numbers"),
+                });
+            }
             return Err(SyntaxError {
                 pos,
                 message: format!(
-                    "`{}` is not a number: units go in the parameter name (`timeout_s: 2.0`), not after the value",
-                    &self.src[start..end]
+                    "`{word}` is not a number: units go in the parameter name (`timeout_s: 2.0`), not after the value"
                 ),
             });
         }
@@ -525,6 +579,45 @@ impl Parser<'_> {
             text.parse::<i64>().map(Val::Int).map_err(|_| bad())
         }
     }
+}
+
+/// Characters that look like ASCII ones and are often pasted from documents: typographic quotes
+/// and dashes, Cyrillic and Greek letters, unusual spaces. Their name, and the ASCII character meant.
+fn lookalike(c: char) -> Option<(&'static str, char)> {
+    Some(match c {
+        '\u{201C}' | '\u{201D}' | '\u{201E}' | '\u{00AB}' | '\u{00BB}' | '\u{FF02}' => {
+            ("a typographic double quote", '"')
+        }
+        '\u{2018}' | '\u{2019}' | '\u{201A}' => ("a typographic single quote", '\''),
+        '\u{2010}'..='\u{2015}' | '\u{2212}' => ("a dash", '-'),
+        '\u{00A0}' | '\u{2000}'..='\u{200B}' | '\u{202F}' | '\u{FEFF}' => ("an unusual space", ' '),
+        '\u{FF1A}' => ("a full-width colon", ':'),
+        '\u{FF0C}' => ("a full-width comma", ','),
+        '\u{0430}' => ("the Cyrillic letter a", 'a'),
+        '\u{0435}' => ("the Cyrillic letter ie", 'e'),
+        '\u{043E}' => ("the Cyrillic letter o", 'o'),
+        '\u{0440}' => ("the Cyrillic letter er", 'p'),
+        '\u{0441}' => ("the Cyrillic letter es", 'c'),
+        '\u{0443}' => ("the Cyrillic letter u", 'y'),
+        '\u{0445}' => ("the Cyrillic letter ha", 'x'),
+        '\u{0456}' => ("the Cyrillic letter i", 'i'),
+        '\u{0410}' => ("the Cyrillic letter A", 'A'),
+        '\u{0412}' => ("the Cyrillic letter VE", 'B'),
+        '\u{0415}' => ("the Cyrillic letter IE", 'E'),
+        '\u{041A}' => ("the Cyrillic letter KA", 'K'),
+        '\u{041C}' => ("the Cyrillic letter EM", 'M'),
+        '\u{041D}' => ("the Cyrillic letter EN", 'H'),
+        '\u{041E}' => ("the Cyrillic letter O", 'O'),
+        '\u{0420}' => ("the Cyrillic letter ER", 'P'),
+        '\u{0421}' => ("the Cyrillic letter ES", 'C'),
+        '\u{0422}' => ("the Cyrillic letter TE", 'T'),
+        '\u{0425}' => ("the Cyrillic letter HA", 'X'),
+        '\u{03BF}' => ("the Greek letter omicron", 'o'),
+        '\u{039F}' => ("the Greek letter Omicron", 'O'),
+        '\u{0391}' => ("the Greek letter Alpha", 'A'),
+        '\u{03B1}' => ("the Greek letter alpha", 'a'),
+        _ => return None,
+    })
 }
 
 #[cfg(test)]
