@@ -6,7 +6,6 @@ use mocaman_robot::{
 };
 use serde::Deserialize;
 use serde_json::{Value, json};
-use std::io::Read;
 use std::path::Path;
 
 /// The state file: generalised positions, velocities, accelerations and (optional) torques.
@@ -101,6 +100,48 @@ pub fn run(
     let rotation: Vec<Vec<f64>> = (0..3)
         .map(|r| placement.rot.row(r).iter().copied().collect())
         .collect();
+    // A state far outside the model's range (qd = 1e300) overflows: refuse rather than print
+    // `null`s (JSON has no infinity) with exit 0.
+    let frame_values: Vec<f64> = jacobian
+        .iter()
+        .chain(&rotation)
+        .flatten()
+        .copied()
+        .chain([placement.trans.x, placement.trans.y, placement.trans.z])
+        .collect();
+    let matrix_values: Vec<f64> = mass_matrix
+        .as_array()
+        .into_iter()
+        .flatten()
+        .filter_map(Value::as_array)
+        .flatten()
+        .filter_map(Value::as_f64)
+        .collect();
+    let bad: Vec<&str> = [
+        ("mass_matrix", matrix_values.as_slice()),
+        ("rnea", &tau_rnea),
+        ("gravity", &gravity),
+        ("nonlinear_effects", &nle),
+        ("aba", &qdd_aba),
+        ("frame", &frame_values),
+        ("jdot_qd", &jdot_qd),
+    ]
+    .iter()
+    .filter(|(_, v)| v.iter().any(|x| !x.is_finite()))
+    .map(|(n, _)| *n)
+    .collect();
+    if !bad.is_empty() || matrix_values.len() != nv * nv {
+        let largest = q
+            .iter()
+            .chain(qd)
+            .chain(qdd)
+            .chain(&tau)
+            .fold(0.0f64, |m, x| m.max(x.abs()));
+        return Err(format!(
+            "{label}: the results are not finite ({}): the state is outside what the model can evaluate (its largest value is {largest:e})",
+            bad.join(", ")
+        ));
+    }
     let out = json!({
         "joint_names": model.joint_names(),
         "mass_matrix": mass_matrix,
@@ -119,16 +160,18 @@ pub fn run(
     serde_json::to_string_pretty(&out).map_err(|e| e.to_string())
 }
 
+/// Largest state file (bytes): a few numbers per joint.
+const MAX_STATE_BYTES: usize = 1 << 20;
+
 fn read_state(path: &Path) -> Result<State, String> {
+    use mocaman_tree::source;
     let label = path.display().to_string();
     let text = if label == "-" {
-        let mut s = String::new();
-        std::io::stdin()
-            .read_to_string(&mut s)
-            .map_err(|e| format!("standard input: {e}"))?;
-        s
+        source::read_limited(std::io::stdin().lock(), MAX_STATE_BYTES)
+            .and_then(source::text)
+            .map_err(|e| format!("standard input: {e}"))?
     } else {
-        std::fs::read_to_string(path).map_err(|e| format!("{label}: cannot read: {e}"))?
+        source::read_text(path, MAX_STATE_BYTES).map_err(|e| format!("{label}: cannot read: {e}"))?
     };
     serde_json::from_str(&text).map_err(|e| format!("{label}:{}:{}: {e}", e.line(), e.column()))
 }

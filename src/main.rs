@@ -1,6 +1,7 @@
 //! The `mocaman` command line. Thin: each verb parses its arguments, calls the library, prints.
 
 mod inspect;
+mod output;
 mod ros2_cmd;
 mod run_cmd;
 mod tree_cmds;
@@ -9,6 +10,39 @@ mod verify_cmd;
 use clap::{Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 use std::process::ExitCode;
+
+/// A duration option (s): finite and in (0, 3600].
+fn seconds(text: &str) -> Result<f64, String> {
+    let v: f64 = text
+        .parse()
+        .map_err(|_| format!("`{text}` is not a number of seconds"))?;
+    if v.is_finite() && v > 0.0 && v <= 3600.0 {
+        Ok(v)
+    } else {
+        Err(format!("{text} s is not in (0, 3600] s"))
+    }
+}
+
+/// A run's duration option (s): finite and in (0, 86400].
+fn run_seconds(text: &str) -> Result<f64, String> {
+    let v: f64 = text
+        .parse()
+        .map_err(|_| format!("`{text}` is not a number of seconds"))?;
+    if v.is_finite() && v > 0.0 && v <= 86_400.0 {
+        Ok(v)
+    } else {
+        Err(format!("{text} s is not in (0, 86400] s"))
+    }
+}
+
+/// A count option: a whole number, at least 1.
+fn count(text: &str) -> Result<usize, String> {
+    match text.parse::<usize>() {
+        Ok(n) if n >= 1 => Ok(n),
+        Ok(_) => Err("must be at least 1".into()),
+        Err(_) => Err(format!("`{text}` is not a whole number")),
+    }
+}
 
 /// mocaman: conjoined human-robot tasks for a mobile collaborative robot.
 #[derive(Parser)]
@@ -56,6 +90,10 @@ enum Command {
         /// Task files (RON).
         #[arg(required = true)]
         files: Vec<PathBuf>,
+        /// Another folder subtrees may be included from (besides the task's own folder and
+        /// below); may be given several times.
+        #[arg(long = "include-dir", value_name = "DIR")]
+        include_dirs: Vec<PathBuf>,
     },
     /// Print the reference of every node: composites and decorators with their rules, and every
     /// leaf with its parameters (units, ranges, defaults), ports, outcomes, resources and halt bound.
@@ -74,6 +112,9 @@ enum Command {
         /// Print JSON (every node's status per tick, and halts) instead of text.
         #[arg(long)]
         json: bool,
+        /// Another folder subtrees may be included from.
+        #[arg(long = "include-dir", value_name = "DIR")]
+        include_dirs: Vec<PathBuf>,
     },
     /// Run a task end to end, in the built-in simulator (the default) or on the robot through
     /// ROS 2 (`--backend ros2`), and print the summary.
@@ -91,7 +132,7 @@ enum Command {
         #[arg(long)]
         config: Option<PathBuf>,
         /// End after this much robot time (s) if the tree has not completed (`ros2` only).
-        #[arg(long)]
+        #[arg(long, value_parser = run_seconds)]
         duration_s: Option<f64>,
         /// The recording folder (a rosbag2 bag); default `out/TASK-seedN/` (`out/TASK-ros2/`).
         #[arg(long)]
@@ -120,12 +161,15 @@ enum Command {
         #[arg(long, default_value = "out/verify")]
         out: PathBuf,
         /// Stop exploring after this many states (the result is then not exhaustive).
-        #[arg(long, default_value_t = 2_000_000)]
+        #[arg(long, default_value_t = 2_000_000, value_parser = count)]
         max_states: usize,
         /// Seconds added per trace step in counterexample scenarios (the leaves take physical
-        /// time in the simulator; the model counts none between deadlines).
-        #[arg(long, default_value_t = 2.0)]
+        /// time in the simulator; the model counts none between deadlines). In (0, 3600].
+        #[arg(long, default_value_t = 2.0, value_parser = seconds)]
         cex_step_s: f64,
+        /// Another folder subtrees may be included from.
+        #[arg(long = "include-dir", value_name = "DIR")]
+        include_dirs: Vec<PathBuf>,
     },
     /// Export a tree to Graphviz DOT (`dot -Tsvg`) or BehaviorTree.CPP v4 XML (Groot2).
     Export {
@@ -134,41 +178,68 @@ enum Command {
         /// `dot` or `btcpp`.
         #[arg(long, default_value = "dot")]
         to: String,
+        /// Another folder subtrees may be included from.
+        #[arg(long = "include-dir", value_name = "DIR")]
+        include_dirs: Vec<PathBuf>,
     },
 }
 
-fn main() -> ExitCode {
-    let cli = Cli::parse();
-    let result = match cli.command {
+/// How a verb ended, and so the exit code (README, "Exit codes").
+pub enum Failed {
+    /// `check` or `verify` read the files and found errors: exit 1.
+    Findings(String),
+    /// The verb could not do its job (bad input, options, files, output), or `run`'s task did
+    /// not succeed: exit 2. `report` (the run's summary) goes to standard output first.
+    Error {
+        /// What to print on standard output first (a run's summary), if anything.
+        report: Option<String>,
+        /// The message, on standard error.
+        message: String,
+    },
+}
+
+impl From<String> for Failed {
+    fn from(message: String) -> Self {
+        Failed::Error {
+            report: None,
+            message,
+        }
+    }
+}
+
+fn dispatch(cli: Cli) -> Result<String, Failed> {
+    Ok(match cli.command {
         Command::Inspect {
             urdf,
             config,
             state,
             frame,
-        } => inspect::run(&urdf, config.as_deref(), &state, frame.as_deref()),
-        Command::Check { files } => match tree_cmds::check(&files) {
-            Ok(t) => Ok(t),
-            Err(e) => {
-                eprintln!("{e}");
-                return ExitCode::from(1);
-            }
-        },
+        } => inspect::run(&urdf, config.as_deref(), &state, frame.as_deref())?,
+        Command::Check {
+            files,
+            include_dirs,
+        } => tree_cmds::check(&files, &include_dirs).map_err(Failed::Findings)?,
         Command::Verify {
             paths,
             out,
             max_states,
             cex_step_s,
-        } => match verify_cmd::verify(&paths, &out, max_states, cex_step_s) {
-            Ok(t) => Ok(t),
-            Err(e) => {
-                eprintln!("{e}");
-                return ExitCode::from(1);
-            }
-        },
-        Command::Nodes => Ok(tree_cmds::nodes()),
-        Command::Tick { file, script, json } => tree_cmds::tick(&file, &script, json),
-        Command::Export { file, to } => tree_cmds::export(&file, &to),
-        Command::Replay { dir } => run_cmd::replay(&dir),
+            include_dirs,
+        } => verify_cmd::verify(&paths, &out, max_states, cex_step_s, &include_dirs)
+            .map_err(Failed::Findings)?,
+        Command::Nodes => tree_cmds::nodes(),
+        Command::Tick {
+            file,
+            script,
+            json,
+            include_dirs,
+        } => tree_cmds::tick(&file, &script, json, &include_dirs)?,
+        Command::Export {
+            file,
+            to,
+            include_dirs,
+        } => tree_cmds::export(&file, &to, &include_dirs)?,
+        Command::Replay { dir } => run_cmd::replay(&dir)?,
         Command::Run {
             task,
             backend: Backend::Sim,
@@ -182,11 +253,11 @@ fn main() -> ExitCode {
             scenario.as_deref(),
             out.as_deref(),
             no_stiffness_raise,
-        ),
+        )?,
         Command::Run {
             backend: Backend::Sim,
             ..
-        } => Err("--config and --duration-s are for --backend ros2".into()),
+        } => return Err("--config and --duration-s are for --backend ros2".to_string().into()),
         Command::Run {
             task,
             backend: Backend::Ros2,
@@ -201,19 +272,44 @@ fn main() -> ExitCode {
             out.as_deref(),
             duration_s,
             no_stiffness_raise,
-        ),
+        )?,
         Command::Run {
             backend: Backend::Ros2,
             ..
-        } => Err("--scenario is for --backend sim: on the robot the world is real".into()),
-    };
-    match result {
-        Ok(text) => {
-            println!("{text}");
-            ExitCode::SUCCESS
+        } => {
+            return Err(
+                "--scenario is for --backend sim: on the robot the world is real"
+                    .to_string()
+                    .into(),
+            );
         }
-        Err(message) => {
-            eprintln!("error: {message}");
+    })
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match dispatch(cli) {
+        Ok(text) => match output::stdout_line(&text) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                output::stderr_line(&format!("error: {e}"));
+                ExitCode::from(2)
+            }
+        },
+        Err(Failed::Findings(text)) => {
+            if output::stderr_line(&text) {
+                ExitCode::from(1)
+            } else {
+                ExitCode::from(2)
+            }
+        }
+        Err(Failed::Error { report, message }) => {
+            if let Some(r) = report
+                && let Err(e) = output::stdout_line(&r)
+            {
+                output::stderr_line(&format!("error: {e}"));
+            }
+            output::stderr_line(&format!("error: {message}"));
             ExitCode::from(2)
         }
     }

@@ -107,7 +107,7 @@ pub fn run_ros2(
     out: Option<&Path>,
     duration_s: Option<f64>,
     no_stiffness_raise: bool,
-) -> Result<String, String> {
+) -> Result<String, crate::Failed> {
     let cfg = match config {
         Some(p) => Ros2Config::load(p).map_err(|e| e.to_string())?,
         None => Ros2Config::default(),
@@ -116,9 +116,7 @@ pub fn run_ros2(
     if let Some(d) = duration_s
         && !(d.is_finite() && d > 0.0)
     {
-        return Err(format!(
-            "--duration-s {d}: must be a positive number of seconds"
-        ));
+        return Err(format!("--duration-s {d}: must be a positive number of seconds").into());
     }
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let stem = task
@@ -149,12 +147,14 @@ pub fn run_ros2(
     if report.status == mocaman_tree::Status::Success {
         return Ok(t);
     }
-    println!("{t}");
-    Err(match report.ended {
-        Ended::Interrupted => {
-            "interrupted (Ctrl-C): the robot was left commanded to stop (zero twist, zero torque)"
-                .into()
-        }
-        _ => format!("task `{}` ended {}", report.task, report.status.name()),
+    Err(crate::Failed::Error {
+        report: Some(t),
+        message: match report.ended {
+            Ended::Interrupted => {
+                "interrupted (Ctrl-C): the robot was left commanded to stop (zero twist, zero torque)"
+                    .into()
+            }
+            _ => format!("task `{}` ended {}", report.task, report.status.name()),
+        },
     })
 }

@@ -14,13 +14,32 @@ pub fn default_scenario(task: &Path) -> PathBuf {
     task.with_file_name(format!("{stem}.scenario.ron"))
 }
 
-/// Run, record, and return the summary text.
+/// Run, record, and return the summary text; a task that does not succeed (it fails, is still
+/// running when the scenario ends, or Ctrl-C stops it) is an error (exit 2) after the summary,
+/// as on the ROS 2 backend, so that a script or CI job running a task sees its failure.
 pub fn run(
     task: &Path,
     scenario: Option<&Path>,
     out: Option<&Path>,
     no_stiffness_raise: bool,
-) -> Result<String, String> {
+) -> Result<String, crate::Failed> {
+    let (text, ended) = run_task(task, scenario, out, no_stiffness_raise)?;
+    match ended {
+        None => Ok(text),
+        Some(message) => Err(crate::Failed::Error {
+            report: Some(text),
+            message,
+        }),
+    }
+}
+
+/// The run: the summary text, and why it did not succeed (`None` when the tree succeeded).
+fn run_task(
+    task: &Path,
+    scenario: Option<&Path>,
+    out: Option<&Path>,
+    no_stiffness_raise: bool,
+) -> Result<(String, Option<String>), String> {
     let scen_path = scenario
         .map(Path::to_path_buf)
         .unwrap_or_else(|| default_scenario(task));
@@ -129,15 +148,33 @@ pub fn run(
         }
     );
     series.write(&dir, &title)?;
-    let interrupted = if stop.load(std::sync::atomic::Ordering::SeqCst) {
+    let stopped = stop.load(std::sync::atomic::Ordering::SeqCst);
+    let interrupted = if stopped {
         "\ninterrupted (Ctrl-C): the run, the recording and the plots end there"
     } else {
         ""
     };
-    Ok(format!(
-        "{}{interrupted}\nrecording: {} (rosbag2, MCAP)",
-        run.summary().text(),
-        dir.display()
+    let summary = run.summary();
+    let ended = if stopped {
+        Some("interrupted (Ctrl-C) before the task completed".to_string())
+    } else if summary.status != "SUCCESS" {
+        Some(match summary.status.as_str() {
+            "RUNNING" => format!(
+                "task `{}` was still running when the scenario ended ({} s)",
+                summary.task, duration_s
+            ),
+            other => format!("task `{}` ended {other}", summary.task),
+        })
+    } else {
+        None
+    };
+    Ok((
+        format!(
+            "{}{interrupted}\nrecording: {} (rosbag2, MCAP)",
+            summary.text(),
+            dir.display()
+        ),
+        ended,
     ))
 }
 
@@ -169,7 +206,8 @@ pub fn replay(dir: &Path) -> Result<String, String> {
         std::fs::remove_dir_all(&out)
             .map_err(|e| format!("cannot clear `{}`: {e}", out.display()))?;
     }
-    let summary = run(
+    // A recording of a run that failed replays too: the comparison is what counts here.
+    let (summary, _) = run_task(
         Path::new(&inputs.task),
         Some(&dir.join("scenario.ron")),
         Some(&out),

@@ -2,15 +2,21 @@
 
 use mocaman_behaviours::{Ctx, Driver, Registry, Snapshot, TaskGoal, script::stand_ins};
 use mocaman_robot::Se3;
-use mocaman_tree::{Event, ScriptStatus, Status, TreeSpec, TreeState, load_file};
+use mocaman_tree::{
+    Event, LoadOptions, ScriptStatus, Status, TreeSpec, TreeState, load_file_with,
+};
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::fmt::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-/// Load and build one file; the error is the rendered diagnostics.
-pub fn load(path: &Path) -> Result<TreeSpec, String> {
-    let spec = load_file(path, &Registry).map_err(|ds| {
+/// Load and build one file (subtrees also from `include_dirs`); the error is the rendered
+/// diagnostics.
+pub fn load(path: &Path, include_dirs: &[PathBuf]) -> Result<TreeSpec, String> {
+    let opts = LoadOptions {
+        include_dirs: include_dirs.to_vec(),
+    };
+    let spec = load_file_with(path, &Registry, &opts).map_err(|ds| {
         let n = ds.len();
         let mut s: String = ds.iter().map(|d| format!("{d}\n\n")).collect();
         let _ = write!(
@@ -26,11 +32,11 @@ pub fn load(path: &Path) -> Result<TreeSpec, String> {
 }
 
 /// `mocaman check FILE...`: every error of every file; Ok lists what was checked.
-pub fn check(files: &[std::path::PathBuf]) -> Result<String, String> {
+pub fn check(files: &[PathBuf], include_dirs: &[PathBuf]) -> Result<String, String> {
     let mut ok = String::new();
     let mut errors = String::new();
     for f in files {
-        match load(f) {
+        match load(f, include_dirs) {
             Ok(spec) => {
                 let findings = mocaman_verify::checks::run(&spec);
                 let mut failed = false;
@@ -65,10 +71,8 @@ pub fn check(files: &[std::path::PathBuf]) -> Result<String, String> {
     if errors.is_empty() {
         Ok(ok.trim_end().to_string())
     } else {
-        if !ok.is_empty() {
-            eprint!("{ok}");
-        }
-        Err(errors.trim_end().to_string())
+        // With errors, everything goes to standard error: the good files first.
+        Err(format!("{ok}{}", errors.trim_end()))
     }
 }
 
@@ -89,11 +93,11 @@ pub fn nodes() -> String {
 }
 
 /// `mocaman export FILE --to dot|btcpp`.
-pub fn export(file: &Path, to: &str) -> Result<String, String> {
-    let spec = load(file)?;
+pub fn export(file: &Path, to: &str, include_dirs: &[PathBuf]) -> Result<String, String> {
+    let spec = load(file, include_dirs)?;
     match to {
         "dot" => Ok(mocaman_tree::export::to_dot(&spec)),
-        "btcpp" => Ok(mocaman_tree::export::to_btcpp_xml(&spec)),
+        "btcpp" => mocaman_tree::export::to_btcpp_xml(&spec),
         other => Err(format!("unknown export format `{other}` (dot or btcpp)")),
     }
 }
@@ -140,9 +144,14 @@ struct ScriptFile {
 }
 
 /// `mocaman tick FILE --script S`: the tick-by-tick trace (text or JSON).
-pub fn tick(file: &Path, script: &Path, json: bool) -> Result<String, String> {
-    let spec = load(file)?;
-    let text = std::fs::read_to_string(script)
+pub fn tick(
+    file: &Path,
+    script: &Path,
+    json: bool,
+    include_dirs: &[PathBuf],
+) -> Result<String, String> {
+    let spec = load(file, include_dirs)?;
+    let text = mocaman_tree::source::read_text(script, mocaman_tree::ron_reader::MAX_BYTES)
         .map_err(|e| format!("cannot read `{}`: {e}", script.display()))?;
     let sf: ScriptFile = ron::from_str(&text).map_err(|e| ron_error(script, &e))?;
     if !(sf.period_s.is_finite() && sf.period_s > 0.0 && sf.period_s <= 3600.0) {

@@ -48,12 +48,13 @@ pub fn verify(
     out_dir: &Path,
     max_states: usize,
     step_s: f64,
+    include_dirs: &[PathBuf],
 ) -> Result<String, String> {
     let params = SupervisorParams::new(&SupervisorConfig::default())?;
     let mut text = String::new();
     let mut failed = 0usize;
     for f in task_files(args)? {
-        let spec = load(&f)?;
+        let spec = load(&f, include_dirs)?;
         let findings = checks::run(&spec);
         let _ = writeln!(
             text,

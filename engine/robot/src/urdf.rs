@@ -31,14 +31,43 @@ use std::path::Path;
 /// Gravity used when no configuration gives one (m/s^2, world frame), as Pinocchio's default.
 pub const DEFAULT_GRAVITY: [f64; 3] = [0.0, 0.0, -9.81];
 
-/// Load a URDF file. `base` adds the mobile base in front of the root link.
+/// Largest URDF file read (bytes). Geometry lives in mesh files, which are never opened; the
+/// Panda's description is about 20 kB.
+pub const MAX_URDF_BYTES: usize = 16 << 20;
+
+/// Load a URDF file. `base` adds the mobile base in front of the root link. Only a regular file
+/// is read (a named pipe or a device is refused at once, never waited on), and at most
+/// [`MAX_URDF_BYTES`] of it.
 pub fn load_urdf_file(path: &Path, base: Option<&MobileBaseConfig>) -> Result<Model, ModelError> {
     let label = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|source| ModelError::Io {
+    let text = read_urdf(path).map_err(|source| ModelError::Io {
         path: label.clone(),
         source,
     })?;
     model_from_urdf_str(&text, &label, base)
+}
+
+/// The text of a URDF file, within the rules of [`load_urdf_file`].
+fn read_urdf(path: &Path) -> std::io::Result<String> {
+    use std::io::{Error, Read};
+    use std::os::unix::fs::OpenOptionsExt;
+    let file = std::fs::OpenOptions::new()
+        .read(true)
+        .custom_flags(libc::O_NONBLOCK)
+        .open(path)?;
+    if !file.metadata()?.file_type().is_file() {
+        return Err(Error::other("not a regular file"));
+    }
+    let mut text = String::new();
+    file.take(MAX_URDF_BYTES as u64 + 1)
+        .read_to_string(&mut text)?;
+    if text.len() > MAX_URDF_BYTES {
+        return Err(Error::other(format!(
+            "larger than {} MiB, the limit for a URDF file",
+            MAX_URDF_BYTES >> 20
+        )));
+    }
+    Ok(text)
 }
 
 /// Build a model from URDF text; `file` labels the errors.

@@ -71,8 +71,20 @@ fn control_label(kind: &Kind) -> String {
     }
 }
 
+/// A string inside a DOT double-quoted label: quotes and backslashes escaped, line breaks as
+/// DOT's `\n`, other control characters dropped.
 fn esc(s: &str) -> String {
-    s.replace('\\', "\\\\").replace('"', "\\\"")
+    let mut out = String::with_capacity(s.len());
+    for c in s.chars() {
+        match c {
+            '\\' => out.push_str("\\\\"),
+            '"' => out.push_str("\\\""),
+            '\n' => out.push_str("\\n"),
+            c if c.is_control() => {}
+            c => out.push(c),
+        }
+    }
+    out
 }
 
 /// Graphviz DOT: composites as boxes, decorators as diamonds-ish hexagons, leaves as rounded boxes.
@@ -87,7 +99,7 @@ pub fn to_dot(spec: &TreeSpec) -> String {
                 let mut label = if n.name == m.name {
                     m.name.to_string()
                 } else {
-                    format!("{}\\n({})", n.name, m.name)
+                    format!("{}\\n({})", esc(&n.name), m.name)
                 };
                 for (k, v) in params_text(spec, l) {
                     let _ = write!(label, "\\n{k}: {}", esc(&v));
@@ -120,18 +132,79 @@ pub fn to_dot(spec: &TreeSpec) -> String {
     s
 }
 
+/// A string as an XML attribute value: markup escaped, tabs and line breaks as character
+/// references (an attribute's raw line break reads back as a space), and the control characters
+/// XML 1.0 cannot hold at all replaced by U+FFFD.
 fn xml_attr(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
+    let mut out = String::with_capacity(s.len());
+    for c in s.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            '\t' => out.push_str("&#9;"),
+            '\n' => out.push_str("&#10;"),
+            '\r' => out.push_str("&#13;"),
+            c if c.is_control() => out.push('\u{FFFD}'),
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+/// The node IDs BehaviorTree.CPP 4 registers itself (`BehaviorTreeFactory`'s constructor): a
+/// leaf of ours with one of these names is exported as `Mocaman` + its name, since a file that
+/// registers its own `Script` next to BT.CPP's does not load.
+const BTCPP_BUILTINS: &[&str] = &[
+    "Fallback", "AsyncFallback", "Sequence", "AsyncSequence", "SequenceWithMemory", "SequenceStar",
+    "Parallel", "ParallelAll", "ReactiveSequence", "ReactiveFallback", "IfThenElse", "WhileDoElse",
+    "Inverter", "RetryUntilSuccessful", "KeepRunningUntilFailure", "Repeat", "Timeout", "Delay",
+    "RunOnce", "ForceSuccess", "ForceFailure", "AlwaysSuccess", "AlwaysFailure", "Script",
+    "ScriptCondition", "SetBlackboard", "Sleep", "UnsetBlackboard", "SubTree", "Precondition",
+    "Switch2", "Switch3", "Switch4", "Switch5", "Switch6", "LoopInt", "LoopBool", "LoopDouble",
+    "LoopString", "WasEntryUpdated", "SkipUnlessUpdated", "WaitValueUpdate", "Root",
+];
+
+/// The BT.CPP node ID of one of our leaves.
+pub fn btcpp_leaf_id(manifest_name: &str) -> String {
+    if BTCPP_BUILTINS.contains(&manifest_name) {
+        format!("Mocaman{manifest_name}")
+    } else {
+        manifest_name.to_string()
+    }
+}
+
+/// The blackboard entry that latches a `RunOnce(on: Success)` in the BT.CPP export.
+fn once_key(id: NodeId) -> String {
+    format!("mocaman_once_{}", id.0)
 }
 
 /// BehaviorTree.CPP v4 XML, with a `TreeNodesModel` declaring every leaf's ports so Groot2 shows
-/// them. Mapping: `Sequence(memory: true)` is BT.CPP `Sequence`, `memory: false` is
-/// `ReactiveSequence`; the same for `Fallback`; `Guard` becomes a `ReactiveSequence` of the
-/// condition and the child; `Retry` is `RetryUntilSuccessful`.
-pub fn to_btcpp_xml(spec: &TreeSpec) -> String {
+/// them. The export means what the task file means, node by node, as far as BT.CPP's own nodes
+/// allow; `docs/tree.md` gives the mapping with BT.CPP's semantics for each node, and
+/// `tests/btcpp/` runs the exports in BT.CPP itself. What has no equal is refused with the reason:
+/// `Parallel(policy: SuccessOnAll, synchronise: false)` (BT.CPP never ticks a completed child
+/// again), and a `Timeout` or `Delay` that is not a whole number of milliseconds.
+pub fn to_btcpp_xml(spec: &TreeSpec) -> Result<String, String> {
+    let mut body = String::new();
+    let once: Vec<NodeId> = (0..spec.nodes.len())
+        .map(|i| NodeId(i as u16))
+        .filter(|n| spec.node(*n).kind == Kind::RunOnce(RunOncePolicy::Success))
+        .collect();
+    if once.is_empty() {
+        xml_node(spec, TreeSpec::ROOT, 2, &mut body)?;
+    } else {
+        // The latches of `RunOnce(on: Success)`: set false once, when the tree is first ticked
+        // (a `RunOnce` that then skips), then true by the node's first success.
+        let init: Vec<String> = once.iter().map(|n| format!("{} := false", once_key(*n))).collect();
+        let _ = writeln!(body, "    <Sequence name=\"mocaman_latches\">");
+        let _ = writeln!(body, "      <RunOnce then_skip=\"true\">");
+        let _ = writeln!(body, "        <Script code=\"{}\"/>", xml_attr(&init.join("; ")));
+        let _ = writeln!(body, "      </RunOnce>");
+        xml_node(spec, TreeSpec::ROOT, 3, &mut body)?;
+        let _ = writeln!(body, "    </Sequence>");
+    }
     let mut s = String::new();
     let _ = writeln!(s, "<?xml version=\"1.0\" encoding=\"UTF-8\"?>");
     let _ = writeln!(
@@ -140,7 +213,7 @@ pub fn to_btcpp_xml(spec: &TreeSpec) -> String {
         xml_attr(&spec.name)
     );
     let _ = writeln!(s, "  <BehaviorTree ID=\"{}\">", xml_attr(&spec.name));
-    xml_node(spec, TreeSpec::ROOT, 2, &mut s);
+    s.push_str(&body);
     let _ = writeln!(s, "  </BehaviorTree>");
     let _ = writeln!(s, "  <TreeNodesModel>");
     let mut seen: Vec<&str> = Vec::new();
@@ -155,13 +228,13 @@ pub fn to_btcpp_xml(spec: &TreeSpec) -> String {
         } else {
             "Condition"
         };
-        let _ = writeln!(s, "    <{tag} ID=\"{}\">", m.name);
+        let _ = writeln!(s, "    <{tag} ID=\"{}\">", btcpp_leaf_id(m.name));
         for p in m.params {
             let _ = writeln!(
                 s,
                 "      <input_port name=\"{}\">{}</input_port>",
                 p.name,
-                xml_attr(p.doc)
+                xml_text(p.doc)
             );
         }
         for p in m.ports {
@@ -175,17 +248,36 @@ pub fn to_btcpp_xml(spec: &TreeSpec) -> String {
                 "      <{t} name=\"{}\" type=\"{}\">{}</{t}>",
                 p.name,
                 p.ty.name(),
-                xml_attr(p.doc)
+                xml_text(p.doc)
             );
         }
         let _ = writeln!(s, "    </{tag}>");
     }
     let _ = writeln!(s, "  </TreeNodesModel>");
     s.push_str("</root>\n");
-    s
+    Ok(s)
 }
 
-fn xml_node(spec: &TreeSpec, id: NodeId, depth: usize, s: &mut String) {
+/// Text content: markup escaped.
+fn xml_text(s: &str) -> String {
+    xml_attr(s)
+}
+
+/// A duration as BT.CPP's whole milliseconds, or why it cannot be one.
+fn whole_ms(spec: &TreeSpec, id: NodeId, ns: u64, what: &str) -> Result<u64, String> {
+    if ns % 1_000_000 == 0 {
+        Ok(ns / 1_000_000)
+    } else {
+        Err(format!(
+            "{}: `{what}` = {} s is not a whole number of milliseconds, and BehaviorTree.CPP's `{}` counts whole milliseconds",
+            spec.location(id),
+            ns as f64 * 1e-9,
+            spec.node(id).kind.name()
+        ))
+    }
+}
+
+fn xml_node(spec: &TreeSpec, id: NodeId, depth: usize, s: &mut String) -> Result<(), String> {
     let n = spec.node(id);
     let ind = "  ".repeat(depth);
     let name_attr = |default: &str| {
@@ -202,8 +294,8 @@ fn xml_node(spec: &TreeSpec, id: NodeId, depth: usize, s: &mut String) {
             for (k, v) in params_text(spec, l) {
                 let _ = write!(a, " {k}=\"{}\"", xml_attr(&v));
             }
-            let _ = writeln!(s, "{ind}<{}{a}/>", m.name);
-            return;
+            let _ = writeln!(s, "{ind}<{}{a}/>", btcpp_leaf_id(m.name));
+            return Ok(());
         }
         Kind::Sequence { memory } => (
             if memory {
@@ -224,7 +316,13 @@ fn xml_node(spec: &TreeSpec, id: NodeId, depth: usize, s: &mut String) {
         Kind::Parallel(p) => {
             let len = n.children.len();
             let (succ, fail) = match p {
-                ParallelPolicy::SuccessOnAll { .. } => (len, 1),
+                ParallelPolicy::SuccessOnAll { synchronise: false } => {
+                    return Err(format!(
+                        "{}: `Parallel(policy: SuccessOnAll, synchronise: false)` ticks children that succeeded again until all succeed in one tick; BehaviorTree.CPP's `Parallel` and `ParallelAll` never tick a completed child again, so nothing there means the same (write `synchronise: true` to export it)",
+                        spec.location(id)
+                    ));
+                }
+                ParallelPolicy::SuccessOnAll { synchronise: true } => (len, 1),
                 ParallelPolicy::SuccessOnOne => (1, 1),
                 ParallelPolicy::Threshold { success, failure } => {
                     (success as usize, failure as usize)
@@ -258,7 +356,7 @@ fn xml_node(spec: &TreeSpec, id: NodeId, depth: usize, s: &mut String) {
             format!(
                 "{} msec=\"{}\"",
                 name_attr("Timeout"),
-                timeout_ns / 1_000_000
+                whole_ms(spec, id, timeout_ns, "timeout_s")?
             ),
         ),
         Kind::Delay { delay_ns } => (
@@ -266,18 +364,34 @@ fn xml_node(spec: &TreeSpec, id: NodeId, depth: usize, s: &mut String) {
             format!(
                 "{} delay_msec=\"{}\"",
                 name_attr("Delay"),
-                delay_ns / 1_000_000
+                whole_ms(spec, id, delay_ns, "delay_s")?
             ),
         ),
-        Kind::RunOnce(_) => (
+        Kind::RunOnce(RunOncePolicy::Completion) => (
             "RunOnce",
             format!("{} then_skip=\"false\"", name_attr("RunOnce")),
+        ),
+        // BT.CPP's RunOnce latches any completion. Latching success only: a one-child Sequence
+        // (which returns its child's status) that succeeds without ticking once the latch is set
+        // (`_successIf`, checked when it starts) and sets it on its success (`_onSuccess`).
+        Kind::RunOnce(RunOncePolicy::Success) => (
+            "Sequence",
+            format!(
+                "{} _successIf=\"{k}\" _onSuccess=\"{k} := true\"",
+                if n.name == "RunOnce" {
+                    " name=\"RunOnce\"".to_string()
+                } else {
+                    format!(" name=\"{}\"", xml_attr(&n.name))
+                },
+                k = once_key(id)
+            ),
         ),
         Kind::Guard => ("ReactiveSequence", name_attr("Guard")),
     };
     let _ = writeln!(s, "{ind}<{tag}{attrs}>");
     for c in &n.children {
-        xml_node(spec, *c, depth + 1, s);
+        xml_node(spec, *c, depth + 1, s)?;
     }
     let _ = writeln!(s, "{ind}</{tag}>");
+    Ok(())
 }
