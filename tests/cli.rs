@@ -313,8 +313,8 @@ fn export_to_dot_and_behaviortree_cpp() {
     assert_eq!(tree.attribute("ID"), Some("co_carry_recover"));
     assert_eq!(
         tree.descendants().filter(|n| n.is_element()).count(),
-        27 + 1,
-        "27 nodes plus the BehaviorTree element"
+        27 + 1 + 3,
+        "27 nodes, the BehaviorTree element, and the latch of its RunOnce(on: Success): a Sequence, a RunOnce and its Script"
     );
     assert!(xml.contains("<Approach name=\"approach\""), "{xml}");
     assert!(
@@ -531,5 +531,191 @@ fn run_on_ros2_refuses_bad_setup_before_touching_the_network() {
     assert!(
         !out.exists(),
         "nothing may be recorded for a task that does not load"
+    );
+}
+
+/// Run with standard output or error sent to `/dev/full` (Linux's full device).
+fn mocaman_full(args: &[&str], stdout_full: bool) -> (i32, String) {
+    let full = std::fs::OpenOptions::new()
+        .write(true)
+        .open("/dev/full")
+        .unwrap();
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_mocaman"));
+    cmd.args(args).current_dir(root());
+    let out = if stdout_full {
+        cmd.stdout(full).stderr(std::process::Stdio::piped())
+    } else {
+        cmd.stderr(full).stdout(std::process::Stdio::piped())
+    }
+    .output()
+    .unwrap();
+    let text = if stdout_full { out.stderr } else { out.stdout };
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&text).into_owned(),
+    )
+}
+
+#[test]
+fn a_full_or_closed_output_is_an_error_not_a_panic() {
+    // Before: `nodes` to a full device exited 101 with a panic.
+    let (code, err) = mocaman_full(&["nodes"], true);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("cannot write to standard output") && !err.contains("panicked"),
+        "{err}"
+    );
+    let d = tmp("full");
+    let bad = write(&d, "bad.ron", "Tree(root: Hodl)\n");
+    let (code, out) = mocaman_full(&["check", &bad], false);
+    assert_eq!(code, 2, "{out}");
+    // A pipe closed before anything is written: `check`'s errors cannot be delivered.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_mocaman"))
+        .args(["check", &bad])
+        .current_dir(root())
+        .stderr(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    drop(child.stderr.take());
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(2), "not 101 (a panic)");
+}
+
+#[test]
+fn run_exits_2_when_the_task_fails_and_says_so() {
+    // Before: a failed task exited 0 in the simulator.
+    let d = tmp("runfail");
+    let task = write(
+        &d,
+        "fails.ron",
+        "Tree(name: \"fails\", root: Sequence(memory: true, children: [Hold(name: \"h\", duration_s: 0.05), Inverter(child: Hold(name: \"h2\", duration_s: 0.05))]))\n",
+    );
+    let bag = d.join("bag");
+    let (code, out, err) = mocaman(&[
+        "run",
+        &task,
+        "--scenario",
+        "tasks/co_carry.scenario.ron",
+        "--out",
+        bag.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{out}{err}");
+    assert!(out.starts_with("task `fails`: FAILURE"), "{out}");
+    assert!(err.contains("error: task `fails` ended FAILURE"), "{err}");
+    // The recording of the failed run is complete.
+    assert!(bag.join("metadata.yaml").exists());
+}
+
+#[test]
+fn numeric_options_and_non_finite_results_are_refused() {
+    for (args, want) in [
+        (
+            vec!["verify", "tasks/co_drill.ron", "--cex-step-s", "NaN"],
+            "NaN s is not in (0, 3600] s",
+        ),
+        (
+            vec!["verify", "tasks/co_drill.ron", "--cex-step-s=-1"],
+            "is not in (0, 3600] s",
+        ),
+        (
+            vec!["verify", "tasks/co_drill.ron", "--max-states", "0"],
+            "must be at least 1",
+        ),
+        (
+            vec![
+                "run",
+                "tasks/co_drill.ron",
+                "--backend",
+                "ros2",
+                "--duration-s",
+                "inf",
+            ],
+            "inf s is not in (0, 86400] s",
+        ),
+    ] {
+        let (code, _, err) = mocaman(&args);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(err.contains(want), "{args:?}: {err}");
+    }
+    // `qd: 1e300` overflows the dynamics: refused, not `null`s with exit 0.
+    let d = tmp("inspect-inf");
+    let z = "[0,0,0,0,0,0,0]";
+    let state = write(
+        &d,
+        "s.json",
+        &format!("{{\"q\":{z},\"qd\":[1e300,0,0,0,0,0,0],\"qdd\":{z}}}"),
+    );
+    let (code, out, err) = mocaman(&[
+        "inspect",
+        "--urdf",
+        "robots/moca/moca.urdf",
+        "--state",
+        &state,
+    ]);
+    assert_eq!(code, 2, "{out}");
+    assert!(out.is_empty());
+    assert!(
+        err.contains("the results are not finite (") && err.contains("largest value is 1e300"),
+        "{err}"
+    );
+    // A state given as a named pipe with no writer: refused at once.
+    let fifo = d.join("state.json");
+    assert!(
+        Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .unwrap()
+            .success()
+    );
+    let (code, _, err) = mocaman(&[
+        "inspect",
+        "--urdf",
+        "robots/moca/moca.urdf",
+        "--state",
+        fifo.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("not a regular file (a named pipe)"), "{err}");
+    let (code, _, err) = mocaman(&["inspect", "--urdf", "/dev/zero", "--state", &state]);
+    assert_eq!(code, 2);
+    assert!(err.contains("not a regular file"), "{err}");
+}
+
+#[test]
+fn exports_mean_what_the_task_means() {
+    let d = tmp("export");
+    let t = write(
+        &d,
+        "t.ron",
+        "Tree(name: \"t\", root: Sequence(memory: true, children: [\n  Script(name: \"say \\\"hi\\\"\\nthere\", statuses: [Success]),\n  RunOnce(on: Success, child: Script(name: \"once\", statuses: [Failure, Success])),\n]))\n",
+    );
+    let (code, dot, err) = mocaman(&["export", &t, "--to", "dot"]);
+    assert_eq!(code, 0, "{err}");
+    // The quote and the line break are escaped inside the label (before: the quote ended it).
+    assert!(dot.contains("label=\"say \\\"hi\\\"\\nthere\\n(Script)"), "{dot}");
+    let (code, xml, err) = mocaman(&["export", &t, "--to", "btcpp"]);
+    assert_eq!(code, 0, "{err}");
+    roxmltree::Document::parse(&xml).unwrap();
+    // Our scripted leaf is not BT.CPP's built-in `Script`.
+    assert!(xml.contains("<MocamanScript name=\"once\""), "{xml}");
+    assert!(!xml.contains("<Script name"), "{xml}");
+    // RunOnce(on: Success): latched on success only, not BT.CPP's RunOnce.
+    assert!(
+        xml.contains("_successIf=\"mocaman_once_2\" _onSuccess=\"mocaman_once_2 := true\""),
+        "{xml}"
+    );
+    assert!(xml.contains("<Script code=\"mocaman_once_2 := false\"/>"), "{xml}");
+    // No BT.CPP equal: refused with the reason.
+    let t2 = write(
+        &d,
+        "p.ron",
+        "Tree(root: Parallel(policy: SuccessOnAll, synchronise: false, children: [Hold, Hold]))\n",
+    );
+    let (code, _, err) = mocaman(&["export", &t2, "--to", "btcpp"]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("never tick a completed child again"),
+        "{err}"
     );
 }
