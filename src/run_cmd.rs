@@ -43,11 +43,25 @@ fn run_task(
     let scen_path = scenario
         .map(Path::to_path_buf)
         .unwrap_or_else(|| default_scenario(task));
-    let mut scen = Scenario::load(&scen_path).map_err(|e| e.to_string())?;
+    let label = scen_path.display().to_string();
+    let scen_text = mocaman_tree::source::read_text(&scen_path, mocaman_sim::scenario::MAX_SCENARIO_BYTES)
+        .map_err(|e| format!("cannot read `{label}`: {e}"))?;
+    let mut scen = Scenario::parse(&label, &scen_text).map_err(|e| e.to_string())?;
     scen.no_stiffness_raise |= no_stiffness_raise;
     let seed = scen.seed;
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    let mut run = SimRun::new(task, scen, &RunOptions::moca(&root)).map_err(|e| e.to_string())?;
+    let opts = RunOptions::moca(&root);
+    // The start against the robot: the arm's joint limits from its description.
+    let (_, model, _) = mocaman_runtime::sim_run::read_robot(&opts).map_err(|e| e.to_string())?;
+    let arm: Vec<(String, f64, f64)> = model
+        .joints
+        .iter()
+        .skip(1 + 3) // the universe, then the base's x, y, yaw
+        .map(|j| (j.name.clone(), j.limits.lower, j.limits.upper))
+        .collect();
+    scen.check_robot(&label, &scen_text, &arm)
+        .map_err(|e| e.to_string())?;
+    let mut run = SimRun::new(task, scen, &opts).map_err(|e| e.to_string())?;
     let out_dir = match out {
         Some(o) => o.to_path_buf(),
         None => {
@@ -71,8 +85,6 @@ fn run_task(
     };
     let mut rec = Recorder::create(&out_dir)?;
     // What replay needs: the task, the scenario as run, the flags.
-    let scen_text = std::fs::read_to_string(&scen_path)
-        .map_err(|e| format!("cannot read `{}`: {e}", scen_path.display()))?;
     std::fs::write(out_dir.join("scenario.ron"), &scen_text)
         .map_err(|e| format!("cannot write the run's scenario: {e}"))?;
     let task_abs = std::fs::canonicalize(task).unwrap_or_else(|_| task.to_path_buf());

@@ -1,10 +1,34 @@
 //! A simulator scenario (RON): the seed, the start, the worker's intended wrist path, the gestures
 //! and clamp actions in time, the objects, the sensors' imperfections and injected faults.
 //!
-//! Errors name the file, line and column (the `ron` crate's span) or the field.
+//! Errors name the file, line and column and quote the line, as the task loader's do: syntax and
+//! type errors at the `ron` crate's span, range errors at the value (located with the task
+//! reader's positions, `mocaman_tree::ron_reader`), with the field's path. A byte-order mark is
+//! accepted; only a regular file of at most [`MAX_SCENARIO_BYTES`] is read.
+//!
+//! Validation has two parts: [`Scenario::parse`] checks what needs no robot (finite values, times
+//! in order, plausible coordinates: the worker's wrist and the objects within [`WORLD_EXTENT_M`]
+//! horizontally and [`Z_RANGE_M`] high, angles in radians, masses, forces); and
+//! [`Scenario::check_robot`] checks the start against the robot (the arm's joint limits).
 
+use mocaman_tree::ron_reader::{self, Pos};
+use mocaman_tree::{Diagnostic, source};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
+
+/// Largest scenario file read (bytes).
+pub const MAX_SCENARIO_BYTES: usize = 1 << 20;
+/// How far from the origin the worker, the objects and the base may be, horizontally (m): a
+/// building, not a typo of `1e3`.
+pub const WORLD_EXTENT_M: f64 = 100.0;
+/// The height range of the worker's wrist and of the objects (m, world z): floor to overhead.
+pub const Z_RANGE_M: (f64, f64) = (0.0, 3.0);
+/// Largest angle written in a scenario (rad): beyond two turns it is most likely degrees.
+pub const MAX_ANGLE_RAD: f64 = 2.0 * std::f64::consts::TAU;
+/// Fastest average wrist speed between two waypoints (m/s): a brisk walk with the arm moving.
+pub const MAX_WRIST_SPEED_M_PER_S: f64 = 3.0;
+/// Largest force of a pull or of the FT bias (N), and moment of the bias (N m).
+pub const MAX_FORCE_N: f64 = 1000.0;
 
 /// A waypoint of the worker's intended wrist path (`world_from_wrist`).
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
@@ -291,7 +315,7 @@ pub enum ScenarioError {
         message: String,
     },
     /// RON syntax or type error.
-    #[error("{path}:{line}:{col}: {message}")]
+    #[error("{path}:{line}:{col}: {message}{excerpt}")]
     Parse {
         /// The file.
         path: String,
@@ -301,48 +325,153 @@ pub enum ScenarioError {
         col: usize,
         /// What.
         message: String,
+        /// The quoted line with a caret (empty when there is none), starting with a line break.
+        excerpt: String,
     },
     /// A value out of its range.
-    #[error("{path}: `{field}`: {message}")]
+    #[error("{path}:{line}:{col}: `{field}`: {message}{excerpt}")]
     Invalid {
         /// The file.
         path: String,
-        /// The field.
+        /// Line of the value (or of its nearest written parent, for a defaulted one).
+        line: usize,
+        /// Column.
+        col: usize,
+        /// The field, as a path (`human.path[1].t_s`).
         field: String,
         /// What.
         message: String,
+        /// The quoted line with a caret, starting with a line break.
+        excerpt: String,
     },
 }
 
+/// The quoted source line with a caret under `line:col`, as the task loader prints it.
+fn excerpt(path: &str, text: &str, line: usize, col: usize) -> String {
+    let pos = Pos {
+        line: line as u32,
+        col: col as u32,
+        offset: 0,
+    };
+    let rendered = Diagnostic::new(path, text, pos, "").to_string();
+    match rendered.split_once('\n') {
+        Some((_, rest)) => format!("\n{rest}"),
+        None => String::new(),
+    }
+}
+
+/// A range error, located in `text` (the file's own text) at `field`.
+fn invalid(path: &str, text: &str, field: &str, message: String) -> ScenarioError {
+    let pos = ron_reader::parse_positions(text)
+        .map(|v| v.locate(field))
+        .unwrap_or(Pos {
+            line: 1,
+            col: 1,
+            offset: 0,
+        });
+    let (line, col) = (pos.line as usize, pos.col as usize);
+    ScenarioError::Invalid {
+        path: path.to_string(),
+        line,
+        col,
+        field: field.to_string(),
+        message,
+        excerpt: excerpt(path, text, line, col),
+    }
+}
+
+/// A number as written in messages: plain, or with an exponent when very large or small.
+fn num(x: f64) -> String {
+    if x != 0.0 && !(1e-4..1e6).contains(&x.abs()) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}
+
+/// A value out of range before it is located: the field and what is wrong.
+type Bad = (String, String);
+
 impl Scenario {
-    /// Read and validate a scenario file.
+    /// Read and validate a scenario file (without a robot; see [`Scenario::check_robot`]).
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
         let p = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Io {
+        let text = source::read_text(path, MAX_SCENARIO_BYTES).map_err(|e| ScenarioError::Io {
             path: p.clone(),
             message: e.to_string(),
         })?;
         Self::parse(&p, &text)
     }
 
-    /// Parse and validate scenario text (`path` names it in errors).
+    /// Parse and validate scenario text (`path` names it in errors; a byte-order mark is
+    /// skipped).
     pub fn parse(path: &str, text: &str) -> Result<Self, ScenarioError> {
-        let s: Scenario = ron::from_str(text).map_err(|e| ScenarioError::Parse {
-            path: path.to_string(),
-            line: e.span.start.line,
-            col: e.span.start.col,
-            message: e.code.to_string(),
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+        let s: Scenario = ron::from_str(text).map_err(|e| {
+            let (line, col) = (e.span.start.line, e.span.start.col);
+            // A look-alike character where ron stopped (a typographic quote, a Cyrillic letter).
+            let hint = text
+                .lines()
+                .nth(line.saturating_sub(1))
+                .and_then(|l| {
+                    l.chars()
+                        .skip(col.saturating_sub(1))
+                        .find(|c| !c.is_ascii_whitespace())
+                })
+                .and_then(ron_reader::lookalike_hint)
+                .map_or(String::new(), |h| format!(" {h}"));
+            ScenarioError::Parse {
+                path: path.to_string(),
+                line,
+                col,
+                message: format!("{}{hint}", e.code),
+                excerpt: excerpt(path, text, line, col),
+            }
         })?;
-        s.validate(path)?;
+        s.validate()
+            .map_err(|(field, message)| invalid(path, text, &field, message))?;
         Ok(s)
     }
 
-    fn validate(&self, path: &str) -> Result<(), ScenarioError> {
-        let bad = |field: &str, message: String| ScenarioError::Invalid {
-            path: path.to_string(),
-            field: field.to_string(),
-            message,
-        };
+    /// Check the start against the robot: each arm joint within its limits (`limits`: the
+    /// model's `(name, lower, upper)` for the arm joints in `start.arm_rad`'s order, rad).
+    /// `text` is the scenario's text, to locate the value (`""`: no position).
+    pub fn check_robot(
+        &self,
+        path: &str,
+        text: &str,
+        limits: &[(String, f64, f64)],
+    ) -> Result<(), ScenarioError> {
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+        if limits.len() != self.start.arm_rad.len() {
+            return Err(invalid(
+                path,
+                text,
+                "start.arm_rad",
+                format!(
+                    "the robot has {} arm joints, the scenario gives {}",
+                    limits.len(),
+                    self.start.arm_rad.len()
+                ),
+            ));
+        }
+        for (i, (q, (name, lo, hi))) in self.start.arm_rad.iter().zip(limits).enumerate() {
+            if !(lo..=hi).contains(&q) {
+                return Err(invalid(
+                    path,
+                    text,
+                    &format!("start.arm_rad[{i}]"),
+                    format!(
+                        "{q} rad is outside joint `{name}`'s limits [{lo}, {hi}] rad (the robot's description)"
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    fn validate(&self) -> Result<(), Bad> {
+        let bad = |field: &str, message: String| (field.to_string(), message);
         let finite = |xs: &[f64]| xs.iter().all(|x| x.is_finite());
         if !(self.duration_s.is_finite() && self.duration_s > 0.0 && self.duration_s <= 3600.0) {
             return Err(bad(
@@ -486,6 +615,116 @@ impl Scenario {
         }
         if !(finite(&self.start.base) && finite(&self.start.arm_rad)) {
             return Err(bad("start", "every value must be finite".into()));
+        }
+        self.validate_plausible()
+    }
+
+    /// Coordinates, angles, speeds and forces a real cell can have (after `validate`'s finite
+    /// checks): a value far outside is a typo or a unit slip, not a scenario.
+    fn validate_plausible(&self) -> Result<(), Bad> {
+        let bad = |field: String, message: String| Err((field, message));
+        let place = |field: String, xyz: &[f64; 3], z: bool| -> Result<(), Bad> {
+            for (k, axis) in ["x", "y"].iter().enumerate() {
+                if xyz[k].abs() > WORLD_EXTENT_M {
+                    return bad(
+                        format!("{field}[{k}]"),
+                        format!(
+                            "{axis} = {} m is farther than {WORLD_EXTENT_M} m from the origin",
+                            num(xyz[k])
+                        ),
+                    );
+                }
+            }
+            if z && !(Z_RANGE_M.0..=Z_RANGE_M.1).contains(&xyz[2]) {
+                return bad(
+                    format!("{field}[2]"),
+                    format!(
+                        "z = {} m is outside [{}, {}] m (floor to overhead)",
+                        num(xyz[2]),
+                        Z_RANGE_M.0,
+                        Z_RANGE_M.1
+                    ),
+                );
+            }
+            Ok(())
+        };
+        let angles = |field: String, xs: &[f64]| -> Result<(), Bad> {
+            for (k, a) in xs.iter().enumerate() {
+                if a.abs() > MAX_ANGLE_RAD {
+                    return bad(
+                        format!("{field}[{k}]"),
+                        format!(
+                            "{} rad is more than two turns: angles are in radians (degrees? {} deg is {:.4} rad)",
+                            num(*a),
+                            num(*a),
+                            a.to_radians()
+                        ),
+                    );
+                }
+            }
+            Ok(())
+        };
+        let mut prev: Option<&Waypoint> = None;
+        for (i, w) in self.human.path.iter().enumerate() {
+            if !(0.0..=self.duration_s.max(3600.0)).contains(&w.t_s) {
+                return bad(
+                    format!("human.path[{i}].t_s"),
+                    format!("{} s is not a time in the run (>= 0 s)", w.t_s),
+                );
+            }
+            place(format!("human.path[{i}].xyz_m"), &w.xyz_m, true)?;
+            angles(format!("human.path[{i}].rpy_rad"), &w.rpy_rad)?;
+            if let Some(p) = prev {
+                let d = (0..3)
+                    .map(|k| (w.xyz_m[k] - p.xyz_m[k]).powi(2))
+                    .sum::<f64>()
+                    .sqrt();
+                let v = d / (w.t_s - p.t_s);
+                if v > MAX_WRIST_SPEED_M_PER_S {
+                    return bad(
+                        format!("human.path[{i}].t_s"),
+                        format!(
+                            "the wrist would move {d:.3} m in {:.3} s ({v:.1} m/s on average, more than {MAX_WRIST_SPEED_M_PER_S} m/s)",
+                            w.t_s - p.t_s
+                        ),
+                    );
+                }
+            }
+            prev = Some(w);
+        }
+        place("start.base".into(), &self.start.base, false)?;
+        angles("start.base".into(), &self.start.base[2..])
+            .map_err(|(_, m)| ("start.base[2]".to_string(), m))?;
+        angles("start.arm_rad".into(), &self.start.arm_rad)?;
+        for (i, o) in self.objects.iter().enumerate() {
+            place(format!("objects[{i}].xyz_m"), &o.xyz_m, true)?;
+            if let Some(k) = o.size_m.iter().position(|s| *s > 5.0) {
+                return bad(
+                    format!("objects[{i}].size_m[{k}]"),
+                    format!(
+                        "{} m is larger than an object the hand can hold (5 m)",
+                        num(o.size_m[k])
+                    ),
+                );
+            }
+        }
+        let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+        for (i, p) in self.pulls.iter().enumerate() {
+            if norm(&p.force_n) > MAX_FORCE_N {
+                return bad(
+                    format!("pulls[{i}].force_n"),
+                    format!("{:.1} N is more than {MAX_FORCE_N} N", norm(&p.force_n)),
+                );
+            }
+        }
+        if norm(&self.ft.bias[..3]) > MAX_FORCE_N || norm(&self.ft.bias[3..]) > MAX_FORCE_N / 10.0 {
+            return bad(
+                "ft.bias".into(),
+                format!(
+                    "more than {MAX_FORCE_N} N or {} N m: the sensor's range is far smaller",
+                    MAX_FORCE_N / 10.0
+                ),
+            );
         }
         Ok(())
     }

@@ -91,6 +91,56 @@ impl Val {
     }
 }
 
+impl Spanned {
+    /// The position of the value at `path` (`human.path[2].t_s`: fields by name, list and tuple
+    /// items by index), or of its deepest ancestor that is written (a defaulted field is not);
+    /// for errors found after deserialising (serde keeps no positions).
+    pub fn locate(&self, path: &str) -> Pos {
+        let mut here = self;
+        for seg in path.split('.') {
+            let (name, indices) = match seg.find('[') {
+                Some(i) => (&seg[..i], &seg[i..]),
+                None => (seg, ""),
+            };
+            if !name.is_empty() {
+                let fields = match &here.value {
+                    Val::Struct(_, f) => f,
+                    _ => return here.pos,
+                };
+                match fields.iter().find(|f| f.name == name) {
+                    Some(f) => here = &f.value,
+                    None => return here.pos,
+                }
+            }
+            for ix in indices.split(']').filter(|x| !x.is_empty()) {
+                let Ok(i) = ix.trim_start_matches('[').parse::<usize>() else {
+                    return here.pos;
+                };
+                let items = match &here.value {
+                    Val::List(v) | Val::Tuple(v) | Val::NamedTuple(_, v) => v,
+                    _ => return here.pos,
+                };
+                match items.get(i) {
+                    Some(v) => here = v,
+                    None => return here.pos,
+                }
+            }
+        }
+        here.pos
+    }
+}
+
+/// A hint for a character that looks like an ASCII one (a typographic quote, a Cyrillic letter):
+/// `(the Cyrillic letter a, U+0430, which looks like `a`: write the ASCII `a`)`.
+pub fn lookalike_hint(c: char) -> Option<String> {
+    lookalike(c).map(|(name, ascii)| {
+        format!(
+            "({name}, U+{:04X}, which looks like `{ascii}`: write the ASCII `{ascii}`)",
+            u32::from(c)
+        )
+    })
+}
+
 /// A syntax error with its position.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SyntaxError {
@@ -112,6 +162,7 @@ pub fn begins_with_ident(src: &str, ident: &str) -> bool {
         line: 1,
         col: 1,
         depth: 0,
+        nonfinite: false,
     };
     if p.skip_ws().is_err() {
         return false;
@@ -127,6 +178,16 @@ pub fn begins_with_ident(src: &str, ident: &str) -> bool {
 /// Parse one RON value (the whole input, trailing whitespace and comments allowed; a leading
 /// byte-order mark is skipped).
 pub fn parse(src: &str) -> Result<Spanned, SyntaxError> {
+    parse_with(src, false)
+}
+
+/// As [`parse`], but `inf` and `NaN` read as floats (as the `ron` crate reads them): for locating
+/// values in files that serde has already accepted (scenarios), whose range checks come after.
+pub fn parse_positions(src: &str) -> Result<Spanned, SyntaxError> {
+    parse_with(src, true)
+}
+
+fn parse_with(src: &str, nonfinite: bool) -> Result<Spanned, SyntaxError> {
     let bom = if src.starts_with('\u{feff}') { '\u{feff}'.len_utf8() } else { 0 };
     if src.len() > MAX_BYTES {
         return Err(SyntaxError {
@@ -149,6 +210,7 @@ pub fn parse(src: &str) -> Result<Spanned, SyntaxError> {
         line: 1,
         col: 1,
         depth: 0,
+        nonfinite,
     };
     p.skip_ws()?;
     // RON allows `#![enable(...)]` attributes; task files do not use them.
@@ -170,6 +232,8 @@ struct Parser<'a> {
     line: u32,
     col: u32,
     depth: usize,
+    /// `inf` and `NaN` are floats.
+    nonfinite: bool,
 }
 
 impl Parser<'_> {
@@ -265,12 +329,9 @@ impl Parser<'_> {
             None => "the end of the file".to_string(),
             Some(c) => format!("`{c}`"),
         };
-        let hint = c.and_then(lookalike).map_or(String::new(), |(name, ascii)| {
-            format!(
-                " ({name}, U+{:04X}, which looks like `{ascii}`: write the ASCII `{ascii}`)",
-                c.map_or(0, u32::from)
-            )
-        });
+        let hint = c
+            .and_then(lookalike_hint)
+            .map_or(String::new(), |h| format!(" {h}"));
         self.err_here(&format!("expected {expected}, found {found}{hint}"))
     }
     fn enter(&mut self) -> Result<(), SyntaxError> {
@@ -321,6 +382,9 @@ impl Parser<'_> {
                 match name.as_str() {
                     "true" => Val::Bool(true),
                     "false" => Val::Bool(false),
+                    "inf" | "NaN" if self.nonfinite => {
+                        Val::Float(if name == "inf" { f64::INFINITY } else { f64::NAN })
+                    }
                     "inf" | "NaN" => {
                         return Err(SyntaxError {
                             pos,
@@ -542,6 +606,13 @@ impl Parser<'_> {
             }
             let word = &self.src[start..end];
             let digits = word.trim_start_matches(['-', '+']);
+            if self.nonfinite && matches!(digits, "inf" | "NaN") {
+                while self.i < end {
+                    self.bump();
+                }
+                let v = if digits == "NaN" { f64::NAN } else { f64::INFINITY };
+                return Ok(Val::Float(if word.starts_with('-') { -v } else { v }));
+            }
             if matches!(digits, "inf" | "NaN" | "infinity" | "nan") {
                 return Err(SyntaxError {
                     pos,
