@@ -311,11 +311,22 @@ fn export_to_dot_and_behaviortree_cpp() {
         .find(|n| n.has_tag_name("BehaviorTree"))
         .unwrap();
     assert_eq!(tree.attribute("ID"), Some("co_carry_recover"));
+    // Every one of the 13 leaves is there once; the parallels are subtrees that mean the same
+    // (docs/tree.md, "BehaviorTree.CPP"), each with its judge.
+    let model_ids: Vec<String> = root
+        .children()
+        .find(|n| n.has_tag_name("TreeNodesModel"))
+        .unwrap()
+        .children()
+        .filter_map(|n| n.attribute("ID").map(str::to_string))
+        .collect();
     assert_eq!(
-        tree.descendants().filter(|n| n.is_element()).count(),
-        27 + 1 + 3,
-        "27 nodes, the BehaviorTree element, and the latch of its RunOnce(on: Success): a Sequence, a RunOnce and its Script"
+        tree.descendants()
+            .filter(|n| model_ids.iter().any(|id| n.has_tag_name(id.as_str())))
+            .count(),
+        13
     );
+    assert!(xml.contains("<ReactiveSequence name=\"judge\">"), "{xml}");
     assert!(xml.contains("<Approach name=\"approach\""), "{xml}");
     assert!(
         xml.contains("target=\"{human_wrist}\""),

@@ -263,6 +263,88 @@ fn xml_text(s: &str) -> String {
     xml_attr(s)
 }
 
+/// Always RUNNING, from BT.CPP's own nodes.
+const BTCPP_RUNNING: &str = "<KeepRunningUntilFailure><AlwaysSuccess/></KeepRunningUntilFailure>";
+
+/// A `Parallel`, as a BT.CPP subtree that means the same.
+///
+/// BT.CPP's `Parallel` decides as soon as a child's completion reaches a threshold, without
+/// ticking the children after it in that tick; ours (py_trees') ticks every child, then decides
+/// (a later child's failure in the same tick wins over an earlier success with `SuccessOnOne`).
+/// So each child is wrapped to record its completion in counters and stay RUNNING (not ticked
+/// again until the parallel completes, as ours), and a last child, the judge, reads the counters
+/// after all the others were ticked and returns the parallel's outcome; BT.CPP's
+/// `Parallel(success_count: 1, failure_count: 1)` then ends with it and halts the running
+/// children in order, as ours does. The counters are reset when the parallel starts.
+fn xml_parallel(
+    spec: &TreeSpec,
+    id: NodeId,
+    p: ParallelPolicy,
+    depth: usize,
+    s: &mut String,
+) -> Result<(), String> {
+    let n = spec.node(id);
+    let len = n.children.len();
+    let (need_s, need_f, success_first) = match p {
+        ParallelPolicy::SuccessOnAll { synchronise: false } => {
+            return Err(format!(
+                "{}: `Parallel(policy: SuccessOnAll, synchronise: false)` ticks children that succeeded again until all succeed in one tick; BehaviorTree.CPP's `Parallel` and `ParallelAll` never tick a completed child again, so nothing there means the same (write `synchronise: true` to export it)",
+                spec.location(id)
+            ));
+        }
+        ParallelPolicy::SuccessOnAll { synchronise: true } => (len, 1, false),
+        ParallelPolicy::SuccessOnOne => (1, 1, false),
+        ParallelPolicy::Threshold { success, failure } => {
+            (success as usize, failure as usize, true)
+        }
+    };
+    let ind = "  ".repeat(depth);
+    let (ok, fail) = (format!("mocaman_ok_{}", id.0), format!("mocaman_fail_{}", id.0));
+    let name = if n.name == "Parallel" {
+        " name=\"Parallel\"".to_string()
+    } else {
+        format!(" name=\"{}\"", xml_attr(&n.name))
+    };
+    let _ = writeln!(s, "{ind}<Sequence{name}>");
+    let _ = writeln!(s, "{ind}  <Script code=\"{ok} := 0; {fail} := 0\"/>");
+    let _ = writeln!(s, "{ind}  <Parallel success_count=\"1\" failure_count=\"1\">");
+    for c in &n.children {
+        let _ = writeln!(s, "{ind}    <Sequence>");
+        let _ = writeln!(s, "{ind}      <ForceSuccess>");
+        let _ = writeln!(
+            s,
+            "{ind}        <Sequence _onSuccess=\"{ok} += 1\" _onFailure=\"{fail} += 1\">"
+        );
+        xml_node(spec, *c, depth + 5, s)?;
+        let _ = writeln!(s, "{ind}        </Sequence>");
+        let _ = writeln!(s, "{ind}      </ForceSuccess>");
+        let _ = writeln!(s, "{ind}      {BTCPP_RUNNING}");
+        let _ = writeln!(s, "{ind}    </Sequence>");
+    }
+    let reached = xml_attr(&format!("{ok} >= {need_s}"));
+    let alive = xml_attr(&format!("{fail} < {need_f} && {len} - {fail} >= {need_s}"));
+    if success_first {
+        let _ = writeln!(s, "{ind}    <ReactiveFallback name=\"judge\">");
+        let _ = writeln!(s, "{ind}      <ScriptCondition code=\"{reached}\"/>");
+        let _ = writeln!(s, "{ind}      <ReactiveSequence>");
+        let _ = writeln!(s, "{ind}        <ScriptCondition code=\"{alive}\"/>");
+        let _ = writeln!(s, "{ind}        {BTCPP_RUNNING}");
+        let _ = writeln!(s, "{ind}      </ReactiveSequence>");
+        let _ = writeln!(s, "{ind}    </ReactiveFallback>");
+    } else {
+        let _ = writeln!(s, "{ind}    <ReactiveSequence name=\"judge\">");
+        let _ = writeln!(s, "{ind}      <ScriptCondition code=\"{alive}\"/>");
+        let _ = writeln!(s, "{ind}      <ReactiveFallback>");
+        let _ = writeln!(s, "{ind}        <ScriptCondition code=\"{reached}\"/>");
+        let _ = writeln!(s, "{ind}        {BTCPP_RUNNING}");
+        let _ = writeln!(s, "{ind}      </ReactiveFallback>");
+        let _ = writeln!(s, "{ind}    </ReactiveSequence>");
+    }
+    let _ = writeln!(s, "{ind}  </Parallel>");
+    let _ = writeln!(s, "{ind}</Sequence>");
+    Ok(())
+}
+
 /// A duration as BT.CPP's whole milliseconds, or why it cannot be one.
 fn whole_ms(spec: &TreeSpec, id: NodeId, ns: u64, what: &str) -> Result<u64, String> {
     if ns % 1_000_000 == 0 {
@@ -313,29 +395,7 @@ fn xml_node(spec: &TreeSpec, id: NodeId, depth: usize, s: &mut String) -> Result
             },
             name_attr("Fallback"),
         ),
-        Kind::Parallel(p) => {
-            let len = n.children.len();
-            let (succ, fail) = match p {
-                ParallelPolicy::SuccessOnAll { synchronise: false } => {
-                    return Err(format!(
-                        "{}: `Parallel(policy: SuccessOnAll, synchronise: false)` ticks children that succeeded again until all succeed in one tick; BehaviorTree.CPP's `Parallel` and `ParallelAll` never tick a completed child again, so nothing there means the same (write `synchronise: true` to export it)",
-                        spec.location(id)
-                    ));
-                }
-                ParallelPolicy::SuccessOnAll { synchronise: true } => (len, 1),
-                ParallelPolicy::SuccessOnOne => (1, 1),
-                ParallelPolicy::Threshold { success, failure } => {
-                    (success as usize, failure as usize)
-                }
-            };
-            (
-                "Parallel",
-                format!(
-                    "{} success_count=\"{succ}\" failure_count=\"{fail}\"",
-                    name_attr("Parallel")
-                ),
-            )
-        }
+        Kind::Parallel(p) => return xml_parallel(spec, id, p, depth, s),
         Kind::Inverter => ("Inverter", name_attr("Inverter")),
         Kind::ForceSuccess => ("ForceSuccess", name_attr("ForceSuccess")),
         Kind::ForceFailure => ("ForceFailure", name_attr("ForceFailure")),
