@@ -20,6 +20,8 @@ python=$(bash scripts/venv.sh) || { echo "FAILED: venv"; exit 1; }
 stage build cargo build --quiet --bin mocaman
 stage pinocchio "$python" tests/pinocchio/crosscheck.py --mocaman target/debug/mocaman --states 100
 stage pytrees "$python" tests/semantics/pytrees_crosscheck.py target/debug/mocaman --random 300
+# The BehaviorTree.CPP export run in BT.CPP 4.8.2 itself (built from source into target/btcpp, ~3 min the first time).
+stage btcpp bash -c "oracle=\$(bash tests/btcpp/build.sh | tail -n 1) && '$python' tests/btcpp/crosscheck.py target/debug/mocaman \"\$oracle\" --random 300"
 stage tasks cargo run --quiet -- check tasks/co_carry.ron tasks/co_drill.ron tasks/co_carry_recover.ron
 stage verify cargo run --quiet -- verify tasks/
 bag="$log/co_carry_bag"
@@ -38,8 +40,14 @@ trees_bad=$(echo "$trees_line" | grep -oE '[0-9]+ differ' | grep -oE '[0-9]+' ||
 trees_run=${trees_run:-0}; trees_bad=${trees_bad:-0}
 # The py_trees cross-check counts as one test (its scenarios are reported on the line below).
 trees_ok=$(( trees_run > 0 && trees_bad == 0 ? 1 : 0 ))
-passed=$((rust_passed + models_ok + trees_ok))
-failed=$((rust_run - rust_passed + models_bad + (1 - trees_ok) + ${#stages_failed[@]}))
-echo "rust tests: $rust_passed of $rust_run passed; pinocchio models: $models_ok agree, $models_bad disagree; py_trees scenarios: $((trees_run - trees_bad)) of $trees_run agree; failed stages: ${stages_failed[*]:-none}"
+# So does the BehaviorTree.CPP cross-check.
+btcpp_line=$(grep -E '^BehaviorTree.CPP [0-9.]+: [0-9]+ trees compared' "$log/btcpp.txt" || true)
+btcpp_run=$(echo "$btcpp_line" | grep -oE ': [0-9]+ trees' | grep -oE '[0-9]+' || echo 0)
+btcpp_bad=$(echo "$btcpp_line" | grep -oE '[0-9]+ differ' | grep -oE '[0-9]+' || echo 0)
+btcpp_run=${btcpp_run:-0}; btcpp_bad=${btcpp_bad:-0}
+btcpp_ok=$(( btcpp_run > 0 && btcpp_bad == 0 ? 1 : 0 ))
+passed=$((rust_passed + models_ok + trees_ok + btcpp_ok))
+failed=$((rust_run - rust_passed + models_bad + (1 - trees_ok) + (1 - btcpp_ok) + ${#stages_failed[@]}))
+echo "rust tests: $rust_passed of $rust_run passed; pinocchio models: $models_ok agree, $models_bad disagree; py_trees scenarios: $((trees_run - trees_bad)) of $trees_run agree; BT.CPP trees: $((btcpp_run - btcpp_bad)) of $btcpp_run agree; failed stages: ${stages_failed[*]:-none}"
 echo "summary: $passed passed, $failed failed"
 [ "$failed" -eq 0 ]

@@ -43,11 +43,25 @@ pub fn run(
         None => (load_urdf_file(urdf, None).map_err(|e| e.to_string())?, None),
     };
     for w in &model.warnings {
-        eprintln!("warning: {}: {w}", urdf.display());
+        crate::output::stderr_line(&format!("warning: {}: {w}", urdf.display()));
     }
-    let state = read_state(state_path)?;
+    let label = state_path.display().to_string();
+    let text = read_state_text(state_path)?;
+    evaluate(&model, default_frame.as_deref(), &text, &label, frame)
+}
+
+/// The JSON for one state (`text`, the state file's content; `label` names it in messages).
+/// Separate from the reading so that `fuzz/` can drive it with any text.
+pub fn evaluate(
+    model: &Model,
+    default_frame: Option<&str>,
+    text: &str,
+    label: &str,
+    frame: Option<&str>,
+) -> Result<String, String> {
+    let state: State = serde_json::from_str(text)
+        .map_err(|e| format!("{label}:{}:{}: {e}", e.line(), e.column()))?;
     let nv = model.nv();
-    let label = state_path.display();
     let tau = state.tau.clone().unwrap_or_else(|| vec![0.0; nv]);
     for (name, v) in [
         ("q", &state.q),
@@ -63,32 +77,32 @@ pub fn run(
             ));
         }
     }
-    let frame_id = match frame.map(str::to_string).or(default_frame) {
-        Some(name) => model.frame_id(&name).map_err(|e| e.to_string())?,
-        None => last_link(&model),
+    let frame_id = match frame.or(default_frame) {
+        Some(name) => model.frame_id(name).map_err(|e| e.to_string())?,
+        None => last_link(model),
     };
-    let mut data = Data::new(&model);
+    let mut data = Data::new(model);
     let (q, qd, qdd) = (&state.q[..], &state.qd[..], &state.qdd[..]);
-    let mass_matrix = rows(crba(&model, &mut data, q));
-    let tau_rnea: Vec<f64> = rnea(&model, &mut data, q, qd, qdd)
+    let mass_matrix = rows(crba(model, &mut data, q));
+    let tau_rnea: Vec<f64> = rnea(model, &mut data, q, qd, qdd)
         .iter()
         .copied()
         .collect();
-    let gravity: Vec<f64> = generalized_gravity(&model, &mut data, q)
+    let gravity: Vec<f64> = generalized_gravity(model, &mut data, q)
         .iter()
         .copied()
         .collect();
-    let nle: Vec<f64> = nonlinear_effects(&model, &mut data, q, qd)
+    let nle: Vec<f64> = nonlinear_effects(model, &mut data, q, qd)
         .iter()
         .copied()
         .collect();
-    let qdd_aba: Vec<f64> = aba(&model, &mut data, q, qd, &tau)
+    let qdd_aba: Vec<f64> = aba(model, &mut data, q, qd, &tau)
         .iter()
         .copied()
         .collect();
-    forward_kinematics_second_order(&model, &mut data, q, qd, None);
-    frame_jacobian(&model, &mut data, frame_id);
-    let jdot_qd: Vec<f64> = frame_jdot_qd(&model, &data, frame_id)
+    forward_kinematics_second_order(model, &mut data, q, qd, None);
+    frame_jacobian(model, &mut data, frame_id);
+    let jdot_qd: Vec<f64> = frame_jdot_qd(model, &data, frame_id)
         .iter()
         .copied()
         .collect();
@@ -163,17 +177,16 @@ pub fn run(
 /// Largest state file (bytes): a few numbers per joint.
 const MAX_STATE_BYTES: usize = 1 << 20;
 
-fn read_state(path: &Path) -> Result<State, String> {
+fn read_state_text(path: &Path) -> Result<String, String> {
     use mocaman_tree::source;
     let label = path.display().to_string();
-    let text = if label == "-" {
+    Ok(if label == "-" {
         source::read_limited(std::io::stdin().lock(), MAX_STATE_BYTES)
             .and_then(source::text)
             .map_err(|e| format!("standard input: {e}"))?
     } else {
         source::read_text(path, MAX_STATE_BYTES).map_err(|e| format!("{label}: cannot read: {e}"))?
-    };
-    serde_json::from_str(&text).map_err(|e| format!("{label}:{}:{}: {e}", e.line(), e.column()))
+    })
 }
 
 /// The last link frame in model order: for a serial chain, its tip.
