@@ -10,7 +10,7 @@ set -uo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
 seconds=${1:-60}
-command -v cargo-fuzz >/dev/null || cargo install cargo-fuzz --locked --version 0.13.1 >&2
+command -v cargo-fuzz >/dev/null || cargo install cargo-fuzz --locked --version 0.13.2 >&2
 # cargo-fuzz's instrumentation flags are nightly-only options: allow them on the stable
 # toolchain, which is the machine's only one. No sanitizer: the code has no `unsafe` (the
 # workspace denies it), so ASan would find nothing Rust's own checks do not.

@@ -59,8 +59,19 @@ pub fn evaluate(
     label: &str,
     frame: Option<&str>,
 ) -> Result<String, String> {
-    let state: State = serde_json::from_str(text)
-        .map_err(|e| format!("{label}:{}:{}: {e}", e.line(), e.column()))?;
+    let state: State = serde_json::from_str(text).map_err(|e| {
+        // The line quoted with a caret, as the task loader's diagnostics.
+        let pos = mocaman_tree::ron_reader::Pos {
+            line: e.line() as u32,
+            col: e.column() as u32,
+            offset: 0,
+        };
+        let quoted = mocaman_tree::Diagnostic::new(label, text, pos, "").to_string();
+        let excerpt = quoted
+            .split_once('\n')
+            .map_or(String::new(), |(_, rest)| format!("\n{rest}"));
+        format!("{label}:{}:{}: {e}{excerpt}", e.line(), e.column())
+    })?;
     let nv = model.nv();
     let tau = state.tau.clone().unwrap_or_else(|| vec![0.0; nv]);
     for (name, v) in [
@@ -84,10 +95,7 @@ pub fn evaluate(
     let mut data = Data::new(model);
     let (q, qd, qdd) = (&state.q[..], &state.qd[..], &state.qdd[..]);
     let mass_matrix = rows(crba(model, &mut data, q));
-    let tau_rnea: Vec<f64> = rnea(model, &mut data, q, qd, qdd)
-        .iter()
-        .copied()
-        .collect();
+    let tau_rnea: Vec<f64> = rnea(model, &mut data, q, qd, qdd).iter().copied().collect();
     let gravity: Vec<f64> = generalized_gravity(model, &mut data, q)
         .iter()
         .copied()
@@ -96,10 +104,7 @@ pub fn evaluate(
         .iter()
         .copied()
         .collect();
-    let qdd_aba: Vec<f64> = aba(model, &mut data, q, qd, &tau)
-        .iter()
-        .copied()
-        .collect();
+    let qdd_aba: Vec<f64> = aba(model, &mut data, q, qd, &tau).iter().copied().collect();
     forward_kinematics_second_order(model, &mut data, q, qd, None);
     frame_jacobian(model, &mut data, frame_id);
     let jdot_qd: Vec<f64> = frame_jdot_qd(model, &data, frame_id)
@@ -185,7 +190,8 @@ fn read_state_text(path: &Path) -> Result<String, String> {
             .and_then(source::text)
             .map_err(|e| format!("standard input: {e}"))?
     } else {
-        source::read_text(path, MAX_STATE_BYTES).map_err(|e| format!("{label}: cannot read: {e}"))?
+        source::read_text(path, MAX_STATE_BYTES)
+            .map_err(|e| format!("{label}: cannot read: {e}"))?
     })
 }
 

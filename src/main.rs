@@ -257,7 +257,11 @@ fn dispatch(cli: Cli) -> Result<String, Failed> {
         Command::Run {
             backend: Backend::Sim,
             ..
-        } => return Err("--config and --duration-s are for --backend ros2".to_string().into()),
+        } => {
+            return Err("--config and --duration-s are for --backend ros2"
+                .to_string()
+                .into());
+        }
         Command::Run {
             task,
             backend: Backend::Ros2,

@@ -44,8 +44,9 @@ fn run_task(
         .map(Path::to_path_buf)
         .unwrap_or_else(|| default_scenario(task));
     let label = scen_path.display().to_string();
-    let scen_text = mocaman_tree::source::read_text(&scen_path, mocaman_sim::scenario::MAX_SCENARIO_BYTES)
-        .map_err(|e| format!("cannot read `{label}`: {e}"))?;
+    let scen_text =
+        mocaman_tree::source::read_text(&scen_path, mocaman_sim::scenario::MAX_SCENARIO_BYTES)
+            .map_err(|e| format!("cannot read `{label}`: {e}"))?;
     let mut scen = Scenario::parse(&label, &scen_text).map_err(|e| e.to_string())?;
     scen.no_stiffness_raise |= no_stiffness_raise;
     let seed = scen.seed;

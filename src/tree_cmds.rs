@@ -2,9 +2,7 @@
 
 use mocaman_behaviours::{Ctx, Driver, Registry, Snapshot, TaskGoal, script::stand_ins};
 use mocaman_robot::Se3;
-use mocaman_tree::{
-    Event, LoadOptions, ScriptStatus, Status, TreeSpec, TreeState, load_file_with,
-};
+use mocaman_tree::{Event, LoadOptions, ScriptStatus, Status, TreeSpec, TreeState, load_file_with};
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::fmt::Write;

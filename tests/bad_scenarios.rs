@@ -12,7 +12,9 @@ fn root() -> PathBuf {
 
 /// A scenario with `extra` fields after the worker.
 fn scen(human: &str, extra: &str) -> String {
-    format!("Scenario(\n    seed: 1,\n    duration_s: 5.0,\n    human: (path: [{human}]),\n{extra})\n")
+    format!(
+        "Scenario(\n    seed: 1,\n    duration_s: 5.0,\n    human: (path: [{human}]),\n{extra})\n"
+    )
 }
 
 const WRIST: &str = "(t_s: 0.0, xyz_m: (1.1, 0.25, 0.96))";
@@ -24,7 +26,9 @@ fn err(text: &str) -> String {
 /// The arm's limits from the shipped MOCA description.
 fn arm_limits() -> Vec<(String, f64, f64)> {
     let cfg = mocaman_robot::RobotConfig::from_file(&root().join("robots/moca/moca.ron")).unwrap();
-    let model = cfg.load_model(&root().join("robots/moca/moca.urdf")).unwrap();
+    let model = cfg
+        .load_model(&root().join("robots/moca/moca.urdf"))
+        .unwrap();
     model
         .joints
         .iter()
@@ -51,14 +55,23 @@ fn the_shipped_scenarios_pass_every_check() {
 #[test]
 fn errors_are_placed_and_quoted_like_the_task_loaders() {
     // A syntax error: ron's position, and the line quoted with a caret.
-    let e = err(&scen(WRIST, "    gestures: [(t_s: 1.0, gesture: \"fist\"),, ],\n"));
+    let e = err(&scen(
+        WRIST,
+        "    gestures: [(t_s: 1.0, gesture: \"fist\"),, ],\n",
+    ));
     assert!(e.starts_with("s.ron:5:"), "{e}");
     assert!(e.contains("\n5 |     gestures: [(t_s: 1.0"), "{e}");
     assert!(e.contains("^"), "{e}");
     // A range error: at the value itself, not only the field's name.
     let e = err(&scen(WRIST, "").replace("duration_s: 5.0", "duration_s: -5.0"));
-    assert!(e.starts_with("s.ron:3:17: `duration_s`: -5 is not in (0, 3600] s"), "{e}");
-    assert!(e.contains("3 |     duration_s: -5.0,\n  |                 ^^^^"), "{e}");
+    assert!(
+        e.starts_with("s.ron:3:17: `duration_s`: -5 is not in (0, 3600] s"),
+        "{e}"
+    );
+    assert!(
+        e.contains("3 |     duration_s: -5.0,\n  |                 ^^^^"),
+        "{e}"
+    );
     // Inside a list of tuples.
     let e = err(&scen(
         "(t_s: 1.0, xyz_m: (1.1, 0.25, 0.96)), (t_s: 0.5, xyz_m: (1.1, 0.25, 0.96))",
@@ -83,7 +96,10 @@ fn implausible_values_are_refused() {
         "(t_s: 0.0, xyz_m: (1.1, 0.25, 0.96), rpy_rad: (180.0, 0.0, 0.0))",
         "",
     ));
-    assert!(e.contains("angles are in radians (degrees? 180 deg is 3.1416 rad)"), "{e}");
+    assert!(
+        e.contains("angles are in radians (degrees? 180 deg is 3.1416 rad)"),
+        "{e}"
+    );
     // A wrist that would teleport.
     let e = err(&scen(
         "(t_s: 0.0, xyz_m: (1.1, 0.25, 0.96)), (t_s: 0.1, xyz_m: (9.1, 0.25, 0.96))",
@@ -125,9 +141,14 @@ fn the_start_is_checked_against_the_robots_joint_limits() {
         "    start: (arm_rad: (0.0, -0.785, 0.0, 0.5, 0.0, 1.571, 0.785)),\n",
     );
     let s = Scenario::parse("s.ron", &text).unwrap();
-    let e = s.check_robot("s.ron", &text, &limits).unwrap_err().to_string();
+    let e = s
+        .check_robot("s.ron", &text, &limits)
+        .unwrap_err()
+        .to_string();
     assert!(
-        e.starts_with("s.ron:5:41: `start.arm_rad[3]`: 0.5 rad is outside joint `panda_joint4`'s limits"),
+        e.starts_with(
+            "s.ron:5:41: `start.arm_rad[3]`: 0.5 rad is outside joint `panda_joint4`'s limits"
+        ),
         "{e}"
     );
     // Through the command line: exit 2, nothing recorded.
@@ -145,7 +166,10 @@ fn the_start_is_checked_against_the_robots_joint_limits() {
         .unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");
-    assert!(err.contains("`start.arm_rad[3]`") && err.contains("panda_joint4"), "{err}");
+    assert!(
+        err.contains("`start.arm_rad[3]`") && err.contains("panda_joint4"),
+        "{err}"
+    );
     assert!(!dir.join("o").exists());
     std::fs::remove_dir_all(&dir).ok();
 }
@@ -158,7 +182,10 @@ fn a_byte_order_mark_is_accepted_and_look_alikes_are_named() {
     std::fs::create_dir_all(&dir).unwrap();
     std::fs::write(dir.join("s.ron"), &text).unwrap();
     Scenario::load(&dir.join("s.ron")).unwrap();
-    let e = err(&scen(WRIST, "    gestures: [(t_s: 1.0, gesture: \u{201C}fist\u{201D})],\n"));
+    let e = err(&scen(
+        WRIST,
+        "    gestures: [(t_s: 1.0, gesture: \u{201C}fist\u{201D})],\n",
+    ));
     assert!(e.contains("a typographic double quote, U+201C"), "{e}");
     // A named pipe as the scenario: refused, not waited on.
     let fifo = dir.join("pipe.ron");

@@ -123,6 +123,8 @@ fn inspect_rejects_bad_input_with_a_clear_error() {
     ]);
     assert_eq!(code, 2);
     assert!(err.contains("broken.json:2:"), "{err}");
+    // The line is quoted, as in task files.
+    assert!(err.contains("2 |  0,,]}"), "{err}");
 
     let zeros = "[0,0,0,0,0,0,0]";
     let state = write(
@@ -704,7 +706,10 @@ fn exports_mean_what_the_task_means() {
     let (code, dot, err) = mocaman(&["export", &t, "--to", "dot"]);
     assert_eq!(code, 0, "{err}");
     // The quote and the line break are escaped inside the label (before: the quote ended it).
-    assert!(dot.contains("label=\"say \\\"hi\\\"\\nthere\\n(Script)"), "{dot}");
+    assert!(
+        dot.contains("label=\"say \\\"hi\\\"\\nthere\\n(Script)"),
+        "{dot}"
+    );
     let (code, xml, err) = mocaman(&["export", &t, "--to", "btcpp"]);
     assert_eq!(code, 0, "{err}");
     roxmltree::Document::parse(&xml).unwrap();
@@ -716,7 +721,10 @@ fn exports_mean_what_the_task_means() {
         xml.contains("_successIf=\"mocaman_once_2\" _onSuccess=\"mocaman_once_2 := true\""),
         "{xml}"
     );
-    assert!(xml.contains("<Script code=\"mocaman_once_2 := false\"/>"), "{xml}");
+    assert!(
+        xml.contains("<Script code=\"mocaman_once_2 := false\"/>"),
+        "{xml}"
+    );
     // No BT.CPP equal: refused with the reason.
     let t2 = write(
         &d,
@@ -725,8 +733,5 @@ fn exports_mean_what_the_task_means() {
     );
     let (code, _, err) = mocaman(&["export", &t2, "--to", "btcpp"]);
     assert_eq!(code, 2);
-    assert!(
-        err.contains("never tick a completed child again"),
-        "{err}"
-    );
+    assert!(err.contains("never tick a completed child again"), "{err}");
 }

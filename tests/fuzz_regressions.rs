@@ -32,7 +32,10 @@ fn inputs(target: &str, seeds: &[&str]) -> Vec<(PathBuf, String)> {
 
 #[test]
 fn ron_reader_inputs() {
-    let ins = inputs("ron_reader", &["tasks/co_carry.ron", "robots/moca/moca.ron"]);
+    let ins = inputs(
+        "ron_reader",
+        &["tasks/co_carry.ron", "robots/moca/moca.ron"],
+    );
     assert!(ins.len() >= 2);
     for (f, text) in ins {
         for r in [
@@ -105,7 +108,11 @@ fn state_inputs() {
             .output()
             .unwrap();
         let code = out.status.code();
-        assert!(code == Some(0) || code == Some(2), "{}: {code:?}", f.display());
+        assert!(
+            code == Some(0) || code == Some(2),
+            "{}: {code:?}",
+            f.display()
+        );
         assert!(!String::from_utf8_lossy(&out.stdout).contains("null"));
     }
 }

@@ -64,9 +64,15 @@ fn a_diamond_of_includes_stops_at_the_node_limit() {
     let ds = errors(load_file(&d.join("d0.ron"), &Registry));
     has(
         &ds,
-        &format!("the tree has more than {MAX_NODES} nodes (counted while its subtrees are expanded)"),
+        &format!(
+            "the tree has more than {MAX_NODES} nodes (counted while its subtrees are expanded)"
+        ),
     );
-    assert!(ds.len() <= 3, "one error, not one per include: {}", ds.len());
+    assert!(
+        ds.len() <= 3,
+        "one error, not one per include: {}",
+        ds.len()
+    );
 }
 
 #[test]
@@ -117,13 +123,12 @@ fn includes_stay_inside_the_tasks_folder() {
     );
     // `../` to the system's password file: refused before it is opened, nothing of it quoted.
     let deep = "../".repeat(40);
-    let t = write(
-        &task_dir,
-        "t.ron",
-        &subtree(&format!("{deep}etc/passwd")),
-    );
+    let t = write(&task_dir, "t.ron", &subtree(&format!("{deep}etc/passwd")));
     let ds = errors(load_file(&t, &Registry));
-    let text = has(&ds, "is not a task file: a subtree's file name ends in `.ron`");
+    let text = has(
+        &ds,
+        "is not a task file: a subtree's file name ends in `.ron`",
+    );
     assert!(!text.contains("root:x:"), "{text}");
     let t = write(&task_dir, "t2.ron", &subtree("../elsewhere/sub.ron"));
     let text = has(
@@ -134,7 +139,10 @@ fn includes_stay_inside_the_tasks_folder() {
     // A symbolic link inside the folder that leads outside is outside.
     std::os::unix::fs::symlink(&outside, task_dir.join("link.ron")).unwrap();
     let t = write(&task_dir, "t3.ron", &subtree("link.ron"));
-    has(&errors(load_file(&t, &Registry)), "is outside the task's folder");
+    has(
+        &errors(load_file(&t, &Registry)),
+        "is outside the task's folder",
+    );
     // Named with --include-dir, the other folder is allowed.
     let opts = LoadOptions {
         include_dirs: vec![d.join("elsewhere")],
@@ -142,7 +150,11 @@ fn includes_stay_inside_the_tasks_folder() {
     let spec = load_file_with(&t, &Registry, &opts).unwrap();
     assert_eq!(spec.files.len(), 2);
     // Subfolders of the task's folder are inside.
-    write(&task_dir, "sub/s.ron", "Tree(root: Hold(duration_s: 1.0))\n");
+    write(
+        &task_dir,
+        "sub/s.ron",
+        "Tree(root: Hold(duration_s: 1.0))\n",
+    );
     let t = write(&task_dir, "t4.ron", &subtree("sub/s.ron"));
     load_file(&t, &Registry).unwrap();
 }
@@ -162,7 +174,10 @@ fn a_file_that_is_not_a_task_is_never_quoted() {
         &errors(load_file(&d.join("secret.ron"), &Registry)),
         "is not a task file",
     );
-    assert!(!text.contains("hunter2") && !text.contains("password"), "{text}");
+    assert!(
+        !text.contains("hunter2") && !text.contains("password"),
+        "{text}"
+    );
 }
 
 #[test]
@@ -172,12 +187,7 @@ fn a_byte_order_mark_is_accepted() {
     load_file(&f, &Registry).unwrap();
     load_str("t.ron", "\u{feff}Tree(root: Hold)", &d, &Registry).unwrap();
     // Positions after the mark are counted from the first visible character.
-    let ds = errors(load_str(
-        "t.ron",
-        "\u{feff}Tree(root: Hodl)",
-        &d,
-        &Registry,
-    ));
+    let ds = errors(load_str("t.ron", "\u{feff}Tree(root: Hodl)", &d, &Registry));
     assert_eq!((ds[0].pos.line, ds[0].pos.col), (1, 12), "{}", ds[0]);
 }
 

@@ -34,4 +34,4 @@ pub use jdot_qd::frame_jdot_qd;
 pub use model::{Frame, FrameKind, Joint, JointKind, JointLimits, Model};
 pub use rnea::{generalized_gravity, nonlinear_effects, rnea};
 pub use spatial::{Force, Inertia, Motion, Se3};
-pub use urdf::{load_urdf_file, model_from_urdf_str};
+pub use urdf::{MAX_URDF_BYTES, load_urdf_file, model_from_urdf_str};

@@ -340,3 +340,37 @@ fn garbage_never_panics() {
         }
     }
 }
+
+#[test]
+fn only_a_regular_file_within_the_limit_is_read() {
+    let dir = std::env::temp_dir().join(format!("mocaman-urdf-limits-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // A named pipe with no writer: refused at once (before: the open blocked for ever).
+    let fifo = dir.join("pipe.urdf");
+    assert!(
+        std::process::Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .unwrap()
+            .success()
+    );
+    let e = load_urdf_file(&fifo, None).unwrap_err().to_string();
+    assert!(
+        e.contains("pipe.urdf: cannot read: not a regular file"),
+        "{e}"
+    );
+    // The zero device: refused, not read until memory runs out.
+    let e = load_urdf_file(Path::new("/dev/zero"), None)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("not a regular file"), "{e}");
+    // A file over the limit: the read stops at it.
+    let big = dir.join("big.urdf");
+    let mut text = String::from("<robot name=\"r\"><link name=\"a\"/>");
+    text.push_str(&"<!-- padding -->".repeat(mocaman_robot::MAX_URDF_BYTES / 16 + 1));
+    text.push_str("</robot>");
+    std::fs::write(&big, &text).unwrap();
+    let e = load_urdf_file(&big, None).unwrap_err().to_string();
+    assert!(e.contains("larger than 16 MiB"), "{e}");
+    std::fs::remove_dir_all(&dir).ok();
+}

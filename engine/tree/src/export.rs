@@ -157,13 +157,49 @@ fn xml_attr(s: &str) -> String {
 /// leaf of ours with one of these names is exported as `Mocaman` + its name, since a file that
 /// registers its own `Script` next to BT.CPP's does not load.
 const BTCPP_BUILTINS: &[&str] = &[
-    "Fallback", "AsyncFallback", "Sequence", "AsyncSequence", "SequenceWithMemory", "SequenceStar",
-    "Parallel", "ParallelAll", "ReactiveSequence", "ReactiveFallback", "IfThenElse", "WhileDoElse",
-    "Inverter", "RetryUntilSuccessful", "KeepRunningUntilFailure", "Repeat", "Timeout", "Delay",
-    "RunOnce", "ForceSuccess", "ForceFailure", "AlwaysSuccess", "AlwaysFailure", "Script",
-    "ScriptCondition", "SetBlackboard", "Sleep", "UnsetBlackboard", "SubTree", "Precondition",
-    "Switch2", "Switch3", "Switch4", "Switch5", "Switch6", "LoopInt", "LoopBool", "LoopDouble",
-    "LoopString", "WasEntryUpdated", "SkipUnlessUpdated", "WaitValueUpdate", "Root",
+    "Fallback",
+    "AsyncFallback",
+    "Sequence",
+    "AsyncSequence",
+    "SequenceWithMemory",
+    "SequenceStar",
+    "Parallel",
+    "ParallelAll",
+    "ReactiveSequence",
+    "ReactiveFallback",
+    "IfThenElse",
+    "WhileDoElse",
+    "Inverter",
+    "RetryUntilSuccessful",
+    "KeepRunningUntilFailure",
+    "Repeat",
+    "Timeout",
+    "Delay",
+    "RunOnce",
+    "ForceSuccess",
+    "ForceFailure",
+    "AlwaysSuccess",
+    "AlwaysFailure",
+    "Script",
+    "ScriptCondition",
+    "SetBlackboard",
+    "Sleep",
+    "UnsetBlackboard",
+    "SubTree",
+    "Precondition",
+    "Switch2",
+    "Switch3",
+    "Switch4",
+    "Switch5",
+    "Switch6",
+    "LoopInt",
+    "LoopBool",
+    "LoopDouble",
+    "LoopString",
+    "WasEntryUpdated",
+    "SkipUnlessUpdated",
+    "WaitValueUpdate",
+    "Root",
 ];
 
 /// The BT.CPP node ID of one of our leaves.
@@ -197,10 +233,17 @@ pub fn to_btcpp_xml(spec: &TreeSpec) -> Result<String, String> {
     } else {
         // The latches of `RunOnce(on: Success)`: set false once, when the tree is first ticked
         // (a `RunOnce` that then skips), then true by the node's first success.
-        let init: Vec<String> = once.iter().map(|n| format!("{} := false", once_key(*n))).collect();
+        let init: Vec<String> = once
+            .iter()
+            .map(|n| format!("{} := false", once_key(*n)))
+            .collect();
         let _ = writeln!(body, "    <Sequence name=\"mocaman_latches\">");
         let _ = writeln!(body, "      <RunOnce then_skip=\"true\">");
-        let _ = writeln!(body, "        <Script code=\"{}\"/>", xml_attr(&init.join("; ")));
+        let _ = writeln!(
+            body,
+            "        <Script code=\"{}\"/>",
+            xml_attr(&init.join("; "))
+        );
         let _ = writeln!(body, "      </RunOnce>");
         xml_node(spec, TreeSpec::ROOT, 3, &mut body)?;
         let _ = writeln!(body, "    </Sequence>");
@@ -299,7 +342,10 @@ fn xml_parallel(
         }
     };
     let ind = "  ".repeat(depth);
-    let (ok, fail) = (format!("mocaman_ok_{}", id.0), format!("mocaman_fail_{}", id.0));
+    let (ok, fail) = (
+        format!("mocaman_ok_{}", id.0),
+        format!("mocaman_fail_{}", id.0),
+    );
     let name = if n.name == "Parallel" {
         " name=\"Parallel\"".to_string()
     } else {
@@ -307,7 +353,10 @@ fn xml_parallel(
     };
     let _ = writeln!(s, "{ind}<Sequence{name}>");
     let _ = writeln!(s, "{ind}  <Script code=\"{ok} := 0; {fail} := 0\"/>");
-    let _ = writeln!(s, "{ind}  <Parallel success_count=\"1\" failure_count=\"1\">");
+    let _ = writeln!(
+        s,
+        "{ind}  <Parallel success_count=\"1\" failure_count=\"1\">"
+    );
     for c in &n.children {
         let _ = writeln!(s, "{ind}    <Sequence>");
         let _ = writeln!(s, "{ind}      <ForceSuccess>");
@@ -347,7 +396,7 @@ fn xml_parallel(
 
 /// A duration as BT.CPP's whole milliseconds, or why it cannot be one.
 fn whole_ms(spec: &TreeSpec, id: NodeId, ns: u64, what: &str) -> Result<u64, String> {
-    if ns % 1_000_000 == 0 {
+    if ns.is_multiple_of(1_000_000) {
         Ok(ns / 1_000_000)
     } else {
         Err(format!(

@@ -5,11 +5,11 @@ use crate::blackboard::{BbType, KeyId, PoseValue, Value};
 use crate::diag::{Diagnostic, did_you_mean, unit_mismatch};
 use crate::manifest::{Catalogue, Default as PDefault, Direction, Manifest, ParamType};
 use crate::ron_reader::{self, Field, Pos, Spanned, Val};
+use crate::source::{self, ReadError};
 use crate::spec::{
     KeySpec, Kind, LeafSpec, NodeId, NodeSpec, Origin, ParallelPolicy, ParamValue, RunOncePolicy,
     ScriptStatus, TreeSpec,
 };
-use crate::source::{self, ReadError};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::rc::Rc;
@@ -126,7 +126,12 @@ pub fn load_str(
     let roots = std::fs::canonicalize(dir).into_iter().collect();
     let mut l = Loader::new(cat, roots);
     let src = src.strip_prefix('\u{feff}').unwrap_or(src);
-    let file = l.add_source(PathBuf::from(display), display.to_string(), src.to_string(), true);
+    let file = l.add_source(
+        PathBuf::from(display),
+        display.to_string(),
+        src.to_string(),
+        true,
+    );
     let root = l.tree_from_source(file, dir.to_path_buf(), None);
     l.finish(root)
 }
@@ -249,12 +254,8 @@ impl<'c> Loader<'c> {
         self.check_guards();
         if !self.diags.is_empty() || root.is_none() {
             self.diags.sort_by(|a, b| {
-                (&a.file, a.pos.line, a.pos.col, &a.message).cmp(&(
-                    &b.file,
-                    b.pos.line,
-                    b.pos.col,
-                    &b.message,
-                ))
+                (&a.file, a.pos.line, a.pos.col, &a.message)
+                    .cmp(&(&b.file, b.pos.line, b.pos.col, &b.message))
             });
             // A subtree included twice reports its errors once.
             self.diags.dedup();
@@ -431,7 +432,8 @@ impl<'c> Loader<'c> {
                 let d = Diagnostic::new(display, "", pos, format!("`{display}`: {e}"));
                 match args {
                     Some(a) => {
-                        let d2 = self.diag(a.at.0, a.at.1, format!("cannot include `{display}`: {e}"));
+                        let d2 =
+                            self.diag(a.at.0, a.at.1, format!("cannot include `{display}`: {e}"));
                         self.diags.push(d2);
                     }
                     None => self.diags.push(d),
@@ -1022,7 +1024,9 @@ impl<'c> Loader<'c> {
             self.error_help(
                 scope.file,
                 v.pos,
-                format!("nodes nested deeper than {MAX_TREE_DEPTH} levels (counted across subtrees)"),
+                format!(
+                    "nodes nested deeper than {MAX_TREE_DEPTH} levels (counted across subtrees)"
+                ),
                 Some("flatten the tree: a sequence of sequences is one sequence".into()),
             );
             return None;
@@ -1655,8 +1659,15 @@ impl<'c> Loader<'c> {
                             Val::Str(name) => {
                                 if let Some(first) = params.iter().find(|p| &p.0 == name) {
                                     let d = self
-                                        .diag(file, k.pos, format!("parameter `{name}` given twice"))
-                                        .note(format!("first given at {}", self.place(file, first.2)));
+                                        .diag(
+                                            file,
+                                            k.pos,
+                                            format!("parameter `{name}` given twice"),
+                                        )
+                                        .note(format!(
+                                            "first given at {}",
+                                            self.place(file, first.2)
+                                        ));
                                     self.diags.push(d);
                                     continue;
                                 }
@@ -1703,7 +1714,8 @@ impl<'c> Loader<'c> {
                         match scope.keys.get(outer) {
                             Some(id) => remap.push((inner.clone(), *id, k.pos)),
                             None => {
-                                let help = did_you_mean(outer, scope.keys.keys().map(String::as_str));
+                                let help =
+                                    did_you_mean(outer, scope.keys.keys().map(String::as_str));
                                 self.error_help(file, v.pos, format!("remap to `{outer}`: no such key in this tree's `blackboard`"), help);
                             }
                         }

@@ -188,7 +188,11 @@ pub fn parse_positions(src: &str) -> Result<Spanned, SyntaxError> {
 }
 
 fn parse_with(src: &str, nonfinite: bool) -> Result<Spanned, SyntaxError> {
-    let bom = if src.starts_with('\u{feff}') { '\u{feff}'.len_utf8() } else { 0 };
+    let bom = if src.starts_with('\u{feff}') {
+        '\u{feff}'.len_utf8()
+    } else {
+        0
+    };
     if src.len() > MAX_BYTES {
         return Err(SyntaxError {
             pos: Pos {
@@ -382,9 +386,11 @@ impl Parser<'_> {
                 match name.as_str() {
                     "true" => Val::Bool(true),
                     "false" => Val::Bool(false),
-                    "inf" | "NaN" if self.nonfinite => {
-                        Val::Float(if name == "inf" { f64::INFINITY } else { f64::NAN })
-                    }
+                    "inf" | "NaN" if self.nonfinite => Val::Float(if name == "inf" {
+                        f64::INFINITY
+                    } else {
+                        f64::NAN
+                    }),
                     "inf" | "NaN" => {
                         return Err(SyntaxError {
                             pos,
@@ -610,7 +616,11 @@ impl Parser<'_> {
                 while self.i < end {
                     self.bump();
                 }
-                let v = if digits == "NaN" { f64::NAN } else { f64::INFINITY };
+                let v = if digits == "NaN" {
+                    f64::NAN
+                } else {
+                    f64::INFINITY
+                };
                 return Ok(Val::Float(if word.starts_with('-') { -v } else { v }));
             }
             if matches!(digits, "inf" | "NaN" | "infinity" | "nan") {
@@ -627,7 +637,9 @@ impl Parser<'_> {
                 };
                 return Err(SyntaxError {
                     pos,
-                    message: format!("`{word}` is a {base} literal: task files take decimal numbers"),
+                    message: format!(
+                        "`{word}` is a {base} literal: task files take decimal numbers"
+                    ),
                 });
             }
             return Err(SyntaxError {
