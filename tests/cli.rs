@@ -55,6 +55,25 @@ fn inspect_reports_the_shipped_model() {
         "panda_link8",
     ]);
     assert_eq!(code, 0, "{err}");
+    // A state file saved with a byte-order mark reads the same.
+    let bom = write(
+        &d,
+        "bom.json",
+        &format!("\u{feff}{}", std::fs::read_to_string(&state).unwrap()),
+    );
+    let (code, out_bom, err) = mocaman(&[
+        "inspect",
+        "--urdf",
+        "robots/moca/moca.urdf",
+        "--config",
+        "robots/moca/moca.ron",
+        "--state",
+        &bom,
+        "--frame",
+        "panda_link8",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(out_bom, out);
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     for key in [
         "joint_names",

@@ -125,7 +125,7 @@ pub fn load_str(
 ) -> Result<TreeSpec, Vec<Diagnostic>> {
     let roots = std::fs::canonicalize(dir).into_iter().collect();
     let mut l = Loader::new(cat, roots);
-    let src = src.strip_prefix('\u{feff}').unwrap_or(src);
+    // A byte-order mark is skipped by the reader (positions count from the character after it).
     let file = l.add_source(
         PathBuf::from(display),
         display.to_string(),
