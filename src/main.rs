@@ -11,28 +11,26 @@ use clap::{Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-/// A duration option (s): finite and in (0, 3600].
-fn seconds(text: &str) -> Result<f64, String> {
+/// A number of seconds, finite and in (0, `max_s`].
+fn seconds_up_to(text: &str, max_s: f64) -> Result<f64, String> {
     let v: f64 = text
         .parse()
         .map_err(|_| format!("`{text}` is not a number of seconds"))?;
-    if v.is_finite() && v > 0.0 && v <= 3600.0 {
+    if v.is_finite() && v > 0.0 && v <= max_s {
         Ok(v)
     } else {
-        Err(format!("{text} s is not in (0, 3600] s"))
+        Err(format!("{text} s is not in (0, {max_s}] s"))
     }
 }
 
-/// A run's duration option (s): finite and in (0, 86400].
+/// A duration option (s): in (0, 3600].
+fn seconds(text: &str) -> Result<f64, String> {
+    seconds_up_to(text, 3600.0)
+}
+
+/// A run's duration option (s): in (0, 86400].
 fn run_seconds(text: &str) -> Result<f64, String> {
-    let v: f64 = text
-        .parse()
-        .map_err(|_| format!("`{text}` is not a number of seconds"))?;
-    if v.is_finite() && v > 0.0 && v <= 86_400.0 {
-        Ok(v)
-    } else {
-        Err(format!("{text} s is not in (0, 86400] s"))
-    }
+    seconds_up_to(text, 86_400.0)
 }
 
 /// A count option: a whole number, at least 1.

@@ -189,13 +189,7 @@ fn a_byte_order_mark_is_accepted_and_look_alikes_are_named() {
     assert!(e.contains("a typographic double quote, U+201C"), "{e}");
     // A named pipe as the scenario: refused, not waited on.
     let fifo = dir.join("pipe.ron");
-    assert!(
-        std::process::Command::new("mkfifo")
-            .arg(&fifo)
-            .status()
-            .unwrap()
-            .success()
-    );
+    assert!(mocaman_testkit::mkfifo(&fifo));
     let e = Scenario::load(Path::new(&fifo)).unwrap_err().to_string();
     assert!(e.contains("not a regular file (a named pipe)"), "{e}");
     std::fs::remove_dir_all(&dir).ok();

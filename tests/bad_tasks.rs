@@ -369,7 +369,7 @@ fn blackboard_errors() {
         "Tree(blackboard: {\"p\": Bool, \"p\": Int}, root: Hold)",
         1,
         30,
-        "declared twice",
+        "blackboard key `p` given twice",
     );
     expect(
         "Tree(blackboard: {\"p\": Pose(init: Pose(xyz_mm: (1, 2, 3), rpy_rad: (0, 0, 0)))}, root: Hold)",

@@ -28,6 +28,19 @@ fn write(dir: &Path, name: &str, text: &str) -> String {
     p.display().to_string()
 }
 
+/// `mocaman inspect` of the shipped URDF with `--state STATE` and `extra` arguments.
+fn inspect(state: &str, extra: &[&str]) -> (i32, String, String) {
+    let mut args = vec![
+        "inspect",
+        "--urdf",
+        "robots/moca/moca.urdf",
+        "--state",
+        state,
+    ];
+    args.extend(extra);
+    mocaman(&args)
+}
+
 fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("mocaman-cli-{name}-{}", std::process::id()));
     std::fs::create_dir_all(&d).unwrap();
@@ -61,17 +74,10 @@ fn inspect_reports_the_shipped_model() {
         "bom.json",
         &format!("\u{feff}{}", std::fs::read_to_string(&state).unwrap()),
     );
-    let (code, out_bom, err) = mocaman(&[
-        "inspect",
-        "--urdf",
-        "robots/moca/moca.urdf",
-        "--config",
-        "robots/moca/moca.ron",
-        "--state",
+    let (code, out_bom, err) = inspect(
         &bom,
-        "--frame",
-        "panda_link8",
-    ]);
+        &["--config", "robots/moca/moca.ron", "--frame", "panda_link8"],
+    );
     assert_eq!(code, 0, "{err}");
     assert_eq!(out_bom, out);
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
@@ -678,13 +684,7 @@ fn numeric_options_and_non_finite_results_are_refused() {
         "s.json",
         &format!("{{\"q\":{z},\"qd\":[1e300,0,0,0,0,0,0],\"qdd\":{z}}}"),
     );
-    let (code, out, err) = mocaman(&[
-        "inspect",
-        "--urdf",
-        "robots/moca/moca.urdf",
-        "--state",
-        &state,
-    ]);
+    let (code, out, err) = inspect(&state, &[]);
     assert_eq!(code, 2, "{out}");
     assert!(out.is_empty());
     assert!(
@@ -693,20 +693,8 @@ fn numeric_options_and_non_finite_results_are_refused() {
     );
     // A state given as a named pipe with no writer: refused at once.
     let fifo = d.join("state.json");
-    assert!(
-        Command::new("mkfifo")
-            .arg(&fifo)
-            .status()
-            .unwrap()
-            .success()
-    );
-    let (code, _, err) = mocaman(&[
-        "inspect",
-        "--urdf",
-        "robots/moca/moca.urdf",
-        "--state",
-        fifo.to_str().unwrap(),
-    ]);
+    assert!(mocaman_testkit::mkfifo(&fifo));
+    let (code, _, err) = inspect(fifo.to_str().unwrap(), &[]);
     assert_eq!(code, 2);
     assert!(err.contains("not a regular file (a named pipe)"), "{err}");
     let (code, _, err) = mocaman(&["inspect", "--urdf", "/dev/zero", "--state", &state]);

@@ -79,12 +79,7 @@ fn a_diamond_of_includes_stops_at_the_node_limit() {
 fn a_named_pipe_or_a_device_is_refused_not_waited_on() {
     let d = tmp("fifo");
     let fifo = d.join("pipe.ron");
-    let ok = std::process::Command::new("mkfifo")
-        .arg(&fifo)
-        .status()
-        .unwrap()
-        .success();
-    assert!(ok, "mkfifo");
+    assert!(mocaman_testkit::mkfifo(&fifo), "mkfifo");
     has(
         &errors(load_file(&fifo, &Registry)),
         "not a regular file (a named pipe)",

@@ -347,13 +347,7 @@ fn only_a_regular_file_within_the_limit_is_read() {
     std::fs::create_dir_all(&dir).unwrap();
     // A named pipe with no writer: refused at once (before: the open blocked for ever).
     let fifo = dir.join("pipe.urdf");
-    assert!(
-        std::process::Command::new("mkfifo")
-            .arg(&fifo)
-            .status()
-            .unwrap()
-            .success()
-    );
+    assert!(mocaman_testkit::mkfifo(&fifo));
     let e = load_urdf_file(&fifo, None).unwrap_err().to_string();
     assert!(
         e.contains("pipe.urdf: cannot read: not a regular file"),

@@ -41,3 +41,12 @@ pub fn allocations_during(f: impl FnOnce()) -> usize {
     f();
     ALLOCATIONS.with(Cell::get) - before
 }
+
+/// Make a named pipe (FIFO) at `path`, for tests of readers that must refuse one rather than
+/// block on it; false when `mkfifo` fails.
+pub fn mkfifo(path: &std::path::Path) -> bool {
+    std::process::Command::new("mkfifo")
+        .arg(path)
+        .status()
+        .is_ok_and(|s| s.success())
+}

@@ -239,6 +239,13 @@ impl<'c> Loader<'c> {
         self.diags.push(d);
     }
 
+    /// "`what` given twice", at `pos` in `file`, with the first place (`first` in `first_file`).
+    fn twice(&mut self, file: u16, pos: Pos, what: String, first: (u16, Pos)) -> Diagnostic {
+        let note = format!("first given at {}", self.place(first.0, first.1));
+        self.diag(file, pos, format!("{what} given twice"))
+            .note(note)
+    }
+
     /// `file:line:col` of a place, for notes.
     fn place(&self, file: u16, pos: Pos) -> String {
         format!(
@@ -611,9 +618,12 @@ impl<'c> Loader<'c> {
                             );
                         }
                         if let Some(first) = decls.iter().find(|d| &d.0 == key) {
-                            let d = self
-                                .diag(file, k.pos, format!("parameter `{key}` given twice"))
-                                .note(format!("first given at {}", self.place(file, first.1)));
+                            let d = self.twice(
+                                file,
+                                k.pos,
+                                format!("parameter `{key}`"),
+                                (file, first.1),
+                            );
                             self.diags.push(d);
                             continue;
                         }
@@ -705,13 +715,12 @@ impl<'c> Loader<'c> {
                     continue;
                 };
                 if let Some(first) = declared.iter().find(|d| &d.0 == key) {
-                    let d = self
-                        .diag(
-                            file,
-                            k.pos,
-                            format!("blackboard key `{key}` declared twice"),
-                        )
-                        .note(format!("first given at {}", self.place(file, first.1)));
+                    let d = self.twice(
+                        file,
+                        k.pos,
+                        format!("blackboard key `{key}`"),
+                        (file, first.1),
+                    );
                     self.diags.push(d);
                     continue;
                 }
@@ -1086,9 +1095,9 @@ impl<'c> Loader<'c> {
             let npos = fields_pos(&f, "name").unwrap_or(v.pos);
             match self.leaf_names.get(&(scope.instance, n.clone())) {
                 Some((ffile, fpos)) => {
+                    let first = (*ffile, *fpos);
                     let d = self
-                        .diag(file, npos, format!("leaf name `{n}` given twice"))
-                        .note(format!("first given at {}", self.place(*ffile, *fpos)))
+                        .twice(file, npos, format!("leaf name `{n}`"), first)
                         .help("scripts, traces and recordings name leaves: give each leaf its own `name:`");
                     self.diags.push(d);
                 }
@@ -1658,16 +1667,12 @@ impl<'c> Loader<'c> {
                         match &k.value {
                             Val::Str(name) => {
                                 if let Some(first) = params.iter().find(|p| &p.0 == name) {
-                                    let d = self
-                                        .diag(
-                                            file,
-                                            k.pos,
-                                            format!("parameter `{name}` given twice"),
-                                        )
-                                        .note(format!(
-                                            "first given at {}",
-                                            self.place(file, first.2)
-                                        ));
+                                    let d = self.twice(
+                                        file,
+                                        k.pos,
+                                        format!("parameter `{name}`"),
+                                        (file, first.2),
+                                    );
                                     self.diags.push(d);
                                     continue;
                                 }
@@ -1704,9 +1709,12 @@ impl<'c> Loader<'c> {
                             continue;
                         };
                         if let Some((_, first)) = seen.iter().find(|r| &r.0 == inner) {
-                            let d = self
-                                .diag(file, k.pos, format!("remap of `{inner}` given twice"))
-                                .note(format!("first given at {}", self.place(file, *first)));
+                            let d = self.twice(
+                                file,
+                                k.pos,
+                                format!("remap of `{inner}`"),
+                                (file, *first),
+                            );
                             self.diags.push(d);
                             continue;
                         }
