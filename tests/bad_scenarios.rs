@@ -41,14 +41,22 @@ fn arm_limits() -> Vec<(String, f64, f64)> {
 fn the_shipped_scenarios_pass_every_check() {
     let limits = arm_limits();
     assert_eq!(limits.len(), 7);
-    for f in ["co_carry", "co_drill", "co_carry_recover"] {
-        let p = root().join(format!("tasks/{f}.scenario.ron"));
-        if !p.exists() {
-            continue;
+    let mut files: Vec<PathBuf> = Vec::new();
+    for dir in ["tasks", "tasks/walks"] {
+        for e in std::fs::read_dir(root().join(dir)).unwrap() {
+            let p = e.unwrap().path();
+            if p.to_string_lossy().ends_with(".scenario.ron") {
+                files.push(p);
+            }
         }
+    }
+    assert!(files.len() >= 2, "{files:?}");
+    for p in files {
+        let f = p.display().to_string();
         let text = std::fs::read_to_string(&p).unwrap();
-        let s = Scenario::parse(f, &text).unwrap();
-        s.check_robot(f, &text, &limits).unwrap();
+        let s = Scenario::parse(&f, &text).unwrap_or_else(|e| panic!("{e}"));
+        s.check_robot(&f, &text, &limits)
+            .unwrap_or_else(|e| panic!("{e}"));
     }
 }
 
@@ -106,6 +114,12 @@ fn implausible_values_are_refused() {
         "",
     ));
     assert!(e.contains("80.0 m/s on average"), "{e}");
+    // A wrist passing a waypoint at 30 m/s.
+    let e = err(&scen(
+        "(t_s: 0.0, xyz_m: (1.1, 0.25, 0.96), twist: (30.0, 0, 0, 0, 0, 0))",
+        "",
+    ));
+    assert!(e.contains("`human.path[0].twist`: 30 m/s"), "{e}");
     // Objects, pulls, the sensor's bias, the start.
     for (extra, want) in [
         (

@@ -674,6 +674,18 @@ impl Scenario {
             }
             place(format!("human.path[{i}].xyz_m"), &w.xyz_m, true)?;
             angles(format!("human.path[{i}].rpy_rad"), &w.rpy_rad)?;
+            let speed = w.twist[..3].iter().map(|x| x * x).sum::<f64>().sqrt();
+            let spin = w.twist[3..].iter().map(|x| x * x).sum::<f64>().sqrt();
+            if speed > MAX_WRIST_SPEED_M_PER_S || spin > std::f64::consts::TAU {
+                return bad(
+                    format!("human.path[{i}].twist"),
+                    format!(
+                        "{} m/s and {} rad/s: a wrist moves at most {MAX_WRIST_SPEED_M_PER_S} m/s and a turn per second",
+                        num(speed),
+                        num(spin)
+                    ),
+                );
+            }
             if let Some(p) = prev {
                 let d = (0..3)
                     .map(|k| (w.xyz_m[k] - p.xyz_m[k]).powi(2))
