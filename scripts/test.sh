@@ -21,7 +21,7 @@ stage build cargo build --quiet --bin mocaman
 stage pinocchio "$python" tests/pinocchio/crosscheck.py --mocaman target/debug/mocaman --states 100
 stage pytrees "$python" tests/semantics/pytrees_crosscheck.py target/debug/mocaman --random 300
 # The BehaviorTree.CPP export run in BT.CPP 4.8.2 itself (built from source into target/btcpp, ~3 min the first time).
-stage btcpp bash -c "oracle=\$(bash tests/btcpp/build.sh | tail -n 1) && '$python' tests/btcpp/crosscheck.py target/debug/mocaman \"\$oracle\" --random 300"
+stage btcpp bash -c "oracle=\$(bash tests/btcpp/build.sh) && '$python' tests/btcpp/crosscheck.py target/debug/mocaman \"\$oracle\" --random 300"
 stage tasks cargo run --quiet -- check tasks/co_carry.ron tasks/co_drill.ron tasks/co_carry_recover.ron
 stage verify cargo run --quiet -- verify tasks/
 bag="$log/co_carry_bag"

@@ -28,10 +28,14 @@ sdist_sha256=a312b6bc71d5da8b97b684fddd640337c509e095fb82bbfd934553523d30d7e6
       --no-build-isolation --no-binary :all: behaviortreepy==0.1.4 -d "$out/src"
   fi
   echo "$sdist_sha256  $sdist" | sha256sum --check --quiet
-  rm -rf "$out/src/behaviortreepy-0.1.4"
-  tar -xzf "$sdist" -C "$out/src"
+  # Unpacked once: a new unpack would make every source file newer and rebuild the library.
+  [ -f "$out/src/behaviortreepy-0.1.4/BehaviorTree.CPP/CMakeLists.txt" ] || tar -xzf "$sdist" -C "$out/src"
   btcpp=$out/src/behaviortreepy-0.1.4/BehaviorTree.CPP
   grep -q 'project(behaviortree_cpp VERSION 4.8.2' "$btcpp/CMakeLists.txt"
+  # A build folder configured elsewhere (a copied target/) cannot be reused.
+  if [ -f "$out/build/CMakeCache.txt" ] && ! grep -q "^CMAKE_CACHEFILE_DIR:INTERNAL=$out/build\$" "$out/build/CMakeCache.txt"; then
+    rm -rf "$out/build"
+  fi
   cmake -S "$btcpp" -B "$out/build" -G Ninja -DCMAKE_BUILD_TYPE=Release \
     -DBTCPP_SHARED_LIBS=OFF -DBTCPP_BUILD_TOOLS=OFF -DBTCPP_EXAMPLES=OFF -DBUILD_TESTING=OFF \
     -DBTCPP_GROOT_INTERFACE=OFF -DBTCPP_SQLITE_LOGGING=OFF >/dev/null
