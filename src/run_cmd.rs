@@ -14,21 +14,55 @@ pub fn default_scenario(task: &Path) -> PathBuf {
     task.with_file_name(format!("{stem}.scenario.ron"))
 }
 
-/// Run, record, and return the summary text.
+/// Run, record, and return the summary text; a task that does not succeed (it fails, is still
+/// running when the scenario ends, or Ctrl-C stops it) is an error (exit 2) after the summary,
+/// as on the ROS 2 backend, so that a script or CI job running a task sees its failure.
 pub fn run(
     task: &Path,
     scenario: Option<&Path>,
     out: Option<&Path>,
     no_stiffness_raise: bool,
-) -> Result<String, String> {
+) -> Result<String, crate::Failed> {
+    let (text, ended) = run_task(task, scenario, out, no_stiffness_raise)?;
+    match ended {
+        None => Ok(text),
+        Some(message) => Err(crate::Failed::Error {
+            report: Some(text),
+            message,
+        }),
+    }
+}
+
+/// The run: the summary text, and why it did not succeed (`None` when the tree succeeded).
+fn run_task(
+    task: &Path,
+    scenario: Option<&Path>,
+    out: Option<&Path>,
+    no_stiffness_raise: bool,
+) -> Result<(String, Option<String>), String> {
     let scen_path = scenario
         .map(Path::to_path_buf)
         .unwrap_or_else(|| default_scenario(task));
-    let mut scen = Scenario::load(&scen_path).map_err(|e| e.to_string())?;
+    let label = scen_path.display().to_string();
+    let scen_text =
+        mocaman_tree::source::read_text(&scen_path, mocaman_sim::scenario::MAX_SCENARIO_BYTES)
+            .map_err(|e| format!("cannot read `{label}`: {e}"))?;
+    let mut scen = Scenario::parse(&label, &scen_text).map_err(|e| e.to_string())?;
     scen.no_stiffness_raise |= no_stiffness_raise;
     let seed = scen.seed;
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    let mut run = SimRun::new(task, scen, &RunOptions::moca(&root)).map_err(|e| e.to_string())?;
+    let opts = RunOptions::moca(&root);
+    // The start against the robot: the arm's joint limits from its description.
+    let (_, model, _) = mocaman_runtime::sim_run::read_robot(&opts).map_err(|e| e.to_string())?;
+    let arm: Vec<(String, f64, f64)> = model
+        .joints
+        .iter()
+        .skip(1 + 3) // the universe, then the base's x, y, yaw
+        .map(|j| (j.name.clone(), j.limits.lower, j.limits.upper))
+        .collect();
+    scen.check_robot(&label, &scen_text, &arm)
+        .map_err(|e| e.to_string())?;
+    let mut run = SimRun::new(task, scen, &opts).map_err(|e| e.to_string())?;
     let out_dir = match out {
         Some(o) => o.to_path_buf(),
         None => {
@@ -52,8 +86,6 @@ pub fn run(
     };
     let mut rec = Recorder::create(&out_dir)?;
     // What replay needs: the task, the scenario as run, the flags.
-    let scen_text = std::fs::read_to_string(&scen_path)
-        .map_err(|e| format!("cannot read `{}`: {e}", scen_path.display()))?;
     std::fs::write(out_dir.join("scenario.ron"), &scen_text)
         .map_err(|e| format!("cannot write the run's scenario: {e}"))?;
     let task_abs = std::fs::canonicalize(task).unwrap_or_else(|_| task.to_path_buf());
@@ -129,15 +161,33 @@ pub fn run(
         }
     );
     series.write(&dir, &title)?;
-    let interrupted = if stop.load(std::sync::atomic::Ordering::SeqCst) {
+    let stopped = stop.load(std::sync::atomic::Ordering::SeqCst);
+    let interrupted = if stopped {
         "\ninterrupted (Ctrl-C): the run, the recording and the plots end there"
     } else {
         ""
     };
-    Ok(format!(
-        "{}{interrupted}\nrecording: {} (rosbag2, MCAP)",
-        run.summary().text(),
-        dir.display()
+    let summary = run.summary();
+    let ended = if stopped {
+        Some("interrupted (Ctrl-C) before the task completed".to_string())
+    } else if summary.status != "SUCCESS" {
+        Some(match summary.status.as_str() {
+            "RUNNING" => format!(
+                "task `{}` was still running when the scenario ended ({} s)",
+                summary.task, duration_s
+            ),
+            other => format!("task `{}` ended {other}", summary.task),
+        })
+    } else {
+        None
+    };
+    Ok((
+        format!(
+            "{}{interrupted}\nrecording: {} (rosbag2, MCAP)",
+            summary.text(),
+            dir.display()
+        ),
+        ended,
     ))
 }
 
@@ -169,7 +219,8 @@ pub fn replay(dir: &Path) -> Result<String, String> {
         std::fs::remove_dir_all(&out)
             .map_err(|e| format!("cannot clear `{}`: {e}", out.display()))?;
     }
-    let summary = run(
+    // A recording of a run that failed replays too: the comparison is what counts here.
+    let (summary, _) = run_task(
         Path::new(&inputs.task),
         Some(&dir.join("scenario.ron")),
         Some(&out),

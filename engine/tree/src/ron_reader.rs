@@ -91,6 +91,56 @@ impl Val {
     }
 }
 
+impl Spanned {
+    /// The position of the value at `path` (`human.path[2].t_s`: fields by name, list and tuple
+    /// items by index), or of its deepest ancestor that is written (a defaulted field is not);
+    /// for errors found after deserialising (serde keeps no positions).
+    pub fn locate(&self, path: &str) -> Pos {
+        let mut here = self;
+        for seg in path.split('.') {
+            let (name, indices) = match seg.find('[') {
+                Some(i) => (&seg[..i], &seg[i..]),
+                None => (seg, ""),
+            };
+            if !name.is_empty() {
+                let fields = match &here.value {
+                    Val::Struct(_, f) => f,
+                    _ => return here.pos,
+                };
+                match fields.iter().find(|f| f.name == name) {
+                    Some(f) => here = &f.value,
+                    None => return here.pos,
+                }
+            }
+            for ix in indices.split(']').filter(|x| !x.is_empty()) {
+                let Ok(i) = ix.trim_start_matches('[').parse::<usize>() else {
+                    return here.pos;
+                };
+                let items = match &here.value {
+                    Val::List(v) | Val::Tuple(v) | Val::NamedTuple(_, v) => v,
+                    _ => return here.pos,
+                };
+                match items.get(i) {
+                    Some(v) => here = v,
+                    None => return here.pos,
+                }
+            }
+        }
+        here.pos
+    }
+}
+
+/// A hint for a character that looks like an ASCII one (a typographic quote, a Cyrillic letter):
+/// `(the Cyrillic letter a, U+0430, which looks like `a`: write the ASCII `a`)`.
+pub fn lookalike_hint(c: char) -> Option<String> {
+    lookalike(c).map(|(name, ascii)| {
+        format!(
+            "({name}, U+{:04X}, which looks like `{ascii}`: write the ASCII `{ascii}`)",
+            u32::from(c)
+        )
+    })
+}
+
 /// A syntax error with its position.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SyntaxError {
@@ -100,8 +150,49 @@ pub struct SyntaxError {
     pub message: String,
 }
 
-/// Parse one RON value (the whole input, trailing whitespace and comments allowed).
+/// Whether the first token of `src` (after a byte-order mark, whitespace and comments) is the
+/// name `ident`: how a task file (`Tree(...)`) or a scenario (`Scenario(...)`) begins. A file that
+/// does not is not parsed, and nothing of it is quoted in messages.
+pub fn begins_with_ident(src: &str, ident: &str) -> bool {
+    let src = src.strip_prefix('\u{feff}').unwrap_or(src);
+    let mut p = Parser {
+        src,
+        bytes: src.as_bytes(),
+        i: 0,
+        line: 1,
+        col: 1,
+        depth: 0,
+        nonfinite: false,
+    };
+    if p.skip_ws().is_err() {
+        return false;
+    }
+    let rest = &src[p.i..];
+    rest.starts_with(ident)
+        && !rest[ident.len()..]
+            .bytes()
+            .next()
+            .is_some_and(|c| c == b'_' || c.is_ascii_alphanumeric())
+}
+
+/// Parse one RON value (the whole input, trailing whitespace and comments allowed; a leading
+/// byte-order mark is skipped).
 pub fn parse(src: &str) -> Result<Spanned, SyntaxError> {
+    parse_with(src, false)
+}
+
+/// As [`parse`], but `inf` and `NaN` read as floats (as the `ron` crate reads them): for locating
+/// values in files that serde has already accepted (scenarios), whose range checks come after.
+pub fn parse_positions(src: &str) -> Result<Spanned, SyntaxError> {
+    parse_with(src, true)
+}
+
+fn parse_with(src: &str, nonfinite: bool) -> Result<Spanned, SyntaxError> {
+    let bom = if src.starts_with('\u{feff}') {
+        '\u{feff}'.len_utf8()
+    } else {
+        0
+    };
     if src.len() > MAX_BYTES {
         return Err(SyntaxError {
             pos: Pos {
@@ -119,10 +210,11 @@ pub fn parse(src: &str) -> Result<Spanned, SyntaxError> {
     let mut p = Parser {
         src,
         bytes: src.as_bytes(),
-        i: 0,
+        i: bom,
         line: 1,
         col: 1,
         depth: 0,
+        nonfinite,
     };
     p.skip_ws()?;
     // RON allows `#![enable(...)]` attributes; task files do not use them.
@@ -144,6 +236,8 @@ struct Parser<'a> {
     line: u32,
     col: u32,
     depth: usize,
+    /// `inf` and `NaN` are floats.
+    nonfinite: bool,
 }
 
 impl Parser<'_> {
@@ -234,11 +328,15 @@ impl Parser<'_> {
         }
     }
     fn err_found(&self, expected: &str) -> SyntaxError {
-        let found = match self.src[self.i..].chars().next() {
+        let c = self.src[self.i..].chars().next();
+        let found = match c {
             None => "the end of the file".to_string(),
             Some(c) => format!("`{c}`"),
         };
-        self.err_here(&format!("expected {expected}, found {found}"))
+        let hint = c
+            .and_then(lookalike_hint)
+            .map_or(String::new(), |h| format!(" {h}"));
+        self.err_here(&format!("expected {expected}, found {found}{hint}"))
     }
     fn enter(&mut self) -> Result<(), SyntaxError> {
         self.depth += 1;
@@ -288,6 +386,11 @@ impl Parser<'_> {
                 match name.as_str() {
                     "true" => Val::Bool(true),
                     "false" => Val::Bool(false),
+                    "inf" | "NaN" if self.nonfinite => Val::Float(if name == "inf" {
+                        f64::INFINITY
+                    } else {
+                        f64::NAN
+                    }),
                     "inf" | "NaN" => {
                         return Err(SyntaxError {
                             pos,
@@ -359,10 +462,13 @@ impl Parser<'_> {
                 return Err(self.err_found("a field name or `)`"));
             }
             let fname = self.ident();
-            if fields.iter().any(|f| f.name == fname) {
+            if let Some(first) = fields.iter().find(|f| f.name == fname) {
                 return Err(SyntaxError {
                     pos,
-                    message: format!("field `{fname}` given twice"),
+                    message: format!(
+                        "field `{fname}` given twice (first at line {}, column {})",
+                        first.pos.line, first.pos.col
+                    ),
                 });
             }
             self.expect(b':', "`:` after the field name")?;
@@ -504,11 +610,42 @@ impl Parser<'_> {
             {
                 end += 1;
             }
+            let word = &self.src[start..end];
+            let digits = word.trim_start_matches(['-', '+']);
+            if self.nonfinite && matches!(digits, "inf" | "NaN") {
+                while self.i < end {
+                    self.bump();
+                }
+                let v = if digits == "NaN" {
+                    f64::NAN
+                } else {
+                    f64::INFINITY
+                };
+                return Ok(Val::Float(if word.starts_with('-') { -v } else { v }));
+            }
+            if matches!(digits, "inf" | "NaN" | "infinity" | "nan") {
+                return Err(SyntaxError {
+                    pos,
+                    message: format!("`{word}` is not accepted: every number must be finite"),
+                });
+            }
+            if let Some(radix) = ["0x", "0b", "0o"].iter().find(|r| digits.starts_with(**r)) {
+                let base = match *radix {
+                    "0x" => "hexadecimal",
+                    "0b" => "binary",
+                    _ => "octal",
+                };
+                return Err(SyntaxError {
+                    pos,
+                    message: format!(
+                        "`{word}` is a {base} literal: task files take decimal numbers"
+                    ),
+                });
+            }
             return Err(SyntaxError {
                 pos,
                 message: format!(
-                    "`{}` is not a number: units go in the parameter name (`timeout_s: 2.0`), not after the value",
-                    &self.src[start..end]
+                    "`{word}` is not a number: units go in the parameter name (`timeout_s: 2.0`), not after the value"
                 ),
             });
         }
@@ -525,6 +662,45 @@ impl Parser<'_> {
             text.parse::<i64>().map(Val::Int).map_err(|_| bad())
         }
     }
+}
+
+/// Characters that look like ASCII ones and are often pasted from documents: typographic quotes
+/// and dashes, Cyrillic and Greek letters, unusual spaces. Their name, and the ASCII character meant.
+fn lookalike(c: char) -> Option<(&'static str, char)> {
+    Some(match c {
+        '\u{201C}' | '\u{201D}' | '\u{201E}' | '\u{00AB}' | '\u{00BB}' | '\u{FF02}' => {
+            ("a typographic double quote", '"')
+        }
+        '\u{2018}' | '\u{2019}' | '\u{201A}' => ("a typographic single quote", '\''),
+        '\u{2010}'..='\u{2015}' | '\u{2212}' => ("a dash", '-'),
+        '\u{00A0}' | '\u{2000}'..='\u{200B}' | '\u{202F}' | '\u{FEFF}' => ("an unusual space", ' '),
+        '\u{FF1A}' => ("a full-width colon", ':'),
+        '\u{FF0C}' => ("a full-width comma", ','),
+        '\u{0430}' => ("the Cyrillic letter a", 'a'),
+        '\u{0435}' => ("the Cyrillic letter ie", 'e'),
+        '\u{043E}' => ("the Cyrillic letter o", 'o'),
+        '\u{0440}' => ("the Cyrillic letter er", 'p'),
+        '\u{0441}' => ("the Cyrillic letter es", 'c'),
+        '\u{0443}' => ("the Cyrillic letter u", 'y'),
+        '\u{0445}' => ("the Cyrillic letter ha", 'x'),
+        '\u{0456}' => ("the Cyrillic letter i", 'i'),
+        '\u{0410}' => ("the Cyrillic letter A", 'A'),
+        '\u{0412}' => ("the Cyrillic letter VE", 'B'),
+        '\u{0415}' => ("the Cyrillic letter IE", 'E'),
+        '\u{041A}' => ("the Cyrillic letter KA", 'K'),
+        '\u{041C}' => ("the Cyrillic letter EM", 'M'),
+        '\u{041D}' => ("the Cyrillic letter EN", 'H'),
+        '\u{041E}' => ("the Cyrillic letter O", 'O'),
+        '\u{0420}' => ("the Cyrillic letter ER", 'P'),
+        '\u{0421}' => ("the Cyrillic letter ES", 'C'),
+        '\u{0422}' => ("the Cyrillic letter TE", 'T'),
+        '\u{0425}' => ("the Cyrillic letter HA", 'X'),
+        '\u{03BF}' => ("the Greek letter omicron", 'o'),
+        '\u{039F}' => ("the Greek letter Omicron", 'O'),
+        '\u{0391}' => ("the Greek letter Alpha", 'A'),
+        '\u{03B1}' => ("the Greek letter alpha", 'a'),
+        _ => return None,
+    })
 }
 
 #[cfg(test)]
