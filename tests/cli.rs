@@ -607,15 +607,17 @@ fn a_full_or_closed_output_is_an_error_not_a_panic() {
     let bad = write(&d, "bad.ron", "Tree(root: Hodl)\n");
     let (code, out) = mocaman_full(&["check", &bad], false);
     assert_eq!(code, 2, "{out}");
-    // A pipe closed before anything is written: `check`'s errors cannot be delivered.
+    // A pipe closed before anything is written: `check`'s errors cannot be delivered. The pipe's
+    // reading end is closed before the child starts, so that no write can win a race with it.
+    let (reader, writer) = std::io::pipe().unwrap();
+    drop(reader);
     let mut child = Command::new(env!("CARGO_BIN_EXE_mocaman"))
         .args(["check", &bad])
         .current_dir(root())
-        .stderr(std::process::Stdio::piped())
+        .stderr(writer)
         .stdout(std::process::Stdio::null())
         .spawn()
         .unwrap();
-    drop(child.stderr.take());
     let status = child.wait().unwrap();
     assert_eq!(status.code(), Some(2), "not 101 (a panic)");
 }
