@@ -25,6 +25,8 @@ stage verify cargo run --quiet -- verify tasks/
 bag="$log/co_carry_bag"
 stage recording bash -c "cargo run --quiet -- run tasks/co_carry.ron --out '$bag' && '$python' tests/recording/read_bag.py '$bag' --expect-success && '$python' tests/recording/read_mcap.py '$bag'"
 stage ros2 bash -c "cargo build --quiet --bin mocaman -p mocaman -p mocaman-ros2 --examples && bash tests/ros2/interop.sh target/debug '$python' '$log/ros2'"
+# co_carry and co_drill on MuJoCo (a physics engine we did not write) over Cyclone DDS (tests/mujoco/).
+stage mujoco bash tests/mujoco/run.sh target/debug/mocaman "$python" "$log/mujoco"
 stage crash bash tests/recording/crash.sh target/debug/mocaman "$python" "$log/killed_bag"
 
 # Count tests: nextest's summary line, and one per cross-checked model.
