@@ -5,7 +5,7 @@ simulator (`mocaman run TASK --out DIR`, its summary saved as DIR/../NAME.txt or
 `--summary FILE`):
 
 - the carry: from the start of base priority (`Conjoined(Base)` on /supervisor/mode) to the start
-  of the first `release*` leaf (/tree/active_node); co_drill has no base priority: the interval the
+  of the first `release*` leaf that is not a `*_cue` wait (/tree/active_node); co_drill has no base priority: the interval the
   object is held (the first `grasp*` leaf ended to the first `release*` leaf started);
 - sway (docs/mujoco.md): the base's yaw relative to the EE's yaw, and the EE's position in the
   arm-base frame (forward x, lateral y), each minus its 2 s centred moving average, peak to peak
@@ -68,10 +68,12 @@ def first(events, pred, after=-math.inf):
 
 
 def window(s):
-    """(start, end, kind) of the carry (s): base priority up to the first Release leaf, else the
-    object held (the first Grasp leaf ended to the first Release leaf started)."""
+    """(start, end, kind) of the carry (s): base priority up to the first release leaf, else the
+    object held (the first grasp leaf ended to the first release leaf started). The leaves are
+    known by their names in the shipped tasks (`grasp`, `grasp_drill`, `release`, `release_drill`;
+    `release_cue` is the gesture wait before it)."""
     base = first(s["mode"], lambda v: v.startswith("Conjoined(Base"))
-    release = first(s["node"], lambda v: v.startswith("release"))
+    release = first(s["node"], lambda v: v.startswith("release") and not v.endswith("_cue"))
     if base is not None and release is not None and release > base:
         return base, release, "base priority"
     grasp = first(s["node"], lambda v: v.startswith("grasp"))

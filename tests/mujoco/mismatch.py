@@ -4,8 +4,9 @@ time (`peer.py --set NAME=VALUE`) while the controller keeps its own assumptions
 the task still succeeds (the peer's checks: success, clamp held, nothing held, no reflex) and the
 carry-quality figures (analyze.py). Prints a Markdown table (docs/mujoco.md has the last one).
 
-Usage: mismatch.py BIN PYTHON OUT_DIR [TASK] [--case NAME=VALUE[,NAME=VALUE]]...
-Without --case: the default cases below. Not a CI stage (about a minute per case).
+Usage: mismatch.py BIN PYTHON OUT_DIR [TASK] [--case NAME=VALUE[,NAME=VALUE]]... [--table-only]
+Without --case: the default cases below. `--table-only`: no runs, the table of the runs already
+in OUT_DIR. Not a CI stage (one to two minutes per case).
 """
 import json
 import os
@@ -31,16 +32,23 @@ def main():
     rest = a[3:]
     task = rest[0] if rest and not rest[0].startswith("--") else "co_carry"
     cases = [rest[i + 1] for i, x in enumerate(rest) if x == "--case"] or CASES
+    os.makedirs(out, exist_ok=True)
     rows = []
     for case in cases:
         name = case.replace("=", "_").replace(",", "+") or "nominal"
         d = os.path.join(out, name)
         peer_args = [x for kv in case.split(",") if kv for x in ("--set", kv)]
-        r = subprocess.run(["bash", os.path.join(HERE, "run.sh"), bin_, python, d, task, "--", *peer_args],
-                           capture_output=True, text=True)
-        log = r.stdout + r.stderr
-        with open(os.path.join(out, f"{name}.log"), "w") as f:
-            f.write(log)
+        if "--table-only" in rest:
+            with open(os.path.join(out, f"{name}.log")) as f:
+                log = f.read()
+            ok = f"mujoco: {task} on MuJoCo over DDS: all passed" in log
+        else:
+            r = subprocess.run(["bash", os.path.join(HERE, "run.sh"), bin_, python, d, task, "--", *peer_args],
+                               capture_output=True, text=True)
+            log = r.stdout + r.stderr
+            ok = r.returncode == 0
+            with open(os.path.join(out, f"{name}.log"), "w") as f:
+                f.write(log)
         fail = [ln for ln in log.splitlines() if ln.startswith("FAILED")]
         fig = {}
         run_dir = os.path.join(d, task)
@@ -49,8 +57,8 @@ def main():
                                capture_output=True, text=True)
             if j.returncode == 0:
                 fig = json.loads(j.stdout.splitlines()[-1])
-        rows.append((case or "nominal", r.returncode == 0, fail[:1], fig))
-        print(f"mismatch: {case or 'nominal'}: {'success' if r.returncode == 0 else 'FAILED ' + str(fail[:1])}", flush=True)
+        rows.append((case or "nominal", ok, fail[:1], fig))
+        print(f"mismatch: {case or 'nominal'}: {'success' if ok else 'FAILED ' + str(fail[:1])}", flush=True)
     print(f"\n| plant ({task}) | result | base yaw - EE yaw, p2p (rad) | EE forward / lateral p2p (m) | "
           f"F_z carry (N) | peak F (N) | worker while held, mean / peak (N) |")
     print("|---|---|---|---|---|---|---|")
