@@ -16,10 +16,10 @@ import sys
 HERE = os.path.dirname(os.path.abspath(__file__))
 CASES = [
     "",  # nominal
-    "base_lag_s=0.05", "base_lag_s=0.1", "base_lag_s=0.3", "base_lag_s=0.5",
+    "base_lag_s=0.05", "base_lag_s=0.1", "base_lag_s=0.3", "base_lag_s=0.5", "base_lag_s=1",
     "base_lag_s=0.1,base_loop_s=0.001",
-    "payload_scale=0.7", "payload_scale=1.3", "payload_scale=1.6",
-    "friction_scale=0", "friction_scale=2", "friction_scale=4",
+    "payload_scale=0.7", "payload_scale=1.3", "payload_scale=1.6", "payload_scale=2.5",
+    "friction_scale=0", "friction_scale=0.25", "friction_scale=0.5", "friction_scale=2", "friction_scale=4",
     "torque_cutoff_hz=0",
 ]
 
@@ -49,7 +49,8 @@ def main():
             ok = r.returncode == 0
             with open(os.path.join(out, f"{name}.log"), "w") as f:
                 f.write(log)
-        fail = [ln for ln in log.splitlines() if ln.startswith("FAILED")]
+        # The reason: the peer's own line (`FAILED: [...]`) before run.sh's.
+        fail = sorted((ln for ln in log.splitlines() if ln.startswith("FAILED")), key=lambda ln: not ln.startswith("FAILED: ["))
         fig = {}
         run_dir = os.path.join(d, task)
         if os.path.isdir(os.path.join(run_dir, "bag")):

@@ -31,8 +31,13 @@ run() {
     rm -rf "$out/$task"; mkdir -p "$out/$task"
     "$python" "$here/peer.py" --scenario "tasks/$task.scenario.ron" --codes --out "$out/$task" "${peer_args[@]}" & peer=$!
     "$bin" run "tasks/$task.ron" --backend ros2 --config tests/ros2/carry.ron --out "$out/$task/bag" \
-      > "$out/$task/mocaman.txt" 2>&1 || rc=1
+      > "$out/$task/mocaman.txt" 2>&1 & m=$!
     wait "$peer" || rc=1
+    # Under the JointStates trigger the backend's clock stops with the peer: a peer that ended
+    # early (a failed check) leaves it waiting; after 10 s it gets Ctrl-C.
+    for _ in $(seq 100); do kill -0 "$m" 2>/dev/null || break; sleep 0.1; done
+    if kill -0 "$m" 2>/dev/null; then echo "the peer has ended; mocaman still runs: Ctrl-C"; kill -INT "$m"; fi
+    wait "$m" || rc=1
     grep -E "^task |supervisor|conjoined|clamp" "$out/$task/mocaman.txt" | head -20 || true
     if [ -d "$out/$task/bag" ]; then
       "$python" "$root/tests/recording/read_bag.py" "$out/$task/bag" --expect-success || rc=1
