@@ -99,6 +99,8 @@ class Params:
             raise ValueError(f"--set {text}: `{value}` is not a number") from None
         if not math.isfinite(v) or v < 0:
             raise ValueError(f"--set {text}: must be finite and >= 0")
+        if v == 0 and name in ("base_lag_s", "base_loop_s", "hand_close_s", "dt_s"):
+            raise ValueError(f"--set {text}: must be > 0")
         setattr(self, name, v)
 
 

@@ -13,7 +13,7 @@ class RonError(Exception):
     """A syntax or schema error at `path:line:col`."""
 
     def __init__(self, path, line, col, message):
-        super().__init__(f"{path}:{line}:{col}: {message}")
+        super().__init__(f"{path}:{line}:{col}: {message}" if line else f"{path}: {message}")
         self.path, self.line, self.col, self.message = path, line, col, message
 
 
