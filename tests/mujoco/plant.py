@@ -149,6 +149,24 @@ def build_mjcf(scenario, params, robot_ron=None, urdf=None):
     os.remove(tmp)
     arm_root = tree.getroot().find("worldbody").find("body")
     bodies = {b.get("name"): b for b in arm_root.iter("body")}
+    # The saved XML rounds to 6 digits: the inertials again at full precision, from the URDF.
+    for link in ET.fromstring(text).iter("link"):
+        inertial = link.find("inertial")
+        body = bodies.get(link.get("name"))
+        if inertial is None or body is None:
+            continue
+        origin = inertial.find("origin")
+        xyz = origin.get("xyz", "0 0 0") if origin is not None else "0 0 0"
+        rpy = [float(v) for v in (origin.get("rpy", "0 0 0") if origin is not None else "0 0 0").split()]
+        i = inertial.find("inertia")
+        ixx, iyy, izz, ixy, ixz, iyz = (float(i.get(k)) for k in ("ixx", "iyy", "izz", "ixy", "ixz", "iyz"))
+        r = rot_rpy(rpy)
+        t = r @ np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]]) @ r.T  # in the link frame
+        for old in body.findall("inertial"):
+            body.remove(old)
+        exact = ET.Element("inertial", pos=xyz, mass=inertial.find("mass").get("value"),
+                           fullinertia=" ".join(repr(float(v)) for v in (t[0, 0], t[1, 1], t[2, 2], t[0, 1], t[0, 2], t[1, 2])))
+        body.insert(0, exact)
     parents = {c: p for p in arm_root.iter("body") for c in p.findall("body")}
     link0 = bodies[robot["arm_base"]]
     iface, hand, ee, ft = bodies["moca_interface"], bodies["softhand"], bodies[robot["ee"]], bodies[robot["ft"]]

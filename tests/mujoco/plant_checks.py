@@ -13,8 +13,12 @@ each asserts a property the plant must have for the lock-step runs to mean anyth
 7. libfranka's rate limit: a 10 N m step is applied at 1 N m per ms.
 8. A Panda reflex is reported when a joint exceeds its speed limit.
 9. The scenario reader names the place of an error.
+10. With MOCAMAN (the binary): MuJoCo's model is the project's robot: its mass matrix, gravity and
+    EE and sensor-frame placement over the 10 coordinates agree with `mocaman inspect` (the
+    project's dynamics, cross-checked against Pinocchio) at random states, so that what differs in
+    the runs is the plant's physics around the model, not a model loaded differently.
 
-Usage: plant_checks.py   (exit status 1 when a check fails)
+Usage: plant_checks.py [MOCAMAN]   (exit status 1 when a check fails)
 """
 import math
 import os
@@ -25,7 +29,7 @@ import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
-from plant import Params, Plant  # noqa: E402
+from plant import ARM, Params, Plant  # noqa: E402
 from ron import RonError  # noqa: E402
 from scenario import load_scenario  # noqa: E402
 
@@ -143,10 +147,49 @@ def main():
     except RonError as e:
         check("scenario error", (e.line, e.col) == (4, 38) and "xyz_m" in e.message, str(e))
     os.remove(t.name)
+    if len(sys.argv) > 1:
+        same_model(sys.argv[1])
     passed = sum(results)
     print(f"plant checks: {passed} of {len(results)} passed")
     if passed != len(results):
         sys.exit(1)
+
+
+def same_model(mocaman):
+    """MuJoCo's M(q), g(q) and frame placements against `mocaman inspect` at random states."""
+    import json
+    import subprocess
+    import mujoco
+    p = Plant(scenario())
+    m, d = p.m, p.d
+    rng = np.random.default_rng(7)
+    worst = {"M": 0.0, "g": 0.0, "ee": 0.0, "ft": 0.0}
+    for _ in range(5):
+        q = np.r_[rng.uniform(-1, 1, 2), rng.uniform(-3, 3), [rng.uniform(lo, hi) for lo, hi in m.jnt_range[[m.joint(j).id for j in ARM]]]]
+        for k, a in enumerate(p.qadr):
+            d.qpos[a] = q[k]
+        d.qvel[:] = 0
+        mujoco.mj_forward(m, d)
+        full = np.zeros((m.nv, m.nv))
+        mujoco.mj_fullM(m, d, full)
+        mm = full[np.ix_(p.vadr, p.vadr)]
+        g = np.array([d.qfrc_bias[a] for a in p.vadr])
+        state = json.dumps({"q": list(q), "qd": [0.0] * 10, "qdd": [0.0] * 10})
+        out = {}
+        for frame in ("moca_ee", "moca_ft_sensor"):
+            r = subprocess.run([mocaman, "inspect", "--urdf", os.path.join(ROOT, "robots/moca/moca.urdf"),
+                                "--config", os.path.join(ROOT, "robots/moca/moca.ron"), "--state", "-",
+                                "--frame", frame], input=state, capture_output=True, text=True, check=True)
+            out[frame] = json.loads(r.stdout)
+        ref = out["moca_ee"]
+        worst["M"] = max(worst["M"], float(np.max(np.abs(mm - np.array(ref["mass_matrix"])))))
+        worst["g"] = max(worst["g"], float(np.max(np.abs(g - np.array(ref["gravity"])))))
+        worst["ee"] = max(worst["ee"], float(np.linalg.norm(d.site_xpos[p.ee_site] - np.array(ref["frame"]["translation"]))))
+        worst["ft"] = max(worst["ft"], float(np.linalg.norm(d.site_xpos[p.ft_site] - np.array(out["moca_ft_sensor"]["frame"]["translation"]))))
+    ok = worst["M"] < 1e-9 and worst["g"] < 1e-9 and worst["ee"] < 1e-9 and worst["ft"] < 1e-9
+    check("the same model as mocaman inspect", ok,
+          f"5 random states: max |M diff| {worst['M']:.1e}, |g diff| {worst['g']:.1e}, "
+          f"EE {worst['ee']:.1e} m, sensor frame {worst['ft']:.1e} m")
 
 
 def rpy_of(r):

@@ -25,7 +25,7 @@ run() {
   ip link set lo up multicast on
   cd "$root"
   rc=0
-  "$python" "$here/plant_checks.py" || { echo "FAILED: the plant's own checks"; exit 1; }
+  "$python" "$here/plant_checks.py" "$bin" || { echo "FAILED: the plant's own checks"; exit 1; }
   for task in "${tasks[@]}"; do
     echo "--- $task on MuJoCo over DDS"
     rm -rf "$out/$task"; mkdir -p "$out/$task"
