@@ -1,22 +1,21 @@
 #!/usr/bin/env python3
 """The carry-quality figures of a run, from its recording (PyPI `rosbags`), the same way for a
 run on MuJoCo (`run.sh`: DIR/bag, DIR/truth.json, DIR/mocaman.txt) and for a run of the built-in
-simulator (`mocaman run TASK --out DIR`, its summary saved as DIR/../NAME.txt or passed with
-`--summary FILE`):
+simulator (`mocaman run TASK --out DIR`, its summary passed with `--summary FILE`):
 
-- the carry: from the start of base priority (`Conjoined(Base)` on /supervisor/mode) to the start
-  of the first `release*` leaf that is not a `*_cue` wait (/tree/active_node); co_drill has no base priority: the interval the
-  object is held (the first `grasp*` leaf ended to the first `release*` leaf started);
-- sway (docs/mujoco.md): the base's yaw relative to the EE's yaw, and the EE's position in the
-  arm-base frame (forward x, lateral y), each minus its 2 s centred moving average, peak to peak
-  over the carry; and the sway's frequency (zero crossings of the yaw residual);
-- the interaction force: /interaction_force (the FT sensor, compensated, world axes): mean +- std
-  per axis over the carry, the peak |F| over conjoined mode;
+- sway: the project's carry metric, tests/recording/carry_metrics.py (issue 14's definition, the
+  same as the summary's `carry (...)` line): over base priority, the base's yaw against the EE's
+  heading and the EE in the arm-base frame (x, y), each minus its centred 2 s moving average, peak
+  to peak; the peak |interaction force|;
+- the interaction force (/interaction_force: the FT sensor, compensated, world axes), mean +- std
+  per axis over the carry: from the start of base priority to the first `release*` leaf that is not
+  a `*_cue` wait (/tree/active_node); co_drill has no base priority: while the object is held (the
+  first `grasp*` leaf ended to that release leaf started);
 - the worker's force while the object is held (ground truth): MuJoCo's from truth.json; the
   simulator's from its summary.
 
-Prints one JSON object (`--json`) or a readable block; `--plots` writes DIR/plots.png like the
-simulator's (EE in the world, EE in the arm-base frame, the base, the force).
+Prints one JSON object (`--json`) or a readable block; `--plots` writes DIR/plots.png (EE in the
+world, the yaws, EE in the arm-base frame, the base, the force; the carry shaded, the leaves marked).
 
 Usage: analyze.py DIR [--summary FILE] [--plots] [--json]
 """
@@ -30,7 +29,9 @@ import numpy as np
 from rosbags.rosbag2 import Reader
 from rosbags.typesys import Stores, get_typestore
 
-MOUNT = np.array([0.2, 0.0, 0.4])  # the arm base in the chassis frame (robots/moca/moca.ron)
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "recording"))
+import carry_metrics  # noqa: E402  (the project's carry metric)
+
 
 
 def yaw_of(q):
@@ -83,15 +84,6 @@ def window(s):
     return None, None, "none"
 
 
-def residual(t, x, width_s=2.0):
-    """x minus its centred moving average over width_s (samples at a fixed rate)."""
-    dt = np.median(np.diff(t))
-    n = max(1, int(round(width_s / dt)))
-    k = np.ones(n) / n
-    pad = np.pad(x, (n // 2, n - 1 - n // 2), mode="edge")
-    return x - np.convolve(pad, k, mode="valid")
-
-
 def figures(d, summary=None):
     bag = os.path.join(d, "bag") if os.path.isdir(os.path.join(d, "bag")) else d
     s = read(bag)
@@ -102,21 +94,16 @@ def figures(d, summary=None):
     b, e = b[:n], e[:n]
     t = b[:, 0]
     yaw_rel = np.unwrap(b[:, 3]) - np.unwrap(e[:, 4])
+    (mx, my, mz), myaw = carry_metrics.mount()  # the arm base on the chassis (robots/moca/moca.ron)
     c, sn = np.cos(b[:, 3]), np.sin(b[:, 3])
-    dx, dy, dz = e[:, 1] - b[:, 1], e[:, 2] - b[:, 2], e[:, 3]
-    ee_arm = np.c_[c * dx + sn * dy - MOUNT[0], -sn * dx + c * dy - MOUNT[1], dz - MOUNT[2]]
+    ax_, ay_ = b[:, 1] + c * mx - sn * my, b[:, 2] + sn * mx + c * my
+    ca, sa = np.cos(b[:, 3] + myaw), np.sin(b[:, 3] + myaw)
+    dx, dy = e[:, 1] - ax_, e[:, 2] - ay_
+    ee_arm = np.c_[ca * dx + sa * dy, -sa * dx + ca * dy, e[:, 3] - mz]
+    sway, _ = carry_metrics.metrics(carry_metrics.read(bag))
+    if sway is not None:
+        out["sway"] = {k: round(v, 4) for k, v in sway.items() if not math.isnan(v)}
     if t0 is not None:
-        sel = (t >= t0) & (t <= t1)
-        ry = residual(t, yaw_rel)[sel]
-        rx, rly = residual(t, ee_arm[:, 0])[sel], residual(t, ee_arm[:, 1])[sel]
-        crossings = np.count_nonzero(np.diff(np.sign(ry - ry.mean())) != 0)
-        out["sway"] = {
-            "yaw_rel_p2p_rad": round(float(np.ptp(ry)), 4),
-            "ee_forward_p2p_m": round(float(np.ptp(rx)), 4),
-            "ee_lateral_p2p_m": round(float(np.ptp(rly)), 4),
-            "yaw_rel_raw_p2p_rad": round(float(np.ptp(yaw_rel[sel])), 4),
-            "frequency_hz": round(float(crossings) / 2 / (t1 - t0), 2),
-        }
         fsel = (f[:, 0] >= t0) & (f[:, 0] <= t1)
         out["force_carry_n"] = {ax: [round(float(f[fsel, k + 1].mean()), 2), round(float(f[fsel, k + 1].std()), 2)]
                                 for k, ax in enumerate("xyz")}

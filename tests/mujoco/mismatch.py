@@ -60,16 +60,16 @@ def main():
                 fig = json.loads(j.stdout.splitlines()[-1])
         rows.append((case or "nominal", ok, fail[:1], fig))
         print(f"mismatch: {case or 'nominal'}: {'success' if ok else 'FAILED ' + str(fail[:1])}", flush=True)
-    print(f"\n| plant ({task}) | result | base yaw - EE yaw, p2p (rad) | EE forward / lateral p2p (m) | "
-          f"F_z carry (N) | peak F (N) | worker while held, mean / peak (N) |")
+    print(f"\n| plant ({task}) | result | base yaw against the EE, sway (rad) | EE in the arm base x / y, sway (m) | "
+          f"F_z carry (N) | peak \\|F\\| carry (N) | worker while held, mean / peak (N) |")
     print("|---|---|---|---|---|---|---|")
     for case, ok, fail, fig in rows:
         sw = fig.get("sway", {})
         fz = fig.get("force_carry_n", {}).get("z", ["-", "-"])
         wh = fig.get("worker_held_n", {})
         res = "success" if ok else ("failed: " + (fail[0][8:] if fail else "?"))
-        print(f"| {case} | {res} | {sw.get('yaw_rel_p2p_rad', '-')} | {sw.get('ee_forward_p2p_m', '-')} / "
-              f"{sw.get('ee_lateral_p2p_m', '-')} | {fz[0]} +- {fz[1]} | {fig.get('force_peak_conjoined_n', '-')} | "
+        print(f"| {case} | {res} | {sw.get('yaw_sway_rad', '-')} | {sw.get('ee_sway_x_m', '-')} / "
+              f"{sw.get('ee_sway_y_m', '-')} | {fz[0]} +- {fz[1]} | {sw.get('peak_force_n', '-')} | "
               f"{wh.get('norm_mean', '-')} / {wh.get('norm_peak', '-')} |")
 
 

@@ -151,9 +151,10 @@ def main():
     a = args()
     params = Params()
     try:
+        scenario = load_scenario(a["scenario"])
+        params.from_scenario(scenario)
         for s in a["set"]:
             params.set(s)
-        scenario = load_scenario(a["scenario"])
     except (RonError, ValueError) as e:
         print(f"mujoco peer: {e}", file=sys.stderr)
         sys.exit(2)

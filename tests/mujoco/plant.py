@@ -80,6 +80,8 @@ class Params:
         self.armature_kg_m2 = 0.0
         # The held object's mass against the scenario's (the mismatch study).
         self.payload_scale = 1.0
+        # The interface's mass outboard of the FT sensor (kg); None: the URDF's (0.47 kg).
+        self.interface_mass_kg = None
         # The SoftHand: full closure in 1 s; grasp within 0.12 m at 95 % closure; release at 50 %.
         self.hand_close_s = 1.0
         self.grasp_radius_m = 0.12
@@ -88,6 +90,15 @@ class Params:
         self.clamp_moment_nm = 2.1
         # Simulation step (s).
         self.dt_s = 0.001
+
+    def from_scenario(self, scenario):
+        """The scenario's `plant` departures (the same fields the built-in simulator honours):
+        the base's lag (0, an ideal base, is one step here) and the interface's mass."""
+        plant = scenario["plant"]
+        if plant["base_lag_s"] is not None:
+            self.base_lag_s = max(plant["base_lag_s"], self.dt_s)
+        if plant["interface_mass_kg"] is not None:
+            self.interface_mass_kg = plant["interface_mass_kg"]
 
     def set(self, text):
         name, _, value = text.partition("=")
@@ -181,6 +192,12 @@ def build_mjcf(scenario, params, robot_ron=None, urdf=None):
     parents[ft].remove(ft)
     _set_pose(ET.SubElement(iface, "site", name="ft"), sensor_in_iface)
     ET.SubElement(ee, "site", name="ee")
+    if params.interface_mass_kg is not None:
+        # The interface heavier or lighter than described: mass and inertia scaled together.
+        inertial = iface.find("inertial")
+        k = params.interface_mass_kg / float(inertial.get("mass"))
+        inertial.set("mass", repr(params.interface_mass_kg))
+        inertial.set("fullinertia", " ".join(repr(float(v) * k) for v in inertial.get("fullinertia").split()))
     # Gravity compensation of the robot's own bodies, through the actuators (the Franka's).
     for name, b in bodies.items():
         if name != robot["arm_base"] and b is not ft:
@@ -288,7 +305,6 @@ class Plant:
         self.held = None
         self.clamp_closed = False
         self.clamp_next = 0
-        self.gesture_next = 0
         self.detached_at = None
         self.coupling = np.zeros(6)      # the worker's wrench on the interface, world, at the sensor
         self.ft = np.zeros(6)
@@ -319,11 +335,11 @@ class Plant:
         gesture delivered now or None, and the truth for the records."""
         t_s = self.now_ns * 1e-9
         gesture = None
-        if self.now_ns % 100_000_000 == 0:  # the gesture module's 10 Hz
-            gs = self.s["gestures"]
-            while self.gesture_next < len(gs) and gs[self.gesture_next]["t_s"] <= t_s:
-                gesture = gs[self.gesture_next]["gesture"]
-                self.gesture_next += 1
+        if self.now_ns % 100_000_000 == 0:
+            # The armband's 10 Hz stream: the pose held now (the latest gesture begun and not
+            # yet released, `hold_s`), else `rest`.
+            held = [g for g in self.s["gestures"] if g["t_s"] <= t_s < g["t_s"] + g["hold_s"]]
+            gesture = held[-1]["gesture"] if held else "rest"
         return {
             "t": self.now_ns, "q": self.q(), "qd": self.qd(), "ft": self.ft.copy(), "ft_t": self.ft_stamp,
             "switch": self.clamp_closed, "wrist": self.wrist_sample, "gesture": gesture,

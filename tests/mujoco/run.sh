@@ -40,7 +40,7 @@ run() {
     wait "$m" || rc=1
     grep -E "^task |supervisor|conjoined|clamp" "$out/$task/mocaman.txt" | head -20 || true
     if [ -d "$out/$task/bag" ]; then
-      "$python" "$root/tests/recording/read_bag.py" "$out/$task/bag" --expect-success || rc=1
+      "$python" "$root/tests/recording/read_bag.py" "$out/$task/bag" --expect-success --robot || rc=1
       "$python" "$root/tests/recording/read_mcap.py" "$out/$task/bag" || rc=1
       "$python" "$here/analyze.py" "$out/$task" --plots || rc=1
     else

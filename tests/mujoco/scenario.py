@@ -31,7 +31,8 @@ READY = [0.0, -math.pi / 4, 0.0, -3 * math.pi / 4, 0.0, math.pi / 2, math.pi / 4
 REQUIRED = object()
 
 # Field: (type, default). Structs are dicts; `REQUIRED` marks a field without a default.
-WAYPOINT = {"t_s": (F64, REQUIRED), "xyz_m": (arr(3), REQUIRED), "rpy_rad": (arr(3), [0.0] * 3)}
+WAYPOINT = {"t_s": (F64, REQUIRED), "xyz_m": (arr(3), REQUIRED), "rpy_rad": (arr(3), [0.0] * 3),
+            "twist": (arr(6), [0.0] * 6)}
 HUMAN = {
     "path": (vec(WAYPOINT), REQUIRED),
     "stiffness_n_per_m": (F64, 400.0),
@@ -39,7 +40,7 @@ HUMAN = {
     "rot_stiffness_nm_per_rad": (F64, 3.0),
     "rot_damping_nm_s_per_rad": (F64, 0.3),
 }
-GESTURE = {"t_s": (F64, REQUIRED), "gesture": (STR, REQUIRED)}
+GESTURE = {"t_s": (F64, REQUIRED), "gesture": (STR, REQUIRED), "hold_s": (F64, 0.5)}
 CLAMP = {"t_s": (F64, REQUIRED), "closed": (BOOL, REQUIRED)}
 OBJECT = {"name": (STR, REQUIRED), "mass_kg": (F64, REQUIRED), "size_m": (arr(3), REQUIRED),
           "xyz_m": (arr(3), REQUIRED)}
@@ -48,6 +49,7 @@ FT = {"bias": (arr(6), [0.0] * 6), "noise_force_n": (F64, 1.0 / 16.0),
       "noise_moment_nm": (F64, 1.0 / 752.0), "silent_from_s": (opt(F64), None)}
 MOCAP = {"rate_hz": (F64, 100.0), "noise_m": (F64, 0.0005)}
 START = {"base": (arr(3), [0.0] * 3), "arm_rad": (arr(7), READY)}
+PLANT = {"base_lag_s": (opt(F64), None), "interface_mass_kg": (opt(F64), None)}
 SCENARIO = {
     "seed": (U64, REQUIRED),
     "duration_s": (F64, REQUIRED),
@@ -60,6 +62,7 @@ SCENARIO = {
     "ft": (FT, {}),
     "mocap": (MOCAP, {}),
     "no_stiffness_raise": (BOOL, False),
+    "plant": (PLANT, {}),
 }
 GESTURES = ("double_tap", "wave_in", "wave_out", "fist", "fingers_spread")
 
@@ -144,9 +147,15 @@ def load_scenario(path):
             raise _err(path, n, f"`human.path[{i}].t_s`: {w['t_s']} is not after the previous waypoint")
         last = w["t_s"]
     for i, g in enumerate(s["gestures"]):
+        n = node.fields["gestures"].items[i]
         if g["gesture"] not in GESTURES:
-            n = node.fields["gestures"].items[i]
             raise _err(path, n, f"`gestures[{i}].gesture`: unknown gesture `{g['gesture']}` ({', '.join(GESTURES)})")
+        if not 0.1 <= g["hold_s"] <= 10:
+            raise _err(path, n, f"`gestures[{i}].hold_s`: {g['hold_s']} is not in [0.1, 10] s")
+    for k, hi in (("base_lag_s", 1.0), ("interface_mass_kg", 5.0)):
+        v = s["plant"][k]
+        if v is not None and not 0 <= v <= hi:
+            raise _err(path, node.fields["plant"], f"`plant.{k}`: {v} is not in [0, {hi}]")
     for i, o in enumerate(s["objects"]):
         if not (0 < o["mass_kg"] <= 20 and all(0 < x <= 2 for x in o["size_m"])):
             raise _err(path, node.fields["objects"].items[i], f"`objects[{i}]`: mass in (0, 20] kg and size in (0, 2] m")
@@ -227,8 +236,33 @@ def rot_axis(axis, angle):
     return np.eye(3) + math.sin(angle) * k + (1 - math.cos(angle)) * (k @ k)
 
 
+def _quintic_basis():
+    """The quintic on [0, 1] with given end values and slopes and zero end accelerations, as
+    weights of (p0, v0, p1, v1): solved once from its six end conditions."""
+    rows = []
+    for t, d in ((0, 0), (0, 1), (0, 2), (1, 0), (1, 1), (1, 2)):
+        rows.append([math.factorial(k) / math.factorial(k - d) * t ** (k - d) if k >= d else 0.0 for k in range(6)])
+    inv = np.linalg.inv(np.array(rows))
+    # Columns of inv for the conditions p0, v0, (a0 = 0), p1, v1, (a1 = 0).
+    return inv[:, [0, 1, 3, 4]]
+
+
+_BASIS = _quintic_basis()
+
+
+def _hermite(tau):
+    """(weights, derivative weights) of (p0, v0, p1, v1) at tau in [0, 1]."""
+    powers = np.array([tau ** k for k in range(6)])
+    dpowers = np.array([k * tau ** (k - 1) if k else 0.0 for k in range(6)])
+    return powers @ _BASIS, dpowers @ _BASIS
+
+
 def wrist_at(path, t):
-    """(position, rotation, linear velocity, angular velocity), world frame, at `t` (s)."""
+    """(position, rotation, linear velocity, angular velocity), world frame, at `t` (s): between
+    waypoints the quintic with the waypoints' velocities (`twist`) at its ends and zero end
+    accelerations (minimum jerk when both are zero), still outside; the orientation R_a Exp(phi),
+    phi the same quintic from 0 to log(R_a^T R_b) with the end angular velocities in R_a's frame,
+    its velocity taken as R_a dphi/dt (the scenario's definition, engine/sim/src/human.rs)."""
     def pose(w):
         return np.array(w["xyz_m"]), rot_rpy(w["rpy_rad"])
     zero = np.zeros(3)
@@ -239,12 +273,16 @@ def wrist_at(path, t):
         if t < b["t_s"]:
             (pa, ra), (pb, rb) = pose(a), pose(b)
             dur = b["t_s"] - a["t_s"]
-            tau = (t - a["t_s"]) / dur
-            s = tau ** 3 * (10 - 15 * tau + 6 * tau * tau)
-            ds = 30 * tau * tau * (1 - tau) ** 2 / dur
+            h, dh = _hermite((t - a["t_s"]) / dur)
+            va, vb = np.array(a["twist"][:3]) * dur, np.array(b["twist"][:3]) * dur
+            p = h[0] * pa + h[1] * va + h[2] * pb + h[3] * vb
+            v = (dh[0] * pa + dh[1] * va + dh[2] * pb + dh[3] * vb) / dur
             aa = log_rot(ra.T @ rb)
-            angle = np.linalg.norm(aa)
-            r = ra @ rot_axis(aa / angle, s * angle) if angle > 1e-12 else ra
-            return pa + (pb - pa) * s, r, (pb - pa) * ds, ra @ aa * ds
+            wa, wb = ra.T @ np.array(a["twist"][3:]) * dur, ra.T @ np.array(b["twist"][3:]) * dur
+            phi = h[1] * wa + h[2] * aa + h[3] * wb
+            dphi = (dh[1] * wa + dh[2] * aa + dh[3] * wb) / dur
+            angle = np.linalg.norm(phi)
+            r = ra @ rot_axis(phi / angle, angle) if angle > 1e-12 else ra
+            return p, r, v, ra @ dphi
     p, r = pose(path[-1])
     return p, r, zero, zero

@@ -3,7 +3,9 @@
 every message with its ROS 2 Jazzy type store. Fails if a message does not decode, a topic is
 missing or empty, or the decoded values are implausible.
 
-Usage: read_bag.py BAG_DIR [--expect-success]
+Usage: read_bag.py BAG_DIR [--expect-success] [--robot]
+  --robot: a recording of the robot (`--backend ros2`): /worker_force, the simulator's ground
+  truth, must be there and empty
 """
 import math
 import sys
@@ -56,8 +58,12 @@ def main():
                 assert len(msg.data) == 26 and all(math.isfinite(x) and x >= 0 for x in msg.data)
             elif conn.topic == "/arm_torque_cmd":
                 assert len(msg.data) == 7 and all(abs(x) <= 87.0 for x in msg.data)
+    truth_only = {"/worker_force"} if "--robot" in sys.argv else set()
     for t, n in counts.items():
-        assert n > 0, f"{t}: no messages"
+        if t in truth_only:
+            assert n == 0, f"{t}: a robot's recording has no ground truth, found {n} messages"
+        else:
+            assert n > 0, f"{t}: no messages"
     total = sum(counts.values())
     if "--expect-success" in sys.argv:
         assert {"Autonomous", "Conjoined", "Hold"} <= modes, modes
