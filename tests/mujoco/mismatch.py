@@ -69,7 +69,7 @@ def main():
         wh = fig.get("worker_held_n", {})
         res = "success" if ok else ("failed: " + (fail[0][8:] if fail else "?"))
         print(f"| {case} | {res} | {sw.get('yaw_sway_rad', '-')} | {sw.get('ee_sway_x_m', '-')} / "
-              f"{sw.get('ee_sway_y_m', '-')} | {fz[0]} +- {fz[1]} | {sw.get('peak_force_n', '-')} | "
+              f"{sw.get('ee_sway_y_m', '-')} | {fz[0]} +- {fz[1]} | {round(sw['peak_force_n'], 2) if 'peak_force_n' in sw else '-'} | "
               f"{wh.get('norm_mean', '-')} / {wh.get('norm_peak', '-')} |")
 
 
