@@ -813,7 +813,7 @@ impl WholeBodyController {
         let wi_c = if w_c == w {
             wi
         } else {
-            match weighted_inverse(&m, &j, &w_c) {
+            match wi.reweighted(&j, &w_c) {
                 Some(wi_c) => wi_c,
                 None => return self.fallback(FallbackReason::SingularTask, qd, Some(&g_r)),
             }

@@ -64,6 +64,22 @@ pub fn weighted_inverse(m: &MatN, j: &Mat6N, w: &VecN) -> Option<WeightedInverse
 }
 
 impl WeightedInverse {
+    /// The same (M, J) with other weights `w` (> 0): reuses `M^-1` and `Lambda`, so it costs a
+    /// 6 x 6 Cholesky instead of the 10 x 10 one. `None` when the weighted task inertia is not
+    /// positive definite.
+    pub fn reweighted(&self, j: &Mat6N, w: &VecN) -> Option<WeightedInverse> {
+        let s = w.map(|x| 1.0 / x.sqrt());
+        let a_inv = MatN::from_fn(|r, c| s[r] * self.m_inv[(r, c)] * s[c]);
+        let lambda_w = (j * a_inv * j.transpose()).cholesky()?.inverse();
+        let jbar_w = a_inv * j.transpose() * lambda_w;
+        Some(WeightedInverse {
+            a_inv,
+            lambda_w,
+            jbar_w,
+            ..*self
+        })
+    }
+
     /// Joint torques `tau = M Jbar_W Lambda^-1 F` of a task wrench F.
     pub fn task_torque(&self, m: &MatN, f: &SVector<f64, 6>) -> VecN {
         m * (self.jbar_w * (self.lambda_inv * f))

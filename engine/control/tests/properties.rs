@@ -522,3 +522,21 @@ proptest! {
         prop_assert!(worst <= 1e-3, "a joint passed its limit by {worst} rad (joint {joint}, push {f:?})");
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(100))]
+
+    /// Reweighting an inverse (reusing M^-1) gives the inverse built from scratch with those weights.
+    #[test]
+    fn a_reweighted_inverse_is_the_inverse_of_the_new_weights(q in configuration(), w in weights(), w2 in weights()) {
+        let (m, j) = m_and_j(&q);
+        let (w, w2) = (VecN::from_column_slice(&w), VecN::from_column_slice(&w2));
+        let Some(a) = weighted_inverse(&m, &j, &w) else { return Ok(()) };
+        let Some(fresh) = weighted_inverse(&m, &j, &w2) else { return Ok(()) };
+        let re = a.reweighted(&j, &w2).unwrap();
+        let scale = fresh.jbar_w.amax().max(1.0);
+        prop_assert!((re.jbar_w - fresh.jbar_w).amax() <= 1e-9 * scale);
+        prop_assert!((re.lambda_w - fresh.lambda_w).amax() <= 1e-9 * fresh.lambda_w.amax().max(1.0));
+        prop_assert_eq!(re.lambda, fresh.lambda);
+    }
+}
