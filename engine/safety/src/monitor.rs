@@ -76,9 +76,10 @@ struct Freshness {
 }
 
 impl Freshness {
-    /// Record a sample; true when it is newer than every earlier one and not in the future.
-    fn record(&mut self, stamp: u64, now: u64) -> bool {
-        if stamp <= now && self.newest_ns.is_none_or(|n| stamp > n) {
+    /// Record a sample; true when it is newer than every earlier one and not more than `skew`
+    /// ahead of `now`.
+    fn record(&mut self, stamp: u64, now: u64, skew: u64) -> bool {
+        if stamp <= now.saturating_add(skew) && self.newest_ns.is_none_or(|n| stamp > n) {
             self.newest_ns = Some(stamp);
             return true;
         }
@@ -145,10 +146,10 @@ impl SafetyMonitor {
         } else {
             self.switch_closed_since = None;
         }
-        let ft_new = self.ft.record(i.ft_stamp_ns, now);
-        self.joints.record(i.joints.stamp_ns, now);
+        let ft_new = self.ft.record(i.ft_stamp_ns, now, self.params.skew_ns);
+        self.joints.record(i.joints.stamp_ns, now, self.params.skew_ns);
         if let Some(h) = i.human_pose {
-            self.human.record(h.stamp_ns, now);
+            self.human.record(h.stamp_ns, now, self.params.skew_ns);
         }
 
         // 1.

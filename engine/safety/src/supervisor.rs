@@ -32,6 +32,10 @@ pub struct SupervisorConfig {
     /// FT-sensor measuring range, per axis `[fx, fy, fz, tx, ty, tz]` (N, N m); a raw reading beyond it
     /// is a fault. Default: ATI Mini-45 SI-290-10 (290, 290, 580 N; 10, 10, 10 N m).
     pub ft_range: [f64; 6],
+    /// How far a sensor's stamp may be ahead of the tick's time and still be accepted (s): the
+    /// skew between the drivers' clocks and the tick's clock. Default 0.001 s. The ROS 2 link's
+    /// stamp gate uses the same value (`clock.skew_s`, docs/ros2.md).
+    pub stamp_skew_s: f64,
 }
 
 impl Default for SupervisorConfig {
@@ -45,6 +49,7 @@ impl Default for SupervisorConfig {
             joint_state_timeout_s: 0.005,
             human_pose_timeout_s: 0.1,
             ft_range: [290.0, 290.0, 580.0, 10.0, 10.0, 10.0],
+            stamp_skew_s: 0.001,
         }
     }
 }
@@ -68,6 +73,8 @@ pub struct SupervisorParams {
     pub human_timeout_ns: u64,
     /// FT range per axis.
     pub ft_range: [f64; 6],
+    /// Stamp skew allowed ahead of the tick (ns).
+    pub skew_ns: u64,
 }
 
 fn seconds_to_ns(name: &str, s: f64) -> Result<u64, String> {
@@ -103,6 +110,7 @@ impl SupervisorParams {
             joint_timeout_ns: seconds_to_ns("joint_state_timeout_s", c.joint_state_timeout_s)?,
             human_timeout_ns: seconds_to_ns("human_pose_timeout_s", c.human_pose_timeout_s)?,
             ft_range: c.ft_range,
+            skew_ns: seconds_to_ns("stamp_skew_s", c.stamp_skew_s)?,
         })
     }
 }
@@ -307,10 +315,11 @@ impl Default for SupervisorState {
     }
 }
 
-/// Accept a stamp unless it is older than the last accepted one or in the future. Returns whether the
-/// sample is new (accepted and later than before).
-fn accept(last: &mut Option<u64>, stamp: u64, now: u64) -> bool {
-    if stamp > now || last.is_some_and(|l| stamp < l) {
+/// Accept a stamp unless it is older than the last accepted one or more than `skew` ahead of `now`
+/// (another clock's stamp a little ahead of the tick's is fresh data, not data from the future).
+/// Returns whether the sample is new (accepted and later than before).
+fn accept(last: &mut Option<u64>, stamp: u64, now: u64, skew: u64) -> bool {
+    if stamp > now.saturating_add(skew) || last.is_some_and(|l| stamp < l) {
         return false;
     }
     let new = last != &Some(stamp);
@@ -318,8 +327,9 @@ fn accept(last: &mut Option<u64>, stamp: u64, now: u64) -> bool {
     new
 }
 
+/// Older than `timeout` at `now`; a stamp ahead of `now` (within the skew) has age zero.
 fn stale(last: Option<u64>, now: u64, timeout: u64) -> bool {
-    last.is_none_or(|l| now - l > timeout)
+    last.is_none_or(|l| now.saturating_sub(l) > timeout)
 }
 
 fn norm3(a: f64, b: f64, c: f64) -> f64 {
@@ -344,10 +354,11 @@ impl SupervisorState {
     /// Sensor checks for this tick: the first fault found, in a fixed order.
     fn sensor_fault(&mut self, p: &SupervisorParams, i: &SupervisorInput) -> Option<FaultKind> {
         let now = i.now_ns;
-        let ft_new = accept(&mut self.ft_stamp_ns, i.ft_stamp_ns, now);
-        accept(&mut self.joint_stamp_ns, i.joints.stamp_ns, now);
+        let skew = p.skew_ns;
+        let ft_new = accept(&mut self.ft_stamp_ns, i.ft_stamp_ns, now, skew);
+        accept(&mut self.joint_stamp_ns, i.joints.stamp_ns, now, skew);
         if let Some(h) = i.human_pose {
-            accept(&mut self.human_stamp_ns, h.stamp_ns, now);
+            accept(&mut self.human_stamp_ns, h.stamp_ns, now, skew);
         }
         // Non-finite values fault whatever their stamp: a rejected (old) sample's values must not
         // reach the thresholds either.

@@ -218,6 +218,50 @@ fn stale_ft_stops_within_one_tick_and_the_fault_stays() {
     assert_eq!(v.mode, Mode::Hold);
 }
 
+/// An FT driver stamping with its own clock: the stamps of its newest sample lead or lag the
+/// tick's time. Within the skew (1 ms) ahead, or any amount behind within the watchdog, every new
+/// sample is taken (1.5 ms ahead: one tick later, once the tick is within the skew of it); always
+/// further ahead, none is, and the watchdog stops the robot.
+#[test]
+fn stamps_of_another_clock_within_the_skew_are_fresh() {
+    for (offset_us, faults) in [(-2000i64, false), (0, false), (500, false), (900, false), (1500, false), (3000, true)] {
+        let mut r = Rig::conjoined();
+        let mut fault = None;
+        for k in 0..200u64 {
+            // The FT at 500 Hz on its own clock: a new sample every other tick.
+            let v = r.tick(|t| {
+                let mut i = fresh(t, true, 0.0, Request::Conjoined(Priority::Arm));
+                let sample_ns = t - (k % 2) * MS;
+                i.ft_stamp_ns = sample_ns.saturating_add_signed(offset_us * 1000);
+                i
+            });
+            if let Mode::Fault(f) = v.mode {
+                fault.get_or_insert(f);
+            }
+        }
+        if faults {
+            assert_eq!(fault, Some(FaultKind::FtStale), "offset {offset_us} us");
+        } else {
+            assert_eq!(fault, None, "offset {offset_us} us");
+            assert_eq!(r.s.mode, Mode::Conjoined(Priority::Arm));
+            // The newest sample within the skew was taken.
+            let newest = (r.now - MS).saturating_add_signed(offset_us * 1000);
+            assert_eq!(r.s.ft_stamp_ns, Some(newest), "offset {offset_us} us");
+        }
+    }
+    // The skew is a setting.
+    let c = SupervisorConfig {
+        stamp_skew_s: 0.002,
+        ..SupervisorConfig::default()
+    };
+    assert_eq!(SupervisorParams::new(&c).map(|p| p.skew_ns), Ok(2 * MS));
+    let c = SupervisorConfig {
+        stamp_skew_s: f64::NAN,
+        ..SupervisorConfig::default()
+    };
+    assert!(SupervisorParams::new(&c).unwrap_err().contains("stamp_skew_s"));
+}
+
 #[test]
 fn non_finite_data_stops_in_the_same_tick() {
     for field in 0..3 {
@@ -413,6 +457,7 @@ struct Step {
     ft_drop: bool,
     ft_old: bool,
     ft_nan: bool,
+    ft_ahead_us: u64,
     joints_drop: bool,
     joints_nan: bool,
     human: Option<bool>,
@@ -451,6 +496,7 @@ fn step() -> impl Strategy<Value = Step> {
         (prop::bool::weighted(0.02), prop::bool::weighted(0.005)),
         prop::option::weighted(0.8, prop::bool::weighted(0.99)),
         request(),
+        prop_oneof![8 => Just(0u64), 1 => Just(500u64), 1 => Just(1500u64)],
     )
         .prop_map(
             |(
@@ -462,6 +508,7 @@ fn step() -> impl Strategy<Value = Step> {
                 (joints_drop, joints_nan),
                 human,
                 request,
+                ft_ahead_us,
             )| Step {
                 dt_ms,
                 clock_back,
@@ -471,6 +518,7 @@ fn step() -> impl Strategy<Value = Step> {
                 ft_drop,
                 ft_old,
                 ft_nan,
+                ft_ahead_us,
                 joints_drop,
                 joints_nan,
                 human,
@@ -499,7 +547,7 @@ proptest! {
         for (st, repeat) in trace {
             for _ in 0..repeat {
                 now = if st.clock_back { now.saturating_sub(MS) } else { now + st.dt_ms * MS };
-                if !st.ft_drop { ft_stamp = if st.ft_old { ft_stamp.saturating_sub(3 * MS) } else { now }; }
+                if !st.ft_drop { ft_stamp = if st.ft_old { ft_stamp.saturating_sub(3 * MS) } else { now + st.ft_ahead_us * 1000 }; }
                 if !st.joints_drop { joint_stamp = now; }
                 let human = st.human.map(|finite| {
                     human_stamp = now;
