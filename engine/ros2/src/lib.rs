@@ -12,6 +12,7 @@ pub mod backend;
 pub mod config;
 pub mod inputs;
 pub mod link;
+pub mod wire;
 
 pub use config::Ros2Config;
 pub use inputs::{Counters, Reject};
