@@ -36,6 +36,7 @@ pub fn text(r: &Report) -> String {
     if let Some(why) = &r.reason {
         let _ = writeln!(s, "reason: {why}");
     }
+    let _ = writeln!(s, "start-up: {}", r.startup);
     let _ = writeln!(
         s,
         "control ({}): {} cycles, {} missed; cycle time {}",
@@ -70,17 +71,25 @@ pub fn text(r: &Report) -> String {
             .collect();
         let _ = writeln!(
             s,
-            "  {topic}: {} accepted{}",
+            "  {topic}: {} accepted{}{}",
             c.accepted,
             if rejected.is_empty() {
                 String::new()
             } else {
                 format!(", rejected {}", rejected.join(", "))
+            },
+            if c.lost > 0 {
+                format!(", lost {} (sequence gaps)", c.lost)
+            } else {
+                String::new()
             }
         );
     }
     for m in &r.qos_mismatches {
         let _ = writeln!(s, "QoS mismatch: {m}");
+    }
+    for m in &r.conflicts {
+        let _ = writeln!(s, "two writers: {m}");
     }
     let ev: Vec<String> = r
         .supervisor

@@ -45,7 +45,7 @@ fn main() {
             std::process::exit(2);
         }
     };
-    let qos = link.qos_watch();
+    let mut qos = link.discovery();
     let mut mismatches = Vec::new();
     let t0 = Instant::now();
     let mut k = 0u32;
@@ -54,7 +54,7 @@ fn main() {
     while t0.elapsed() < Duration::from_secs_f64(seconds) {
         // Poll at 1 kHz (the control rate: the joint-state watchdog is 5 ms), publish at 100 Hz.
         tick += 1;
-        link.poll(now_ns());
+        link.poll(now_ns);
         gestures.extend(link.latest.gestures.iter().copied());
         std::thread::sleep(Duration::from_millis(1));
         if tick.is_multiple_of(100) {
@@ -79,7 +79,10 @@ fn main() {
     }
     let c = &link.counters;
     for (role, t) in &c.topics {
-        println!("{role}: accepted {}, rejected {:?}", t.accepted, t.rejected);
+        println!(
+            "{role}: accepted {}, rejected {:?}, lost {}",
+            t.accepted, t.rejected, t.lost
+        );
     }
     let accepted = |r: &str| c.topics.get(r).map_or(0, |t| t.accepted);
     let mut failed = Vec::new();
@@ -122,6 +125,12 @@ fn main() {
     }
     if mismatches.iter().any(|(r, _)| *r != "clamp_switch") {
         failed.push(format!("QoS mismatches on other topics: {mismatches:?}"));
+    }
+    for c in &link.conflicts {
+        println!("two writers: {c}");
+    }
+    if !link.conflicts.is_empty() {
+        failed.push("an input topic had two writers".into());
     }
     let l = &link.latest;
     if l.arm.is_none_or(|a| a.q.iter().any(|q| !q.is_finite())) {

@@ -152,6 +152,10 @@ pub struct Report {
     pub counters: Counters,
     /// QoS mismatches found on the subscriptions.
     pub qos_mismatches: Vec<String>,
+    /// Input topics found with two writers.
+    pub conflicts: Vec<String>,
+    /// How the start-up went: what it waited for, and how long.
+    pub startup: String,
     /// Times the watchdog found the control loop silent and stopped the base.
     pub watchdog_stops: u64,
     /// The longest wall time between two control cycles (ms), and when (the robot's time, s).
@@ -254,6 +258,16 @@ pub fn measurements(
     })
 }
 
+/// Whether the arm, the base and the wrench are each within their staleness at `now_ns` (the
+/// start-up waits for it: the supervisor would not be ready otherwise).
+pub fn fresh(latest: &Latest, now_ns: u64, cfg: &Ros2Config) -> bool {
+    let s = &cfg.staleness;
+    let ok = |stamp: u64, max_s: f64| now_ns.saturating_sub(stamp) as f64 * 1e-9 <= max_s;
+    latest.arm.is_some_and(|a| ok(a.stamp_ns, s.joint_states_s))
+        && latest.base.is_some_and(|b| ok(b.stamp_ns, s.odometry_s))
+        && latest.wrench.is_some_and(|w| ok(w.0, s.wrench_s))
+}
+
 /// The status line: `mode=... node=... tree=... fault=...`.
 pub fn status_line(mode: &str, node: &str, tree: Status, fault: Option<&str>) -> String {
     format!(
@@ -289,7 +303,7 @@ pub fn run(opts: &BackendOptions, stop: Arc<AtomicBool>) -> Result<Report, Backe
     let twist_stop = link
         .take_twist_stop()
         .ok_or("the watchdog's publisher is gone")?;
-    let qos_watch = link.qos_watch();
+    let discovery = std::sync::Mutex::new(link.discovery());
     let recorder = match &opts.record {
         Some(dir) => Some(Recorder::create(dir)?),
         None => None,
@@ -315,11 +329,16 @@ pub fn run(opts: &BackendOptions, stop: Arc<AtomicBool>) -> Result<Report, Backe
         // The watchdog: the base stops even when this loop does not run.
         let sh = &shared;
         let rt = cfg.control.realtime_priority;
+        let disc = &discovery;
         let watchdog = scope.spawn(move || {
             let _ = realtime(rt);
             // Each mismatch once; while running, also on standard error when it is found.
             let take_mismatches = |seen: &mut Vec<String>, warn: bool| {
-                for (_, m) in qos_watch.poll() {
+                let found = match disc.lock() {
+                    Ok(mut d) => d.poll(),
+                    Err(_) => Vec::new(),
+                };
+                for (_, m) in found {
                     if !seen.contains(&m) {
                         if warn {
                             eprintln!("warning: QoS mismatch: {m}");
@@ -366,6 +385,7 @@ pub fn run(opts: &BackendOptions, stop: Arc<AtomicBool>) -> Result<Report, Backe
             opts,
             &mut link,
             waiter,
+            disc,
             sh,
             t_wall0,
             ControlParts {
@@ -389,6 +409,7 @@ pub fn run(opts: &BackendOptions, stop: Arc<AtomicBool>) -> Result<Report, Backe
         report.qos_mismatches = mismatches;
         report.watchdog_stops = shared.watchdog_stops.load(Ordering::Relaxed);
         report.counters = link.counters.clone();
+        report.conflicts = link.conflicts.clone();
         Ok(report)
     })
 }
@@ -474,8 +495,7 @@ impl Waiter {
         match self.trigger {
             Trigger::Timer => {
                 let late = self.metronome.tick();
-                let now_ns = wall_ns();
-                link.poll(now_ns);
+                let now_ns = link.poll(wall_ns);
                 Wake::Cycle {
                     now_ns,
                     late_ns: Some(late.as_nanos() as u64),
@@ -513,10 +533,19 @@ fn publish(link: &Link, report: &mut Report, tau: &[f64; 7], tw: &[f64; 3], hand
     }
 }
 
+/// Report the input topics newly found with two writers, on standard error.
+fn report_conflicts(link: &mut Link) {
+    for c in &link.conflicts[link.conflicts_reported..] {
+        eprintln!("warning: {c}");
+    }
+    link.conflicts_reported = link.conflicts.len();
+}
+
 fn control<'scope>(
     opts: &BackendOptions,
     link: &mut Link,
     mut waiter: Waiter,
+    discovery: &std::sync::Mutex<crate::link::Discovery>,
     sh: &'scope Shared,
     t_wall0: Instant,
     parts: ControlParts<'_>,
@@ -541,14 +570,31 @@ fn control<'scope>(
     if scheduling.contains("refused") {
         eprintln!("warning: control thread: {scheduling}");
     }
-    // Start-up: wait for the arm, the base and the wrench.
+    // Start-up: command nothing until every command topic has a matched reader (a driver that
+    // started first then gets the first command) and every input has delivered fresh data.
     let startup = Instant::now();
     let first = loop {
         if sh.stop.load(Ordering::Acquire) {
             return Err("interrupted before the robot's data arrived".into());
         }
-        if let Wake::Cycle { now_ns, .. } = waiter.wait(link)
+        let woke = waiter.wait(link);
+        report_conflicts(link);
+        let unmatched: Vec<String> = match discovery.lock() {
+            Ok(mut d) => {
+                for (_, m) in d.poll() {
+                    eprintln!("warning: QoS mismatch: {m}");
+                }
+                d.unmatched_commands()
+                    .iter()
+                    .map(|t| t.to_string())
+                    .collect()
+            }
+            Err(_) => Vec::new(),
+        };
+        if let Wake::Cycle { now_ns, .. } = woke
+            && unmatched.is_empty()
             && let Some(m) = measurements(&link.latest, now_ns, cfg, 0.0)
+            && fresh(&link.latest, now_ns, cfg)
         {
             break m;
         }
@@ -564,18 +610,32 @@ fn control<'scope>(
             .filter(|x| x.0)
             .map(|x| x.1)
             .collect();
+            let mut why = Vec::new();
+            if !missing.is_empty() {
+                why.push(format!("no data on {}", missing.join(", ")));
+            }
+            if !unmatched.is_empty() {
+                why.push(format!("no subscriber on {}", unmatched.join(", ")));
+            }
+            if why.is_empty() {
+                why.push("no fresh data on every input at once".into());
+            }
             return Err(format!(
-                "no data after {} s on {} (control.startup_timeout_s); rejected so far: {:?}",
+                "start-up: {} after {} s (control.startup_timeout_s); nothing was commanded; rejected so far: {:?}",
+                why.join("; "),
                 cfg.control.startup_timeout_s,
-                missing.join(", "),
                 link.counters.topics
             ));
         }
     };
+    let startup_s = startup.elapsed().as_secs_f64();
     let soft = SoftwareOptions {
         no_stiffness_raise: opts.no_stiffness_raise,
     };
     let mut control = ControlLoop::new(model, robot_cfg, settings, &first.q, soft)?;
+    // One clock policy: the supervisor's watchdogs and skew are the link's.
+    control.params = mocaman_safety::SupervisorParams::new(&cfg.supervisor())
+        .map_err(|e| format!("staleness: {e}"))?;
     let world_from_ee = control.world_from_ee(&first.q);
     let k0 = control.initial_stiffness_z_n_per_m();
     let task_name = spec.name.clone();
@@ -645,6 +705,10 @@ fn control<'scope>(
         publish_errors: 0,
         counters: Counters::default(),
         qos_mismatches: Vec::new(),
+        conflicts: Vec::new(),
+        startup: format!(
+            "every command topic had a subscriber and every input fresh data after {startup_s:.3} s"
+        ),
         watchdog_stops: 0,
         longest_gap_ms: (0.0, 0.0),
         scheduling: String::new(),
@@ -737,6 +801,9 @@ fn control<'scope>(
         loop {
             match waiter.wait(link) {
                 Wake::Cycle { now_ns, late_ns } => {
+                    if link.conflicts.len() > link.conflicts_reported {
+                        report_conflicts(link);
+                    }
                     if let Some(l) = late_ns {
                         report.lateness.add(l);
                     }

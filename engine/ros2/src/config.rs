@@ -141,7 +141,9 @@ impl Topics {
     }
 }
 
-/// How old a sample may be before motion stops (s).
+/// The clock policy (s): how old a sample may be before motion stops, and how far ahead of the
+/// cycle's time a stamp may be. The same values are the link's stamp gates and the supervisor's
+/// watchdogs ([`Ros2Config::supervisor`]).
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct Staleness {
@@ -153,6 +155,9 @@ pub struct Staleness {
     pub wrench_s: f64,
     /// Motion capture.
     pub human_pose_s: f64,
+    /// How far a stamp may be ahead of the cycle's time: the skew between the drivers' clocks and
+    /// the cycle's clock (the wall clock under `Timer`, the joint states' under `JointStates`).
+    pub stamp_skew_s: f64,
 }
 
 impl Default for Staleness {
@@ -162,6 +167,7 @@ impl Default for Staleness {
             odometry_s: 0.1,
             wrench_s: 0.01,
             human_pose_s: 0.1,
+            stamp_skew_s: 0.001,
         }
     }
 }
@@ -208,6 +214,17 @@ impl Default for ControlSettings {
     }
 }
 
+/// What to do when more than one writer publishes on an input topic.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+pub enum MultipleWriters {
+    /// Refuse every sample of the topic from then on (counted as `SecondWriter`): the stream
+    /// ages and the supervisor's watchdog faults (a clamp switch reads open, gestures are
+    /// ignored). Reported at once and in the summary.
+    Fault,
+    /// Take the samples of every writer (the newest stamp wins); reported all the same.
+    Accept,
+}
+
 /// The link's configuration.
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default, rename = "Ros2Config")]
@@ -226,6 +243,8 @@ pub struct Ros2Config {
     pub staleness: Staleness,
     /// The control loop.
     pub control: ControlSettings,
+    /// More than one writer on an input topic.
+    pub multiple_writers: MultipleWriters,
 }
 
 impl Default for Ros2Config {
@@ -238,6 +257,7 @@ impl Default for Ros2Config {
             gesture_codes: BTreeMap::new(),
             staleness: Staleness::default(),
             control: ControlSettings::default(),
+            multiple_writers: MultipleWriters::Fault,
         }
     }
 }
@@ -356,6 +376,12 @@ impl Ros2Config {
                 ));
             }
         }
+        if !(s.stamp_skew_s.is_finite() && s.stamp_skew_s >= 0.0 && s.stamp_skew_s <= 0.1) {
+            return Err(bad(
+                "staleness.stamp_skew_s".into(),
+                format!("{} s must be in [0, 0.1]", s.stamp_skew_s),
+            ));
+        }
         let c = &self.control;
         for (f, v, hi) in [
             ("watchdog_s", c.watchdog_s, 0.25),
@@ -378,6 +404,20 @@ impl Ros2Config {
             ));
         }
         Ok(())
+    }
+
+    /// The supervisor's settings with this clock policy: its watchdogs are the staleness of the
+    /// joint states, the wrench and the motion capture, its skew the stamp gates' (odometry older
+    /// than `staleness.odometry_s` reads as a stale joint state, `backend::measurements`).
+    pub fn supervisor(&self) -> mocaman_safety::SupervisorConfig {
+        let s = &self.staleness;
+        mocaman_safety::SupervisorConfig {
+            ft_timeout_s: s.wrench_s,
+            joint_state_timeout_s: s.joint_states_s,
+            human_pose_timeout_s: s.human_pose_s,
+            stamp_skew_s: s.stamp_skew_s,
+            ..mocaman_safety::SupervisorConfig::default()
+        }
     }
 
     /// The domain: the configuration's, else `ROS_DOMAIN_ID` (an error names a bad value), else 0.
@@ -431,6 +471,9 @@ mod tests {
         assert!(e.to_string().contains("gesture_codes.3"), "{e}");
         let e = Ros2Config::parse("r.ron", "Ros2Config(staleness: (wrench_s: 0.0))").unwrap_err();
         assert!(e.to_string().contains("staleness.wrench_s"), "{e}");
+        let e =
+            Ros2Config::parse("r.ron", "Ros2Config(staleness: (stamp_skew_s: 0.5))").unwrap_err();
+        assert!(e.to_string().contains("staleness.stamp_skew_s"), "{e}");
         let e = Ros2Config::parse("r.ron", "Ros2Config(control: (watchdog_s: 0.6))").unwrap_err();
         assert!(e.to_string().contains("control.watchdog_s"), "{e}");
         let c = Ros2Config::parse("r.ron", "Ros2Config(control: (trigger: JointStates))");
@@ -465,6 +508,22 @@ mod tests {
         ] {
             assert!(Ros2Config::parse(name, text).is_ok(), "{name}");
         }
+    }
+
+    #[test]
+    fn one_clock_policy_for_the_link_and_the_supervisor() {
+        let c = Ros2Config::parse(
+            "r.ron",
+            "Ros2Config(staleness: (wrench_s: 0.02, stamp_skew_s: 0.002))",
+        )
+        .unwrap();
+        let s = c.supervisor();
+        assert_eq!(s.ft_timeout_s, 0.02);
+        assert_eq!(s.joint_state_timeout_s, 0.005);
+        assert_eq!(s.stamp_skew_s, 0.002);
+        // The defaults are the supervisor's own.
+        let d = Ros2Config::default().supervisor();
+        assert_eq!(d, mocaman_safety::SupervisorConfig::default());
     }
 
     #[test]

@@ -28,11 +28,17 @@ pub enum Reject {
     NotUnitQuaternion,
     /// The bytes did not decode as the topic's type.
     Undecodable,
+    /// A sequence or a string over the decoding limits (`wire::MAX_ELEMENTS`,
+    /// `wire::MAX_STRING_BYTES`): refused while decoding.
+    Oversized,
+    /// A second writer publishes on the topic: with `multiple_writers: Fault`, every sample of
+    /// the topic is refused from then on.
+    SecondWriter,
 }
 
 impl Reject {
     /// Every reason, in counter order.
-    pub const ALL: [Reject; 10] = [
+    pub const ALL: [Reject; 12] = [
         Reject::WrongLength,
         Reject::UnknownJoint,
         Reject::MissingJoint,
@@ -43,6 +49,8 @@ impl Reject {
         Reject::UnknownGesture,
         Reject::NotUnitQuaternion,
         Reject::Undecodable,
+        Reject::Oversized,
+        Reject::SecondWriter,
     ];
 }
 
@@ -53,6 +61,10 @@ pub struct TopicCount {
     pub accepted: u64,
     /// Rejected, by reason.
     pub rejected: BTreeMap<Reject, u64>,
+    /// Sent by the topic's writer but never taken: gaps in its sequence numbers (superseded in
+    /// the subscription's history, `depth` deep, by newer samples before a cycle took them, or
+    /// lost by the network).
+    pub lost: u64,
 }
 
 /// The counters of every topic, by role.
@@ -70,6 +82,10 @@ impl Counters {
             Ok(_) => c.accepted += 1,
             Err(e) => *c.rejected.entry(*e).or_default() += 1,
         }
+    }
+    /// Count `n` samples lost on a topic.
+    pub fn lost(&mut self, role: &'static str, n: u64) {
+        self.topics.entry(role).or_default().lost += n;
     }
     /// Rejected messages of a topic for a reason.
     pub fn rejected(&self, role: &str, why: Reject) -> u64 {
@@ -99,12 +115,12 @@ pub struct StampGate {
 }
 
 impl StampGate {
-    /// A gate with a watchdog of `max_age_ns`, 1 ms of skew allowed.
-    pub fn new(max_age_ns: u64) -> Self {
+    /// A gate with a watchdog of `max_age_ns` and a skew of `tolerance_ns` (the supervisor's).
+    pub fn new(max_age_ns: u64, tolerance_ns: u64) -> Self {
         Self {
             last_ns: None,
             max_age_ns,
-            tolerance_ns: 1_000_000,
+            tolerance_ns,
         }
     }
     /// Check a stamp at `now_ns`; accepted stamps become the last.
@@ -120,6 +136,64 @@ impl StampGate {
         }
         self.last_ns = Some(stamp_ns);
         Ok(stamp_ns)
+    }
+}
+
+/// The writers of one input topic, told apart by the samples' identities (the publisher's GID and
+/// its sequence number): gaps in the current writer's sequence are samples lost before a cycle
+/// took them; a sample from a writer that an other one had replaced means two live writers (a
+/// restarted driver replaces its old writer once and for all).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Writers<W> {
+    current: Option<(W, i64)>,
+    retired: [Option<W>; 4],
+    next_retired: usize,
+    /// Distinct writers seen.
+    pub distinct: u32,
+    /// The first two writers seen alternating.
+    pub conflict: Option<(W, W)>,
+}
+
+impl<W: Copy + Eq> Default for Writers<W> {
+    fn default() -> Self {
+        Self {
+            current: None,
+            retired: [None; 4],
+            next_retired: 0,
+            distinct: 0,
+            conflict: None,
+        }
+    }
+}
+
+impl<W: Copy + Eq> Writers<W> {
+    /// Record a sample of `writer` with sequence number `seq`; returns the samples lost since
+    /// its previous one (0 for a writer's first sample).
+    pub fn see(&mut self, writer: W, seq: i64) -> u64 {
+        match self.current {
+            Some((w, last)) if w == writer => {
+                self.current = Some((w, seq.max(last)));
+                u64::try_from(seq - last - 1).unwrap_or(0)
+            }
+            None => {
+                self.current = Some((writer, seq));
+                self.distinct = 1;
+                0
+            }
+            Some((w, _)) => {
+                if self.retired.contains(&Some(writer)) {
+                    self.conflict.get_or_insert((w, writer));
+                } else {
+                    self.distinct += 1;
+                }
+                if !self.retired.contains(&Some(w)) {
+                    self.retired[self.next_retired] = Some(w);
+                    self.next_retired = (self.next_retired + 1) % self.retired.len();
+                }
+                self.current = Some((writer, seq));
+                0
+            }
+        }
     }
 }
 
@@ -336,7 +410,7 @@ mod tests {
 
     #[test]
     fn stamps_out_of_order_stale_or_from_the_future_are_rejected() {
-        let mut g = StampGate::new(10_000_000);
+        let mut g = StampGate::new(10_000_000, 1_000_000);
         assert_eq!(g.check(100_000_000, 100_000_000), Ok(100_000_000));
         assert_eq!(g.check(99_000_000, 100_500_000), Err(Reject::OutOfOrder));
         assert_eq!(g.check(100_000_000, 111_000_000), Err(Reject::Stale));
@@ -345,6 +419,28 @@ mod tests {
             Err(Reject::FromTheFuture)
         );
         assert_eq!(g.check(111_000_000, 111_000_000), Ok(111_000_000));
+    }
+
+    #[test]
+    fn writers_are_told_apart_by_identity_and_lost_samples_by_sequence() {
+        let mut w = Writers::<u8>::default();
+        assert_eq!(
+            w.see(1, 10),
+            0,
+            "the first sample of a writer that started earlier"
+        );
+        assert_eq!(w.see(1, 11), 0);
+        assert_eq!(w.see(1, 15), 3, "12, 13, 14 never taken");
+        // A restarted driver: a new writer replaces the old one, no conflict.
+        assert_eq!(w.see(2, 1), 0);
+        assert_eq!(w.see(2, 2), 0);
+        assert_eq!((w.distinct, w.conflict), (2, None));
+        // The old one again: two live writers.
+        w.see(1, 16);
+        assert_eq!(w.conflict, Some((2, 1)));
+        w.see(2, 3);
+        assert_eq!(w.conflict, Some((2, 1)), "the first conflict is kept");
+        assert_eq!(w.distinct, 2);
     }
 
     #[test]

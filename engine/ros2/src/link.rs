@@ -2,18 +2,23 @@
 //! publications, the standard types, the configured QoS; [`Link::poll`] drains every subscription
 //! through [`crate::inputs`] and keeps the latest good sample of each stream.
 
-use crate::config::{self, Ros2Config, TopicConfig};
-use crate::inputs::{self, ArmSample, BaseSample, Counters, JointMapper, Reject, StampGate};
+use crate::config::{self, MultipleWriters, Ros2Config, TopicConfig};
+use crate::inputs::{
+    self, ArmSample, BaseSample, Counters, JointMapper, Reject, StampGate, Writers,
+};
+use crate::wire;
 use mocaman_human::Gesture;
 use mocaman_runtime::msgs::{
-    BoolMsg, Float64Msg, Float64MultiArray, JointState, MultiArrayDimension, MultiArrayLayout,
-    Odometry, PoseStamped, StringMsg, Twist, Vector3, WrenchStamped,
+    BoolMsg, Float64Msg, Float64MultiArray, MultiArrayDimension, MultiArrayLayout, StringMsg,
+    Twist, Vector3,
 };
+use ros2_client::dds::rustdds::GUID;
 use ros2_client::qos::{Durability, History, WhenFull};
 use ros2_client::{
-    Context, ContextOptions, MessageTypeName, Name, Node, NodeName, NodeOptions, Publisher,
+    Context, ContextOptions, Gid, MessageTypeName, Name, Node, NodeName, NodeOptions, Publisher,
     QosProfile, Subscription,
 };
+use std::collections::BTreeSet;
 
 fn qos_of(q: &config::Qos) -> QosProfile {
     let p = QosProfile::publisher_default();
@@ -28,6 +33,10 @@ fn qos_of(q: &config::Qos) -> QosProfile {
     .history(History::KeepLast {
         depth: q.depth as usize,
     })
+}
+
+fn ns(s: f64) -> u64 {
+    (s * 1e9).round() as u64
 }
 
 fn names(t: &TopicConfig, ty: &str) -> Result<(Name, MessageTypeName), String> {
@@ -98,41 +107,118 @@ fn qos_text(q: &ros2_client::dds::rustdds::QosPolicies) -> String {
     format!("{r}, {d}")
 }
 
-/// Reports a remote writer whose QoS our subscription cannot accept (DDS then delivers nothing).
-pub struct QosWatch {
+/// The participant's discovery events: remote writers whose QoS our subscriptions cannot accept
+/// (DDS then delivers nothing), and the remote readers matched by our command publishers.
+pub struct Discovery {
     listener: ros2_client::dds::rustdds::DomainParticipantStatusListener,
-    readers: Vec<(ros2_client::dds::rustdds::GUID, &'static str, String)>,
+    readers: Vec<(GUID, &'static str, String)>,
+    /// Our command publishers: (writer, topic, the remote readers matched).
+    commands: Vec<(GUID, String, BTreeSet<GUID>)>,
 }
 
-impl QosWatch {
-    /// The mismatches discovered since the last call: (role, message).
-    pub fn poll(&self) -> Vec<(&'static str, String)> {
+impl Discovery {
+    /// Read the events since the last call; the QoS mismatches found: (role, message).
+    pub fn poll(&mut self) -> Vec<(&'static str, String)> {
         use ros2_client::dds::rustdds::dds::statusevents::{
             DomainParticipantStatusEvent as E, StatusEvented,
         };
         let mut out = Vec::new();
         while let Some(ev) = self.listener.try_recv_status() {
-            if let E::RemoteWriterQosIncompatible {
-                local_reader,
-                requested_qos,
-                offered_qos,
-                ..
-            } = ev
-                && let Some((_, role, topic)) =
-                    self.readers.iter().find(|(g, _, _)| *g == local_reader)
-            {
-                out.push((
-                    *role,
-                    format!(
-                        "{topic}: a publisher offers a QoS our subscription cannot accept (we request {}; it offers {}): check topics.{role}.qos",
-                        qos_text(&requested_qos),
-                        qos_text(&offered_qos),
-                    ),
-                ));
+            match ev {
+                E::RemoteWriterQosIncompatible {
+                    local_reader,
+                    requested_qos,
+                    offered_qos,
+                    ..
+                } => {
+                    if let Some((_, role, topic)) =
+                        self.readers.iter().find(|(g, _, _)| *g == local_reader)
+                    {
+                        out.push((
+                            *role,
+                            format!(
+                                "{topic}: a publisher offers a QoS our subscription cannot accept (we request {}; it offers {}): check topics.{role}.qos",
+                                qos_text(&requested_qos),
+                                qos_text(&offered_qos),
+                            ),
+                        ));
+                    }
+                }
+                E::RemoteReaderMatched {
+                    local_writer,
+                    remote_reader,
+                } => {
+                    for (w, _, matched) in &mut self.commands {
+                        if *w == local_writer {
+                            matched.insert(remote_reader);
+                        }
+                    }
+                }
+                E::ReaderLost { guid, .. } => {
+                    for (_, _, matched) in &mut self.commands {
+                        matched.remove(&guid);
+                    }
+                }
+                E::ParticipantLost { id, .. } => {
+                    for (_, _, matched) in &mut self.commands {
+                        matched.retain(|g| g.prefix != id);
+                    }
+                }
+                _ => {}
             }
         }
         out
     }
+
+    /// The command topics (arm torque, base twist, hand) with no matched reader yet.
+    pub fn unmatched_commands(&self) -> Vec<&str> {
+        self.commands
+            .iter()
+            .filter(|(_, _, m)| m.is_empty())
+            .map(|(_, t, _)| t.as_str())
+            .collect()
+    }
+}
+
+/// The roles of the input topics, in order (the index of their streams and writers).
+pub const INPUT_ROLES: [&str; 6] = [
+    "joint_states",
+    "odometry",
+    "wrench",
+    "clamp_switch",
+    "gestures",
+    "human_pose",
+];
+const JS: usize = 0;
+const ODOM: usize = 1;
+const FT: usize = 2;
+const CLAMP: usize = 3;
+const GEST: usize = 4;
+const POSE: usize = 5;
+
+/// The samples of a stamped stream taken by a poll, waiting for the cycle's time to be checked
+/// against (capacity: the topic's depth, allocated once).
+struct Staged<T> {
+    gate: StampGate,
+    samples: Vec<(u64, T)>,
+}
+
+impl<T> Staged<T> {
+    fn new(gate: StampGate, cap: usize) -> Self {
+        Self {
+            gate,
+            samples: Vec::with_capacity(cap),
+        }
+    }
+}
+
+/// What a poll needs of an input topic beside its subscription: its role, how many messages a
+/// poll takes at most (the QoS depth), who writes on it.
+struct Input {
+    role: &'static str,
+    topic: String,
+    cap: usize,
+    writers: Writers<Gid>,
 }
 
 /// The robot's ROS 2 link.
@@ -140,47 +226,101 @@ pub struct Link {
     ctx: Context,
     _node: Node,
     twist_stop: Option<TwistStop>,
-    joint_states: Subscription<JointState>,
-    odometry: Subscription<Odometry>,
-    wrench: Subscription<WrenchStamped>,
+    joint_states: Subscription<wire::JointStateIn>,
+    odometry: Subscription<wire::OdometryIn>,
+    wrench: Subscription<wire::WrenchStampedIn>,
     clamp: Subscription<BoolMsg>,
-    gestures: Subscription<StringMsg>,
-    human_pose: Subscription<PoseStamped>,
+    gestures: Subscription<wire::StringIn>,
+    human_pose: Subscription<wire::PoseStampedIn>,
     arm_torque: Publisher<Float64MultiArray>,
     base_twist: Publisher<Twist>,
     hand: Publisher<Float64Msg>,
     status: Publisher<StringMsg>,
     mapper: JointMapper,
     codes: std::collections::BTreeMap<String, String>,
-    gates: [StampGate; 4],
+    inputs: [Input; 6],
+    policy: MultipleWriters,
+    js: Staged<ArmSample>,
+    odom: Staged<BaseSample>,
+    ft: Staged<([f64; 6], Option<u64>)>,
+    pose: Staged<([f64; 3], [f64; 4])>,
     /// The counters, by topic role.
     pub counters: Counters,
     /// The latest good samples.
     pub latest: Latest,
-    topics: InputTopics,
+    /// Two writers found on an input topic, in the order found (one message per topic).
+    pub conflicts: Vec<String>,
+    /// The number of `conflicts` the caller has already reported.
+    pub conflicts_reported: usize,
+    command_topics: Vec<(GUID, String, BTreeSet<GUID>)>,
 }
 
-/// The input topics' names, in role order.
-struct InputTopics([String; 6]);
-
-/// Take every message of a subscription, validate it with `$body`, count the outcome.
-macro_rules! drain {
-    ($link:ident, $sub:expr, $role:expr, |$m:ident, $info:ident| $body:expr) => {
-        loop {
-            match $sub.take() {
-                Ok(Some(($m, $info))) => {
-                    let r = $body;
-                    $link.counters.count($role, &r);
+/// Take at most `input.cap` messages of `sub`: decoding (bounded, [`wire`]) and writer checks
+/// here, then `f` validates and keeps (stages, for a stamped stream); the rejections counted, and
+/// the acceptances of an `unstamped` stream.
+fn take<M: 'static + serde::de::DeserializeOwned>(
+    sub: &Subscription<M>,
+    unstamped: bool,
+    input: &mut Input,
+    policy: MultipleWriters,
+    counters: &mut Counters,
+    conflicts: &mut Vec<String>,
+    mut f: impl FnMut(M, &ros2_client::MessageInfo) -> Result<(), Reject>,
+) {
+    for _ in 0..input.cap {
+        let r = match sub.take() {
+            Ok(None) => break,
+            Ok(Some((m, info))) => {
+                let had = input.writers.conflict.is_some();
+                let lost = input
+                    .writers
+                    .see(info.publisher_gid(), info.sequence_number());
+                if lost > 0 {
+                    counters.lost(input.role, lost);
                 }
-                Ok(None) => break,
-                Err(_) => $link.counters.count::<()>($role, &Err(Reject::Undecodable)),
+                if let (false, Some((a, b))) = (had, input.writers.conflict) {
+                    conflicts.push(format!(
+                        "{}: two writers publish on this input ({a:?} and {b:?}): {}",
+                        input.topic,
+                        match policy {
+                            MultipleWriters::Fault =>
+                                "every sample refused from now on, so the supervisor's watchdog stops the robot (multiple_writers: Fault)",
+                            MultipleWriters::Accept =>
+                                "samples of both taken, the newest stamp wins (multiple_writers: Accept)",
+                        }
+                    ));
+                }
+                if input.writers.conflict.is_some() && policy == MultipleWriters::Fault {
+                    Err(Reject::SecondWriter)
+                } else {
+                    f(m, &info)
+                }
             }
+            Err(_) if wire::take_oversized() => Err(Reject::Oversized),
+            Err(_) => Err(Reject::Undecodable),
+        };
+        // A stamped stream's accepted samples are counted when their stamps are checked.
+        if r.is_err() || unstamped {
+            counters.count(input.role, &r);
         }
-    };
+    }
 }
 
-fn ns(s: f64) -> u64 {
-    (s * 1e9).round() as u64
+/// Check the staged samples of a stream at `now`: the accepted ones counted, the newest kept.
+fn gate<T: Copy>(
+    st: &mut Staged<T>,
+    role: &'static str,
+    now_ns: u64,
+    counters: &mut Counters,
+    mut keep: impl FnMut(u64, T),
+) {
+    for (stamp, x) in st.samples.drain(..) {
+        let r = st.gate.check(stamp, now_ns);
+        if r.is_ok() {
+            keep(stamp, x);
+        }
+        counters.count(role, &r);
+    }
 }
 
 impl Link {
@@ -236,7 +376,30 @@ impl Link {
         let twist_stop = Some(TwistStop {
             publisher: publ!(base_twist),
         });
+        let command_topics = vec![
+            (
+                arm_torque.guid(),
+                t.arm_torque.name.clone(),
+                BTreeSet::new(),
+            ),
+            (
+                base_twist.guid(),
+                t.base_twist.name.clone(),
+                BTreeSet::new(),
+            ),
+            (hand.guid(), t.hand.name.clone(), BTreeSet::new()),
+        ];
         let s = &cfg.staleness;
+        let skew = ns(s.stamp_skew_s);
+        let inputs = [
+            &t.joint_states,
+            &t.odometry,
+            &t.wrench,
+            &t.clamp_switch,
+            &t.gestures,
+            &t.human_pose,
+        ];
+        let cap = |i: usize| inputs[i].qos.depth as usize;
         Ok(Self {
             ctx,
             _node: node,
@@ -253,42 +416,59 @@ impl Link {
             status,
             mapper: JointMapper::new(&cfg.arm_joint_names),
             codes: cfg.gesture_codes.clone(),
-            gates: [
-                StampGate::new(ns(s.joint_states_s)),
-                StampGate::new(ns(s.odometry_s)),
-                StampGate::new(ns(s.wrench_s)),
-                StampGate::new(ns(s.human_pose_s)),
-            ],
+            inputs: std::array::from_fn(|i| Input {
+                role: INPUT_ROLES[i],
+                topic: inputs[i].name.clone(),
+                cap: cap(i),
+                writers: Writers::default(),
+            }),
+            policy: cfg.multiple_writers,
+            js: Staged::new(StampGate::new(ns(s.joint_states_s), skew), cap(JS)),
+            odom: Staged::new(StampGate::new(ns(s.odometry_s), skew), cap(ODOM)),
+            ft: Staged::new(StampGate::new(ns(s.wrench_s), skew), cap(FT)),
+            pose: Staged::new(StampGate::new(ns(s.human_pose_s), skew), cap(POSE)),
             counters: Counters::default(),
             latest: Latest::default(),
-            topics: InputTopics([
-                t.joint_states.name.clone(),
-                t.odometry.name.clone(),
-                t.wrench.name.clone(),
-                t.clamp_switch.name.clone(),
-                t.gestures.name.clone(),
-                t.human_pose.name.clone(),
-            ]),
+            conflicts: Vec::new(),
+            conflicts_reported: 0,
+            command_topics,
         })
     }
 
-    /// Drain every subscription at `now_ns` (the robot's clock, the stamps' clock): each message
-    /// validated, counted, and the good ones kept as the latest.
-    pub fn poll(&mut self, now_ns: u64) {
+    /// Drain every subscription, then read the cycle's time from `clock` (the robot's clock, the
+    /// stamps' clock) and check the stamps against it: every sample checked was received before
+    /// the time it is checked at. Returns that time.
+    pub fn poll(&mut self, clock: impl FnOnce() -> u64) -> u64 {
         self.begin_poll();
-        self.drain_joint_states(Some(now_ns));
-        self.drain_others(now_ns);
+        self.take_others();
+        self.take_joint_states();
+        let now = clock();
+        self.gate_joint_states(Some(now));
+        self.gate_others(now);
+        now
     }
 
-    /// Drain every subscription on the joint states' clock (trigger `JointStates`): the newest
-    /// accepted joint state's stamp is the time, and the other streams are checked against it.
-    /// Returns that time, or `None` before any joint state was accepted.
+    /// Drain every subscription on the joint states' clock (trigger `JointStates`): the other
+    /// streams first, then the joint states, whose newest accepted stamp is the cycle's time, and
+    /// the others are checked against it (so a sample taken is one received before the joint
+    /// state that sets the time). Returns that time, or `None` before any joint state was
+    /// accepted.
     pub fn poll_on_joint_states(&mut self) -> Option<u64> {
         self.begin_poll();
-        self.drain_joint_states(None);
-        let now = self.latest.arm.map(|a| a.stamp_ns)?;
-        self.drain_others(now);
-        Some(now)
+        self.take_others();
+        self.take_joint_states();
+        self.gate_joint_states(None);
+        let now = self.latest.arm.map(|a| a.stamp_ns);
+        match now {
+            Some(n) => self.gate_others(n),
+            None => {
+                // No time yet: what came before the first joint state is not checked, not kept.
+                self.odom.samples.clear();
+                self.ft.samples.clear();
+                self.pose.samples.clear();
+            }
+        }
+        now
     }
 
     /// Wake `poll` when a joint state arrives (trigger `JointStates`).
@@ -306,55 +486,97 @@ impl Link {
         self.latest.new_arm = false;
     }
 
-    fn drain_joint_states(&mut self, now_ns: Option<u64>) {
-        let (mapper, gates, latest) = (&self.mapper, &mut self.gates, &mut self.latest);
-        drain!(self, self.joint_states, "joint_states", |m, _i| {
-            mapper.map(&m).and_then(|s| {
-                gates[0].check(s.stamp_ns, now_ns.unwrap_or(s.stamp_ns))?;
+    fn take_joint_states(&mut self) {
+        let (mapper, st) = (&self.mapper, &mut self.js);
+        take(
+            &self.joint_states,
+            false,
+            &mut self.inputs[JS],
+            self.policy,
+            &mut self.counters,
+            &mut self.conflicts,
+            |m, _| {
+                let s = mapper.map(&m.0)?;
+                st.samples.push((s.stamp_ns, s));
+                Ok(())
+            },
+        );
+    }
+
+    fn take_others(&mut self) {
+        let (policy, c, k) = (self.policy, &mut self.counters, &mut self.conflicts);
+        let [_, i_odom, i_ft, i_clamp, i_gest, i_pose] = &mut self.inputs;
+        let (odom, ft, pose, latest) = (
+            &mut self.odom,
+            &mut self.ft,
+            &mut self.pose,
+            &mut self.latest,
+        );
+        take(&self.odometry, false, i_odom, policy, c, k, |m, _| {
+            let s = inputs::odometry(&m.0)?;
+            odom.samples.push((s.stamp_ns, s));
+            Ok(())
+        });
+        take(&self.wrench, false, i_ft, policy, c, k, |m, info| {
+            let (t, w) = inputs::wrench(&m.0)?;
+            let received = info
+                .received_timestamp()
+                .map(|r| r.to_nanos().max(0) as u64);
+            ft.samples.push((t, (w, received)));
+            Ok(())
+        });
+        take(&self.clamp, true, i_clamp, policy, c, k, |m, _| {
+            latest.clamp_closed = Some(m.data);
+            Ok(())
+        });
+        take(&self.gestures, true, i_gest, policy, c, k, |m, _| {
+            let g = inputs::gesture(&m.0, &self.codes)?;
+            if latest.gestures.len() < 8 {
+                latest.gestures.push(g);
+            }
+            Ok(())
+        });
+        take(&self.human_pose, false, i_pose, policy, c, k, |m, _| {
+            let (t, p, q) = inputs::pose(&m.0)?;
+            pose.samples.push((t, (p, q)));
+            Ok(())
+        });
+        if policy == MultipleWriters::Fault && i_clamp.writers.conflict.is_some() {
+            // Two switch drivers: the switch reads open (conjoined mode ends into the hold).
+            latest.clamp_closed = Some(false);
+        }
+    }
+
+    fn gate_joint_states(&mut self, now_ns: Option<u64>) {
+        let latest = &mut self.latest;
+        let st = &mut self.js;
+        for (stamp, s) in st.samples.drain(..) {
+            let r = st.gate.check(stamp, now_ns.unwrap_or(stamp));
+            if r.is_ok() {
                 latest.arm = Some(s);
                 latest.new_arm = true;
-                Ok(())
-            })
+            }
+            self.counters.count("joint_states", &r);
+        }
+    }
+
+    fn gate_others(&mut self, now_ns: u64) {
+        let (c, latest) = (&mut self.counters, &mut self.latest);
+        gate(&mut self.odom, "odometry", now_ns, c, |_, s| {
+            latest.base = Some(s)
+        });
+        gate(&mut self.ft, "wrench", now_ns, c, |t, (w, received)| {
+            latest.wrench = Some((t, w));
+            latest.wrench_received_ns = received;
+        });
+        gate(&mut self.pose, "human_pose", now_ns, c, |t, (p, q)| {
+            latest.human_pose = Some((t, p, q))
         });
     }
 
-    fn drain_others(&mut self, now_ns: u64) {
-        let (gates, latest, codes) = (&mut self.gates, &mut self.latest, &self.codes);
-        drain!(self, self.odometry, "odometry", |m, _i| {
-            inputs::odometry(&m).and_then(|s| {
-                gates[1].check(s.stamp_ns, now_ns)?;
-                latest.base = Some(s);
-                Ok(())
-            })
-        });
-        drain!(self, self.wrench, "wrench", |m, info| {
-            inputs::wrench(&m).and_then(|(t, w)| {
-                gates[2].check(t, now_ns)?;
-                latest.wrench = Some((t, w));
-                latest.wrench_received_ns = info
-                    .received_timestamp()
-                    .map(|r| r.to_nanos().max(0) as u64);
-                Ok(())
-            })
-        });
-        drain!(self, self.clamp, "clamp_switch", |m, _i| {
-            latest.clamp_closed = Some(m.data);
-            Ok::<(), Reject>(())
-        });
-        drain!(self, self.gestures, "gestures", |m, _i| {
-            inputs::gesture(&m, codes).map(|g| {
-                if latest.gestures.len() < 8 {
-                    latest.gestures.push(g);
-                }
-            })
-        });
-        drain!(self, self.human_pose, "human_pose", |m, _i| {
-            inputs::pose(&m).and_then(|(t, p, q)| {
-                gates[3].check(t, now_ns)?;
-                latest.human_pose = Some((t, p, q));
-                Ok(())
-            })
-        });
+    /// How many writers each input topic has had (by role), from the samples' identities.
+    pub fn writers_seen(&self) -> [(&'static str, u32); 6] {
+        std::array::from_fn(|i| (self.inputs[i].role, self.inputs[i].writers.distinct))
     }
 
     /// The publisher the watchdog thread stops the base with (once; `None` after).
@@ -362,21 +584,23 @@ impl Link {
         self.twist_stop.take()
     }
 
-    /// The watch of QoS mismatches on our subscriptions (reads the participant's status events;
-    /// for a thread other than the control loop's).
-    pub fn qos_watch(&self) -> QosWatch {
-        let g = |role: &'static str, topic: &str, guid| (guid, role, topic.to_string());
-        let t = &self.topics;
-        QosWatch {
+    /// The watch of the discovery events (QoS mismatches on our subscriptions, the readers our
+    /// command publishers matched). Make it before the peers can match (right after
+    /// [`Link::new`]): events are not kept for a watch made later.
+    pub fn discovery(&self) -> Discovery {
+        let t: Vec<&str> = self.inputs.iter().map(|i| i.topic.as_str()).collect();
+        let g = |i: usize, guid| (guid, INPUT_ROLES[i], t[i].to_string());
+        Discovery {
             listener: self.ctx.domain_participant().status_listener(),
             readers: vec![
-                g("joint_states", &t.0[0], self.joint_states.guid()),
-                g("odometry", &t.0[1], self.odometry.guid()),
-                g("wrench", &t.0[2], self.wrench.guid()),
-                g("clamp_switch", &t.0[3], self.clamp.guid()),
-                g("gestures", &t.0[4], self.gestures.guid()),
-                g("human_pose", &t.0[5], self.human_pose.guid()),
+                g(JS, self.joint_states.guid()),
+                g(ODOM, self.odometry.guid()),
+                g(FT, self.wrench.guid()),
+                g(CLAMP, self.clamp.guid()),
+                g(GEST, self.gestures.guid()),
+                g(POSE, self.human_pose.guid()),
             ],
+            commands: self.command_topics.clone(),
         }
     }
 

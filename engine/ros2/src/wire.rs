@@ -12,8 +12,8 @@ use mocaman_runtime::msgs::{
     Header, JointState, Odometry, Pose, PoseStamped, PoseWithCovariance, StringMsg, Time,
     TwistWithCovariance, Wrench, WrenchStamped,
 };
-use serde::de::{self, DeserializeSeed, Deserializer, SeqAccess, Visitor};
 use serde::Deserialize;
+use serde::de::{self, DeserializeSeed, Deserializer, SeqAccess, Visitor};
 use std::cell::Cell;
 use std::fmt;
 use std::marker::PhantomData;
