@@ -3,7 +3,8 @@
 # namespace: no DDS traffic leaves the machine. Three runs:
 #  1. the link: good and malformed messages on every input, a QoS mismatch, every output received;
 #  2. co_carry to success over DDS, the peer running the simulator's physics in lock-step
-#     (sim_peer.py + the sim_bridge example), and its recording read back by the MCAP readers;
+#     (sim_peer.py + the sim_bridge example), its FT, odometry and motion capture stamped by their
+#     own clocks (+0.5, -2, +0.3 ms), and its recording read back by the MCAP readers;
 #  3. the same task with the peer going silent at 20 s (the watchdog must stop the base within
 #     0.5 s), then Ctrl-C (the robot left commanded to stop, the recording closed).
 # Usage: interop.sh TARGET_DIR PYTHON OUT_DIR  (TARGET_DIR holds mocaman and examples/)
@@ -23,9 +24,12 @@ run() {
   wait "$peer" || rc=1
   [ $rc = 0 ] || { echo "FAILED: the link"; exit 1; }
 
-  echo "--- 2. co_carry over DDS, the simulator's physics in the peer"
+  echo "--- 2. co_carry over DDS, the simulator's physics in the peer, each driver on its own clock"
+  # The FT stamps 0.5 ms ahead of the joint states (the cycle's time), odometry 2 ms behind, motion
+  # capture 0.3 ms ahead: within the 1 ms skew every sample is fresh.
   "$python" "$here/sim_peer.py" --bridge "$bin/examples/sim_bridge" \
-    --scenario tasks/co_carry.scenario.ron --codes & peer=$!
+    --scenario tasks/co_carry.scenario.ron --codes \
+    --ft-offset-us 500 --odom-offset-us -2000 --pose-offset-us 300 & peer=$!
   "$bin/mocaman" run tasks/co_carry.ron --backend ros2 --config "$here/carry.ron" --out "$out/carry_bag" || rc=1
   wait "$peer" || rc=1
   [ $rc = 0 ] || { echo "FAILED: co_carry over DDS"; exit 1; }

@@ -45,6 +45,10 @@ def main():
     bridge = subprocess.Popen([arg("--bridge"), arg("--scenario")], stdin=subprocess.PIPE,
                               stdout=subprocess.PIPE, text=True, bufsize=1)
     stall_at = float(arg("--stall-at", "inf"))
+    # The drivers' clocks: each stamps with its own, offset from the joint states' (us).
+    ft_off = int(float(arg("--ft-offset-us", "0")) * 1000)
+    odom_off = int(float(arg("--odom-offset-us", "0")) * 1000)
+    pose_off = int(float(arg("--pose-offset-us", "0")) * 1000)
     dp = DomainParticipant(0)
 
     d = Drivers(dp)
@@ -96,12 +100,12 @@ def main():
         t = d["t"]
         q, qd = d["q"], d["qd"]
         if not joints_only:
-            ft = WrenchStamped(header=stamp(d["ft_t"]))
+            ft = WrenchStamped(header=stamp(d["ft_t"] + ft_off))
             f = d["ft"]
             ft.wrench.force.x, ft.wrench.force.y, ft.wrench.force.z = f[0], f[1], f[2]
             ft.wrench.torque.x, ft.wrench.torque.y, ft.wrench.torque.z = f[3], f[4], f[5]
             w_ft.write(ft)
-            odom = Odometry(header=stamp(t), child_frame_id="base_link")
+            odom = Odometry(header=stamp(t + odom_off), child_frame_id="base_link")
             odom.pose.pose.position.x, odom.pose.pose.position.y = q[0], q[1]
             odom.pose.pose.orientation.z = math.sin(q[2] / 2)
             odom.pose.pose.orientation.w = math.cos(q[2] / 2)
@@ -113,7 +117,7 @@ def main():
             if d["wrist"] is not None and d["wrist"][7] != last["wrist_t"]:
                 x, y, z, qw, qx, qy, qz, wt = d["wrist"]
                 last["wrist_t"] = wt
-                p = PoseStamped(header=stamp(int(wt)))
+                p = PoseStamped(header=stamp(int(wt) + pose_off))
                 p.pose.position.x, p.pose.position.y, p.pose.position.z = x, y, z
                 o = p.pose.orientation
                 o.w, o.x, o.y, o.z = qw, qx, qy, qz

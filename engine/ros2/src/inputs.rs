@@ -31,6 +31,9 @@ pub enum Reject {
     /// A sequence or a string over the decoding limits (`wire::MAX_ELEMENTS`,
     /// `wire::MAX_STRING_BYTES`): refused while decoding.
     Oversized,
+    /// More samples arrived in one poll than the topic's depth: the oldest were replaced by newer
+    /// ones before their stamps were checked (a driver publishing faster than the cycles).
+    Superseded,
     /// A second writer publishes on the topic: with `multiple_writers: Fault`, every sample of
     /// the topic is refused from then on.
     SecondWriter,
@@ -38,7 +41,7 @@ pub enum Reject {
 
 impl Reject {
     /// Every reason, in counter order.
-    pub const ALL: [Reject; 12] = [
+    pub const ALL: [Reject; 13] = [
         Reject::WrongLength,
         Reject::UnknownJoint,
         Reject::MissingJoint,
@@ -50,6 +53,7 @@ impl Reject {
         Reject::NotUnitQuaternion,
         Reject::Undecodable,
         Reject::Oversized,
+        Reject::Superseded,
         Reject::SecondWriter,
     ];
 }
@@ -152,6 +156,8 @@ pub struct Writers<W> {
     pub distinct: u32,
     /// The first two writers seen alternating.
     pub conflict: Option<(W, W)>,
+    /// The first and the last sequence numbers seen of the current writer.
+    pub span: Option<(i64, i64)>,
 }
 
 impl<W: Copy + Eq> Default for Writers<W> {
@@ -162,6 +168,7 @@ impl<W: Copy + Eq> Default for Writers<W> {
             next_retired: 0,
             distinct: 0,
             conflict: None,
+            span: None,
         }
     }
 }
@@ -173,10 +180,12 @@ impl<W: Copy + Eq> Writers<W> {
         match self.current {
             Some((w, last)) if w == writer => {
                 self.current = Some((w, seq.max(last)));
+                self.span = self.span.map(|(a, b)| (a.min(seq), b.max(seq)));
                 u64::try_from(seq - last - 1).unwrap_or(0)
             }
             None => {
                 self.current = Some((writer, seq));
+                self.span = Some((seq, seq));
                 self.distinct = 1;
                 0
             }
@@ -191,6 +200,7 @@ impl<W: Copy + Eq> Writers<W> {
                     self.next_retired = (self.next_retired + 1) % self.retired.len();
                 }
                 self.current = Some((writer, seq));
+                self.span = Some((seq, seq));
                 0
             }
         }
@@ -431,6 +441,7 @@ mod tests {
         );
         assert_eq!(w.see(1, 11), 0);
         assert_eq!(w.see(1, 15), 3, "12, 13, 14 never taken");
+        assert_eq!(w.span, Some((10, 15)));
         // A restarted driver: a new writer replaces the old one, no conflict.
         assert_eq!(w.see(2, 1), 0);
         assert_eq!(w.see(2, 2), 0);

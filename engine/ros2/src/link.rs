@@ -210,10 +210,25 @@ impl<T> Staged<T> {
             samples: Vec::with_capacity(cap),
         }
     }
+    /// Stage a sample; when the stage is full (the depth), the oldest is dropped and counted as
+    /// superseded.
+    fn push(&mut self, stamp: u64, x: T, role: &'static str, counters: &mut Counters) {
+        if self.samples.len() == self.samples.capacity() && !self.samples.is_empty() {
+            self.samples.remove(0);
+            counters.count::<()>(role, &Err(Reject::Superseded));
+        }
+        self.samples.push((stamp, x));
+    }
 }
 
-/// What a poll needs of an input topic beside its subscription: its role, how many messages a
-/// poll takes at most (the QoS depth), who writes on it.
+/// A poll takes at most this many times a topic's depth of messages (validation is a few
+/// microseconds each): a driver up to this many times faster than the cycles is drained every
+/// cycle, the newest `depth` samples checked and the rest counted as superseded.
+const DRAIN_FACTOR: usize = 16;
+
+/// What a poll needs of an input topic beside its subscription: its role, its depth (a poll
+/// stages at most that many samples, and takes at most `DRAIN_FACTOR` times as many), who writes
+/// on it.
 struct Input {
     role: &'static str,
     topic: String,
@@ -253,6 +268,7 @@ pub struct Link {
     /// The number of `conflicts` the caller has already reported.
     pub conflicts_reported: usize,
     command_topics: Vec<(GUID, String, BTreeSet<GUID>)>,
+    taken: usize,
 }
 
 /// Take at most `input.cap` messages of `sub`: decoding (bounded, [`wire`]) and writer checks
@@ -262,12 +278,13 @@ fn take<M: 'static + serde::de::DeserializeOwned>(
     sub: &Subscription<M>,
     unstamped: bool,
     input: &mut Input,
+    taken: &mut usize,
     policy: MultipleWriters,
     counters: &mut Counters,
     conflicts: &mut Vec<String>,
-    mut f: impl FnMut(M, &ros2_client::MessageInfo) -> Result<(), Reject>,
+    mut f: impl FnMut(M, &ros2_client::MessageInfo, &mut Counters) -> Result<(), Reject>,
 ) {
-    for _ in 0..input.cap {
+    for _ in 0..input.cap * DRAIN_FACTOR {
         let r = match sub.take() {
             Ok(None) => break,
             Ok(Some((m, info))) => {
@@ -293,12 +310,13 @@ fn take<M: 'static + serde::de::DeserializeOwned>(
                 if input.writers.conflict.is_some() && policy == MultipleWriters::Fault {
                     Err(Reject::SecondWriter)
                 } else {
-                    f(m, &info)
+                    f(m, &info, counters)
                 }
             }
             Err(_) if wire::take_oversized() => Err(Reject::Oversized),
             Err(_) => Err(Reject::Undecodable),
         };
+        *taken += 1;
         // A stamped stream's accepted samples are counted when their stamps are checked.
         if r.is_err() || unstamped {
             counters.count(input.role, &r);
@@ -432,6 +450,7 @@ impl Link {
             conflicts: Vec::new(),
             conflicts_reported: 0,
             command_topics,
+            taken: 0,
         })
     }
 
@@ -481,6 +500,7 @@ impl Link {
     }
 
     fn begin_poll(&mut self) {
+        self.taken = 0;
         self.latest.gestures.clear();
         self.latest.wrench_received_ns = None;
         self.latest.new_arm = false;
@@ -492,12 +512,13 @@ impl Link {
             &self.joint_states,
             false,
             &mut self.inputs[JS],
+            &mut self.taken,
             self.policy,
             &mut self.counters,
             &mut self.conflicts,
-            |m, _| {
+            |m, _, c| {
                 let s = mapper.map(&m.0)?;
-                st.samples.push((s.stamp_ns, s));
+                st.push(s.stamp_ns, s, "joint_states", c);
                 Ok(())
             },
         );
@@ -505,6 +526,7 @@ impl Link {
 
     fn take_others(&mut self) {
         let (policy, c, k) = (self.policy, &mut self.counters, &mut self.conflicts);
+        let tk = &mut self.taken;
         let [_, i_odom, i_ft, i_clamp, i_gest, i_pose] = &mut self.inputs;
         let (odom, ft, pose, latest) = (
             &mut self.odom,
@@ -512,35 +534,53 @@ impl Link {
             &mut self.pose,
             &mut self.latest,
         );
-        take(&self.odometry, false, i_odom, policy, c, k, |m, _| {
-            let s = inputs::odometry(&m.0)?;
-            odom.samples.push((s.stamp_ns, s));
-            Ok(())
-        });
-        take(&self.wrench, false, i_ft, policy, c, k, |m, info| {
+        take(
+            &self.odometry,
+            false,
+            i_odom,
+            tk,
+            policy,
+            c,
+            k,
+            |m, _, c| {
+                let s = inputs::odometry(&m.0)?;
+                odom.push(s.stamp_ns, s, "odometry", c);
+                Ok(())
+            },
+        );
+        take(&self.wrench, false, i_ft, tk, policy, c, k, |m, info, c| {
             let (t, w) = inputs::wrench(&m.0)?;
             let received = info
                 .received_timestamp()
                 .map(|r| r.to_nanos().max(0) as u64);
-            ft.samples.push((t, (w, received)));
+            ft.push(t, (w, received), "wrench", c);
             Ok(())
         });
-        take(&self.clamp, true, i_clamp, policy, c, k, |m, _| {
+        take(&self.clamp, true, i_clamp, tk, policy, c, k, |m, _, _| {
             latest.clamp_closed = Some(m.data);
             Ok(())
         });
-        take(&self.gestures, true, i_gest, policy, c, k, |m, _| {
+        take(&self.gestures, true, i_gest, tk, policy, c, k, |m, _, _| {
             let g = inputs::gesture(&m.0, &self.codes)?;
             if latest.gestures.len() < 8 {
                 latest.gestures.push(g);
             }
             Ok(())
         });
-        take(&self.human_pose, false, i_pose, policy, c, k, |m, _| {
-            let (t, p, q) = inputs::pose(&m.0)?;
-            pose.samples.push((t, (p, q)));
-            Ok(())
-        });
+        take(
+            &self.human_pose,
+            false,
+            i_pose,
+            tk,
+            policy,
+            c,
+            k,
+            |m, _, c| {
+                let (t, p, q) = inputs::pose(&m.0)?;
+                pose.push(t, (p, q), "human_pose", c);
+                Ok(())
+            },
+        );
         if policy == MultipleWriters::Fault && i_clamp.writers.conflict.is_some() {
             // Two switch drivers: the switch reads open (conjoined mode ends into the hold).
             latest.clamp_closed = Some(false);
@@ -572,6 +612,27 @@ impl Link {
         gate(&mut self.pose, "human_pose", now_ns, c, |t, (p, q)| {
             latest.human_pose = Some((t, p, q))
         });
+    }
+
+    /// Messages the last poll took, every topic together (at most the sum of the depths).
+    pub fn taken_last_poll(&self) -> usize {
+        self.taken
+    }
+
+    /// The staging buffers' capacity (fixed at creation: the depths).
+    pub fn staging_capacity(&self) -> usize {
+        self.js.samples.capacity()
+            + self.odom.samples.capacity()
+            + self.ft.samples.capacity()
+            + self.pose.samples.capacity()
+    }
+
+    /// The first and the last sequence numbers taken of an input topic's current writer.
+    pub fn sequence_span(&self, role: &str) -> Option<(i64, i64)> {
+        self.inputs
+            .iter()
+            .find(|i| i.role == role)
+            .and_then(|i| i.writers.span)
     }
 
     /// How many writers each input topic has had (by role), from the samples' identities.
