@@ -147,7 +147,8 @@ impl SafetyMonitor {
             self.switch_closed_since = None;
         }
         let ft_new = self.ft.record(i.ft_stamp_ns, now, self.params.skew_ns);
-        self.joints.record(i.joints.stamp_ns, now, self.params.skew_ns);
+        self.joints
+            .record(i.joints.stamp_ns, now, self.params.skew_ns);
         if let Some(h) = i.human_pose {
             self.human.record(h.stamp_ns, now, self.params.skew_ns);
         }

@@ -224,7 +224,14 @@ fn stale_ft_stops_within_one_tick_and_the_fault_stays() {
 /// further ahead, none is, and the watchdog stops the robot.
 #[test]
 fn stamps_of_another_clock_within_the_skew_are_fresh() {
-    for (offset_us, faults) in [(-2000i64, false), (0, false), (500, false), (900, false), (1500, false), (3000, true)] {
+    for (offset_us, faults) in [
+        (-2000i64, false),
+        (0, false),
+        (500, false),
+        (900, false),
+        (1500, false),
+        (3000, true),
+    ] {
         let mut r = Rig::conjoined();
         let mut fault = None;
         for k in 0..200u64 {
@@ -259,7 +266,11 @@ fn stamps_of_another_clock_within_the_skew_are_fresh() {
         stamp_skew_s: f64::NAN,
         ..SupervisorConfig::default()
     };
-    assert!(SupervisorParams::new(&c).unwrap_err().contains("stamp_skew_s"));
+    assert!(
+        SupervisorParams::new(&c)
+            .unwrap_err()
+            .contains("stamp_skew_s")
+    );
 }
 
 #[test]

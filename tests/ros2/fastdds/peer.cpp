@@ -10,8 +10,9 @@
 //   drivers  static drivers, each stream on its own thread and clock: joint states at 1 kHz, the FT
 //            at its own rate stamped by its clock (--ft-offset-us), odometry at 50 Hz and motion
 //            capture at 120 Hz with their own offsets; checks what mocaman commands: the first torque
-//            and hand commands it wrote arrive (--expect-first-command), a NaN wrench stops the base
-//            (--nan-at-s), a second wrench writer (--two-writers) stops the robot;
+//            and hand commands it wrote arrive (--expect-first-command), NaN wrenches from
+//            --nan-at-s on stop the base (zero twist, a fault), a second wrench writer
+//            (--two-writers) is offered;
 //   load     a misbehaving driver: joint states at 10 kHz, one with 10^5 joints and a wrench with a
 //            1 MB frame id every 100 ms.
 #include <fastcdr/Cdr.h>
@@ -486,7 +487,8 @@ static int run_drivers(const Args& args) {
     if (nan_at >= 0 && elapsed() > nan_at + 0.5) {
       bool zero = true;
       for (double v : cmd.last_twist) zero = zero && v == 0.0;
-      nan_stopped = zero && cmd.last_status.find("fault=FtNonFinite") != std::string::npos;
+      // The link refuses the NaN samples (NonFinite): the stream ages and the supervisor faults.
+      nan_stopped = zero && cmd.last_status.find("mode=Fault(") != std::string::npos;
     }
     if (!stop_file.empty()) {
       FILE* f = std::fopen(stop_file.c_str(), "r");

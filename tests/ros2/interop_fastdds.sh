@@ -1,0 +1,87 @@
+#!/usr/bin/env bash
+# The ROS 2 backend against eProsima Fast DDS (Debian's libfastrtps 2.9, ROS 2's default
+# middleware), a C++ peer built by scripts/fastdds.sh, in a private network namespace: no DDS
+# traffic leaves the machine. The matrix:
+#  1. the link: good and malformed messages (NaN among them) on every input, a best-effort
+#     clamp-switch writer against our reliable subscription (a QoS mismatch), every output decoded
+#     bit for bit by Fast CDR;
+#  2. drivers started first, each on its own clock, the FT stamped -2, 0 and +0.5 ms off the
+#     joint states, under both triggers: the first torque and hand commands mocaman writes reach
+#     the drivers, the supervisor is ready and never faults, the stamps are taken;
+#  3. two writers on the FT topic: reported, refused, and the supervisor stops the robot;
+#  4. NaN wrenches: refused, the base stopped (zero twist), the supervisor faulted;
+#  5. a misbehaving driver (10 kHz, a JointState with 10^5 joints, a 1 MB frame id): load_check.
+# Usage: interop_fastdds.sh TARGET_DIR PEER OUT_DIR  (TARGET_DIR holds mocaman and examples/)
+set -euo pipefail
+bin=$(cd "$1" && pwd); peer="$2"; out="$3"; here=$(cd "$(dirname "$0")" && pwd)
+root=$(cd "$here/../.." && pwd)
+mkdir -p "$out"
+run() {
+  set -euo pipefail
+  ip link set lo up multicast on
+  cd "$root"
+  fail() { echo "FAILED: $*"; exit 1; }
+  echo "--- 1. the link (link_check against the Fast DDS peer)"
+  "$peer" link --seconds 7 & p=$!
+  rc=0
+  "$bin/examples/link_check" --seconds 6 --config "$here/link.ron" || rc=1
+  wait "$p" || rc=1
+  [ $rc = 0 ] || fail "the link against Fast DDS"
+
+  # mocaman against drivers that started first; $1 config, $2.. the peer's options.
+  drivers() {
+    local cfg=$1 name=$2; shift 2
+    "$peer" drivers --seconds 30 --until-file "$out/$name.done" "$@" > "$out/$name.peer.txt" 2>&1 & p=$!
+    sleep 1.5
+    "$bin/mocaman" run tasks/co_carry.ron --backend ros2 --config "$here/fastdds/$cfg.ron" \
+      --duration-s "${DURATION:-1.5}" --out "$out/$name.bag" > "$out/$name.txt" 2>&1 || true
+    touch "$out/$name.done"
+    local prc=0
+    wait "$p" || prc=1
+    cat "$out/$name.txt" "$out/$name.peer.txt"
+    return $prc
+  }
+  echo "--- 2. drivers first, independent clocks: FT offsets -2, 0, +0.5 ms, both triggers"
+  for cfg in timer joint_states; do
+    for off in -2000 0 500; do
+      name="$cfg.$off"
+      echo "-- trigger $cfg, FT clock $off us"
+      drivers "$cfg" "$name" --ft-offset-us "$off" --expect-first-command || fail "$name: the drivers' checks"
+      grep -q "supervisor: 0.00 s Ready" "$out/$name.txt" || fail "$name: the supervisor was not ready at the start"
+      if grep -qE "^supervisor:.*Fault" "$out/$name.txt"; then
+        # A fault is a failure unless the machine stalled longer than the watchdogs' 0.5 s (the
+        # refused stamps of a wrong clock policy fault without any stall).
+        gap=$(grep -oE "longest silence between cycles [0-9]+" "$out/$name.txt" | grep -oE "[0-9]+$" || echo 0)
+        [ "$gap" -ge 400 ] || fail "$name: the supervisor faulted"
+        echo "note: $name: a stall of $gap ms faulted the run; not a clock-policy failure"
+      fi
+      grep -q "start-up: every command topic had a subscriber" "$out/$name.txt" || fail "$name: no start-up report"
+      acc=$(grep -oE "^  wrench: [0-9]+ accepted" "$out/$name.txt" | grep -oE "[0-9]+" || echo 0)
+      fut=$(grep -E "^  wrench:" "$out/$name.txt" | grep -oE "FromTheFuture [0-9]+" | grep -oE "[0-9]+" || echo 0)
+      [ "$acc" -gt 500 ] && [ $((fut * 10)) -le "$acc" ] || fail "$name: wrench $acc accepted, $fut from the future"
+    done
+  done
+
+  echo "--- 3. two writers on the FT topic"
+  drivers timer two_writers --two-writers || true
+  grep -q "^two writers: /ft_sensor/wrench" "$out/two_writers.txt" || fail "two writers not reported"
+  grep -qE "^supervisor:.*Fault\(FtStale\)" "$out/two_writers.txt" || fail "two writers did not stop the robot"
+  grep -qE "^  wrench:.*SecondWriter [1-9]" "$out/two_writers.txt" || fail "no sample refused as SecondWriter"
+
+  echo "--- 4. a NaN wrench"
+  DURATION=4.5 drivers timer nan --nan-at-s 4.0 || fail "the NaN wrench did not stop the base"
+  # The link refuses every NaN sample (NonFinite), so the stream ages: FtStale.
+  grep -qE "^supervisor:.*Fault\(Ft(Stale|NonFinite)\)" "$out/nan.txt" || fail "no FT fault"
+  grep -qE "^  wrench:.*NonFinite [1-9]" "$out/nan.txt" || fail "no NaN wrench refused"
+
+  echo "--- 5. a misbehaving driver"
+  "$peer" load --seconds 6 & p=$!
+  rc=0
+  "$bin/examples/load_check" --seconds 5 || rc=1
+  wait "$p" || rc=1
+  [ $rc = 0 ] || fail "the misbehaving driver"
+  echo "ros2 interop (Fast DDS): the link, drivers first on their own clocks under both triggers, two writers, NaN, load: all passed"
+}
+export -f run
+export bin peer here root out
+exec unshare -n bash -c run
