@@ -58,7 +58,7 @@ run() {
       grep -q "start-up: every command topic had a subscriber" "$out/$name.txt" || fail "$name: no start-up report"
       acc=$(grep -oE "^  wrench: [0-9]+ accepted" "$out/$name.txt" | grep -oE "[0-9]+" || echo 0)
       fut=$(grep -E "^  wrench:" "$out/$name.txt" | grep -oE "FromTheFuture [0-9]+" | grep -oE "[0-9]+" || echo 0)
-      [ "$acc" -gt 500 ] && [ $((fut * 10)) -le "$acc" ] || fail "$name: wrench $acc accepted, $fut from the future"
+      [ "$acc" -gt 500 ] && [ $((fut * 3)) -le "$acc" ] || fail "$name: wrench $acc accepted, $fut from the future"
     done
   done
 

@@ -541,6 +541,7 @@ fn report_conflicts(link: &mut Link) {
     link.conflicts_reported = link.conflicts.len();
 }
 
+#[allow(clippy::too_many_arguments)] // the control thread's parts, each borrowed differently
 fn control<'scope>(
     opts: &BackendOptions,
     link: &mut Link,

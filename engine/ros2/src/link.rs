@@ -274,6 +274,7 @@ pub struct Link {
 /// Take at most `input.cap` messages of `sub`: decoding (bounded, [`wire`]) and writer checks
 /// here, then `f` validates and keeps (stages, for a stamped stream); the rejections counted, and
 /// the acceptances of an `unstamped` stream.
+#[allow(clippy::too_many_arguments)] // disjoint borrows of the link's fields
 fn take<M: 'static + serde::de::DeserializeOwned>(
     sub: &Subscription<M>,
     unstamped: bool,
