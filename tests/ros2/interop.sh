@@ -2,6 +2,7 @@
 # The ROS 2 backend against an independent DDS (Cyclone DDS via PyPI cyclonedds) in a private network
 # namespace: no DDS traffic leaves the machine. Three runs:
 #  1. the link: good and malformed messages on every input, a QoS mismatch, every output received;
+#     and ROS 2's own graph (rclpy, rmw_fastrtps) lists the node in its enclave with its topics;
 #  2. co_carry to success over DDS, the peer running the simulator's physics in lock-step
 #     (sim_peer.py + the sim_bridge example), its FT, odometry and motion capture stamped by their
 #     own clocks (+0.5, -2, +0.3 ms), and its recording read back by the MCAP readers;
@@ -16,10 +17,11 @@ run() {
   set -euo pipefail
   ip link set lo up multicast on
   cd "$root"
-  echo "--- 1. the link (link_check against robot_peer.py)"
+  echo "--- 1. the link (link_check against robot_peer.py), and ROS 2's own view of the node (rclpy)"
   "$python" "$here/robot_peer.py" --seconds 7 & peer=$!
   "$bin/examples/link_check" --seconds 6 --config "$here/link.ron" & link=$!
   rc=0
+  "$python" "$here/ros2_graph.py" --seconds 5 || rc=1
   wait "$link" || rc=1
   wait "$peer" || rc=1
   [ $rc = 0 ] || { echo "FAILED: the link"; exit 1; }

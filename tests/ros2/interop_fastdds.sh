@@ -46,7 +46,7 @@ run() {
     for off in -2000 0 500; do
       name="$cfg.$off"
       echo "-- trigger $cfg, FT clock $off us"
-      drivers "$cfg" "$name" --ft-offset-us "$off" --expect-first-command || fail "$name: the drivers' checks"
+      drivers "$cfg" "$name" --ft-offset-us "$off" --expect-first-command --expect-enclave / || fail "$name: the drivers' checks"
       grep -q "supervisor: 0.00 s Ready" "$out/$name.txt" || fail "$name: the supervisor was not ready at the start"
       if grep -qE "^supervisor:.*Fault" "$out/$name.txt"; then
         # A fault is a failure unless the machine stalled longer than the watchdogs' 0.5 s (the

@@ -3,13 +3,26 @@
 //! `--seconds` it polls at 1 kHz as the control loop does, then checks what holds whatever the
 //! timing: every joint state the writer sent between the first and the last one taken is
 //! accounted for (accepted, rejected or lost: sequence gaps); the oversized messages were refused
-//! as `Oversized`; the excess superseded, and what was checked fresh (the poll keeps up); no poll
-//! took more than 16 depths; the staging buffers never grew; the
-//! peak memory grew by less than 200 MB. Prints the poll time (information, not a check). Exit
-//! status 1 when a check fails. Run inside a private network namespace.
+//! as `Oversized`; the excess superseded, and what was checked fresh (the poll keeps up); the
+//! staging buffers never grew; the peak memory grew by less than 200 MB. The control cycle's
+//! budget is checked by counting its work, not by timing it: no poll took more messages than
+//! [`Link::take_bound`] (16 depths a topic) nor checked more stamps than [`Link::check_bound`]
+//! (the depths), and no poll allocated more than [`ALLOCATIONS_PER_POLL`] times on the control
+//! thread (a 10^5-joint JointState decoded in full would take 10^5). Prints the poll time
+//! (information, not a check). Exit status 1 when a check fails. Run inside a private network
+//! namespace.
 
 use mocaman_ros2::{Reject, Ros2Config, link::Link};
+use mocaman_testkit::{CountingAllocator, allocations_during};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+
+#[global_allocator]
+static A: CountingAllocator = CountingAllocator;
+
+/// The most allocations a poll may make on the control thread: the take bound (16 depths of six
+/// topics, 720 messages) at a few allocations per message (names, arrays, the sample), with
+/// room; a single oversized message decoded in full would make 10^5.
+const ALLOCATIONS_PER_POLL: usize = 20_000;
 
 fn now_ns() -> u64 {
     SystemTime::now()
@@ -47,13 +60,19 @@ fn main() {
     let staging0 = link.staging_capacity();
     let peak0 = peak_kb();
     let mut worst_take = 0usize;
+    let mut worst_check = 0usize;
+    let mut worst_allocations = 0usize;
     let mut poll_us: Vec<u32> = Vec::with_capacity(20_000);
     let t0 = Instant::now();
     while t0.elapsed() < Duration::from_secs_f64(seconds) {
         let start = Instant::now();
-        link.poll(now_ns);
+        let allocations = allocations_during(|| {
+            link.poll(now_ns);
+        });
         poll_us.push(start.elapsed().as_micros().min(u128::from(u32::MAX)) as u32);
         worst_take = worst_take.max(link.taken_last_poll());
+        worst_check = worst_check.max(link.checked_last_poll());
+        worst_allocations = worst_allocations.max(allocations);
         std::thread::sleep(Duration::from_millis(1));
     }
     poll_us.sort_unstable();
@@ -71,11 +90,13 @@ fn main() {
     }
     let peak = peak_kb();
     println!(
-        "polls: {}, time median {:?} us, p99 {:?} us, max {:?} us; most messages taken in one poll {worst_take}; peak memory {} MB -> {} MB",
+        "polls: {}, time median {:?} us, p99 {:?} us, max {:?} us; most in one poll: {worst_take} messages taken (bound {}), {worst_check} stamps checked (bound {}), {worst_allocations} allocations (bound {ALLOCATIONS_PER_POLL}); peak memory {} MB -> {} MB",
         poll_us.len(),
         q(0.5),
         q(0.99),
         poll_us.last(),
+        link.take_bound(),
+        link.check_bound(),
         peak0 / 1024,
         peak / 1024
     );
@@ -113,14 +134,21 @@ fn main() {
         failed.push("no wrench with a 1 MB frame id refused as Oversized".into());
     }
     let depth = cfg.topics.joint_states.qos.depth as usize;
-    let most = 16
-        * cfg.topics.all()[..6]
-            .iter()
-            .map(|t| t.1.qos.depth as usize)
-            .sum::<usize>();
-    if worst_take > most {
+    if worst_take > link.take_bound() {
         failed.push(format!(
-            "a poll took {worst_take} messages, more than the depths allow ({most})"
+            "a poll took {worst_take} messages, more than the depths allow ({})",
+            link.take_bound()
+        ));
+    }
+    if worst_check > link.check_bound() {
+        failed.push(format!(
+            "a poll checked {worst_check} stamps, more than the depths ({})",
+            link.check_bound()
+        ));
+    }
+    if worst_allocations > ALLOCATIONS_PER_POLL {
+        failed.push(format!(
+            "a poll allocated {worst_allocations} times (at most {ALLOCATIONS_PER_POLL})"
         ));
     }
     if link.staging_capacity() != staging0 {
@@ -135,7 +163,7 @@ fn main() {
     }
     if failed.is_empty() {
         println!(
-            "ros2 link under load: excess dropped and counted, oversized refused, at most {depth} joint states checked a poll, bounded memory"
+            "ros2 link under load: excess dropped and counted, oversized refused, at most {depth} joint states checked a poll, each poll's work within its counted budget, bounded memory"
         );
     } else {
         for f in &failed {

@@ -268,13 +268,19 @@ pub fn fresh(latest: &Latest, now_ns: u64, cfg: &Ros2Config) -> bool {
         && latest.wrench.is_some_and(|w| ok(w.0, s.wrench_s))
 }
 
-/// The status line: `mode=... node=... tree=... fault=...`.
-pub fn status_line(mode: &str, node: &str, tree: Status, fault: Option<&str>) -> String {
+/// The status line: `mode=... node=... tree=... fault=...`, the fault read from the mode (the
+/// fault's kind in [`Mode::Fault`], else `-`).
+///
+/// [`Mode::Fault`]: mocaman_safety::Mode::Fault
+pub fn status_line(mode: &mocaman_safety::Mode, node: &str, tree: Status) -> String {
+    let fault = match mode {
+        mocaman_safety::Mode::Fault(f) => format!("{f:?}"),
+        _ => "-".into(),
+    };
     format!(
-        "mode={mode} node={} tree={} fault={}",
+        "mode={mode:?} node={} tree={} fault={fault}",
         if node.is_empty() { "-" } else { node },
         tree.name(),
-        fault.unwrap_or("-")
     )
 }
 
@@ -763,15 +769,10 @@ fn control<'scope>(
         }
         if m.now_ns >= next_status_ns {
             next_status_ns = m.now_ns + 100_000_000;
-            let fault = match sensed.verdict.mode {
-                mocaman_safety::Mode::Fault(f) => Some(format!("{f:?}")),
-                _ => None,
-            };
             let line = status_line(
-                &format!("{:?}", sensed.verdict.mode),
+                &sensed.verdict.mode,
                 node_name(&spec, out.active_leaf),
                 out.status,
-                fault.as_deref(),
             );
             if link.publish_status(&line).is_err() {
                 report.publish_errors += 1;
@@ -844,12 +845,7 @@ fn control<'scope>(
     // Leave the robot commanded to stop: zero twist, zero torque (the robot compensates gravity),
     // the hand as it is; and the final status, a few times, so that reliable readers have it.
     let h = last_cmd.2;
-    let final_status = status_line(
-        &format!("{:?}", control.supervisor().mode),
-        "",
-        end_out.status,
-        None,
-    );
+    let final_status = status_line(&control.supervisor().mode, "", end_out.status);
     for _ in 0..5 {
         publish(link, &mut report, &[0.0; 7], &[0.0; 3], h);
         let _ = link.publish_status(&final_status);
@@ -958,12 +954,14 @@ mod tests {
 
     #[test]
     fn the_status_line_names_mode_node_tree_and_fault() {
+        use mocaman_safety::{FaultKind, Mode, Priority};
         assert_eq!(
-            status_line("Conjoined(Arm)", "carry", Status::Running, None),
+            status_line(&Mode::Conjoined(Priority::Arm), "carry", Status::Running),
             "mode=Conjoined(Arm) node=carry tree=RUNNING fault=-"
         );
+        // The fault is read from the mode: the final status of a faulted run names it too.
         assert_eq!(
-            status_line("Fault(FtStale)", "", Status::Failure, Some("FtStale")),
+            status_line(&Mode::Fault(FaultKind::FtStale), "", Status::Failure),
             "mode=Fault(FtStale) node=- tree=FAILURE fault=FtStale"
         );
     }

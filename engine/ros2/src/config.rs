@@ -231,8 +231,11 @@ pub enum MultipleWriters {
 pub struct Ros2Config {
     /// DDS domain; `None`: `ROS_DOMAIN_ID` from the environment, else 0.
     pub domain_id: Option<u16>,
-    /// The node's name.
+    /// The node's name (announced on `ros_discovery_info`, as ROS 2 nodes are).
     pub node_name: String,
+    /// The node's security enclave (`/`, ROS 2's default), announced as ROS 2 nodes do: in the
+    /// DDS participant's USER_DATA as `enclave=/;`, and as the participant's name.
+    pub enclave: String,
     /// The topics.
     pub topics: Topics,
     /// The arm's joint names, in the model's order (joint states are mapped by these names).
@@ -252,6 +255,7 @@ impl Default for Ros2Config {
         Self {
             domain_id: None,
             node_name: "mocaman".into(),
+            enclave: "/".into(),
             topics: Topics::default(),
             arm_joint_names: std::array::from_fn(|i| format!("panda_joint{}", i + 1)),
             gesture_codes: BTreeMap::new(),
@@ -326,6 +330,15 @@ impl Ros2Config {
             field,
             message,
         };
+        if !(self.enclave == "/" || valid_topic_name(&self.enclave)) {
+            return Err(bad(
+                "enclave".into(),
+                format!(
+                    "`{}` is not a ROS enclave name (/, or /a/b: letters, digits, _)",
+                    self.enclave
+                ),
+            ));
+        }
         for (role, t, _) in self.topics.all() {
             if !valid_topic_name(&t.name) {
                 return Err(bad(
@@ -478,6 +491,22 @@ mod tests {
         assert!(e.to_string().contains("control.watchdog_s"), "{e}");
         let c = Ros2Config::parse("r.ron", "Ros2Config(control: (trigger: JointStates))");
         assert_eq!(c.map(|c| c.control.trigger), Ok(Trigger::JointStates));
+    }
+
+    #[test]
+    fn the_enclave_is_a_ros_name() {
+        assert_eq!(
+            Ros2Config::default().enclave,
+            "/",
+            "ROS 2's default enclave"
+        );
+        let c = Ros2Config::parse("r.ron", "Ros2Config(enclave: \"/moca/robot\")");
+        assert_eq!(c.map(|c| c.enclave), Ok("/moca/robot".to_string()));
+        for bad in ["robot", "/moca/", "/a;b", ""] {
+            let e = Ros2Config::parse("r.ron", &format!("Ros2Config(enclave: {bad:?})"))
+                .expect_err(bad);
+            assert!(e.to_string().contains("field `enclave`"), "{bad}: {e}");
+        }
     }
 
     #[test]

@@ -15,8 +15,8 @@ use mocaman_runtime::msgs::{
 use ros2_client::dds::rustdds::GUID;
 use ros2_client::qos::{Durability, History, WhenFull};
 use ros2_client::{
-    Context, ContextOptions, Gid, MessageTypeName, Name, Node, NodeName, NodeOptions, Publisher,
-    QosProfile, Subscription,
+    Context, Gid, MessageTypeName, Name, Node, NodeName, NodeOptions, Publisher, QosProfile,
+    Subscription,
 };
 use std::collections::BTreeSet;
 
@@ -52,6 +52,25 @@ fn names(t: &TopicConfig, ty: &str) -> Result<(Name, MessageTypeName), String> {
         return Err(format!("type `{ty}`"));
     };
     Ok((name, MessageTypeName::new(pkg, msg)))
+}
+
+/// The DDS participant of the node on `domain`, announcing the node's enclave as ROS 2's
+/// participants do (rmw_fastrtps, rmw_cyclonedds): `enclave=<enclave>;` in its USER_DATA, which
+/// ROS 2's graph reads (`ros2 node list --enclaves`), and the enclave as its name.
+pub fn participant(
+    cfg: &Ros2Config,
+    domain: u16,
+) -> Result<ros2_client::dds::rustdds::DomainParticipant, String> {
+    ros2_client::dds::rustdds::DomainParticipantBuilder::new(domain)
+        .user_data(enclave_user_data(&cfg.enclave))
+        .entity_name(cfg.enclave.clone())
+        .build()
+        .map_err(|e| format!("DDS: {e:?}"))
+}
+
+/// The USER_DATA of a ROS 2 participant in `enclave`: `enclave=/;`.
+pub fn enclave_user_data(enclave: &str) -> Vec<u8> {
+    format!("enclave={enclave};").into_bytes()
 }
 
 /// The latest accepted sample of each input stream.
@@ -269,6 +288,7 @@ pub struct Link {
     pub conflicts_reported: usize,
     command_topics: Vec<(GUID, String, BTreeSet<GUID>)>,
     taken: usize,
+    checked: usize,
 }
 
 /// Take at most `input.cap` messages of `sub`: decoding (bounded, [`wire`]) and writer checks
@@ -325,14 +345,17 @@ fn take<M: 'static + serde::de::DeserializeOwned>(
     }
 }
 
-/// Check the staged samples of a stream at `now`: the accepted ones counted, the newest kept.
+/// Check the staged samples of a stream at `now`: the accepted ones counted, the newest kept;
+/// `checked` counts the checks.
 fn gate<T: Copy>(
     st: &mut Staged<T>,
     role: &'static str,
     now_ns: u64,
     counters: &mut Counters,
+    checked: &mut usize,
     mut keep: impl FnMut(u64, T),
 ) {
+    *checked += st.samples.len();
     for (stamp, x) in st.samples.drain(..) {
         let r = st.gate.check(stamp, now_ns);
         if r.is_ok() {
@@ -345,7 +368,7 @@ fn gate<T: Copy>(
 impl Link {
     /// Create the node, its subscriptions and publications, on `domain`.
     pub fn new(cfg: &Ros2Config, domain: u16) -> Result<Self, String> {
-        let ctx = Context::with_options(ContextOptions::new().domain_id(domain))
+        let ctx = Context::from_domain_participant(participant(cfg, domain)?)
             .map_err(|e| format!("DDS: {e:?}"))?;
         let mut node = ctx
             .new_node(
@@ -452,6 +475,7 @@ impl Link {
             conflicts_reported: 0,
             command_topics,
             taken: 0,
+            checked: 0,
         })
     }
 
@@ -502,6 +526,7 @@ impl Link {
 
     fn begin_poll(&mut self) {
         self.taken = 0;
+        self.checked = 0;
         self.latest.gestures.clear();
         self.latest.wrench_received_ns = None;
         self.latest.new_arm = false;
@@ -591,6 +616,7 @@ impl Link {
     fn gate_joint_states(&mut self, now_ns: Option<u64>) {
         let latest = &mut self.latest;
         let st = &mut self.js;
+        self.checked += st.samples.len();
         for (stamp, s) in st.samples.drain(..) {
             let r = st.gate.check(stamp, now_ns.unwrap_or(stamp));
             if r.is_ok() {
@@ -602,22 +628,40 @@ impl Link {
     }
 
     fn gate_others(&mut self, now_ns: u64) {
-        let (c, latest) = (&mut self.counters, &mut self.latest);
-        gate(&mut self.odom, "odometry", now_ns, c, |_, s| {
+        let (c, latest, k) = (&mut self.counters, &mut self.latest, &mut self.checked);
+        gate(&mut self.odom, "odometry", now_ns, c, k, |_, s| {
             latest.base = Some(s)
         });
-        gate(&mut self.ft, "wrench", now_ns, c, |t, (w, received)| {
+        gate(&mut self.ft, "wrench", now_ns, c, k, |t, (w, received)| {
             latest.wrench = Some((t, w));
             latest.wrench_received_ns = received;
         });
-        gate(&mut self.pose, "human_pose", now_ns, c, |t, (p, q)| {
+        gate(&mut self.pose, "human_pose", now_ns, c, k, |t, (p, q)| {
             latest.human_pose = Some((t, p, q))
         });
     }
 
-    /// Messages the last poll took, every topic together (at most the sum of the depths).
+    /// Messages the last poll took, every topic together (at most [`Link::take_bound`]).
     pub fn taken_last_poll(&self) -> usize {
         self.taken
+    }
+
+    /// Stamped samples the last poll checked against the cycle's time, every topic together (at
+    /// most [`Link::check_bound`]): the rest of what it took was superseded or refused before.
+    pub fn checked_last_poll(&self) -> usize {
+        self.checked
+    }
+
+    /// The most messages a poll takes: `DRAIN_FACTOR` (16) times each input topic's depth,
+    /// whatever the drivers' rates.
+    pub fn take_bound(&self) -> usize {
+        self.inputs.iter().map(|i| i.cap * DRAIN_FACTOR).sum()
+    }
+
+    /// The most stamped samples a poll checks: the stamped topics' depths (the staging
+    /// capacity), whatever the drivers' rates.
+    pub fn check_bound(&self) -> usize {
+        self.staging_capacity()
     }
 
     /// The staging buffers' capacity (fixed at creation: the depths).

@@ -19,12 +19,14 @@
 #include <fastcdr/FastBuffer.h>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/TopicDataType.hpp>
+#include <fastdds/rtps/participant/ParticipantDiscoveryInfo.h>
 
 #include <atomic>
 #include <chrono>
@@ -188,17 +190,43 @@ static std::string string_of(Raw& r) {
   return s;
 }
 
+// The participants discovered: name and USER_DATA (ROS 2 announces `enclave=/;` there), as Fast
+// DDS decodes them.
+struct Participants : public DomainParticipantListener {
+  std::mutex m;
+  std::vector<std::pair<std::string, std::string>> seen;
+  void on_participant_discovery(DomainParticipant*,
+                                eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
+    if (info.status != eprosima::fastrtps::rtps::ParticipantDiscoveryInfo::DISCOVERED_PARTICIPANT)
+      return;
+    const auto& u = info.info.m_userData.data_vec();
+    std::lock_guard<std::mutex> g(m);
+    seen.emplace_back(info.info.m_participantName.to_string(), std::string(u.begin(), u.end()));
+  }
+  // Whether a participant named `name` announced `user_data`; prints every one seen.
+  bool announced(const std::string& name, const std::string& user_data) {
+    std::lock_guard<std::mutex> g(m);
+    bool found = false;
+    for (auto& [n, u] : seen) {
+      std::printf("participant discovered: name `%s`, user data `%s`\n", n.c_str(), u.c_str());
+      found = found || (n == name && u == user_data);
+    }
+    return found;
+  }
+};
+
 // The endpoints of one participant.
 struct Dds {
   DomainParticipant* dp = nullptr;
   Publisher* pub = nullptr;
   Subscriber* sub = nullptr;
   std::map<std::string, Topic*> topics;
+  Participants participants;
 
   explicit Dds(uint32_t max_bytes = 1 << 16) : max_bytes_(max_bytes) {
     DomainParticipantQos q = PARTICIPANT_QOS_DEFAULT;
     q.name("mocaman_fastdds_peer");
-    dp = DomainParticipantFactory::get_instance()->create_participant(0, q);
+    dp = DomainParticipantFactory::get_instance()->create_participant(0, q, &participants);
     if (!dp) throw std::runtime_error("no participant");
     pub = dp->create_publisher(PUBLISHER_QOS_DEFAULT);
     sub = dp->create_subscriber(SUBSCRIBER_QOS_DEFAULT);
@@ -315,6 +343,10 @@ struct Commands {
       ++n_status;
       last_status = string_of(r);
       if (last_status.rfind("mode=", 0) != 0) bad.push_back("status `" + last_status + "`");
+      // A fault is named in the status (`fault=FtStale`), never `-`.
+      if ((last_status.find("mode=Fault(") != std::string::npos) ==
+          (last_status.find(" fault=-") != std::string::npos))
+        bad.push_back("status `" + last_status + "`: mode and fault disagree");
     }
   }
 };
@@ -521,6 +553,15 @@ static int run_drivers(const Args& args) {
                  "FAILED: the first commands did not arrive (first torque %lld, hand %lld)\n",
                  static_cast<long long>(cmd.first_tau_seq),
                  static_cast<long long>(cmd.first_hand_seq));
+    rc = 1;
+  }
+  // The node's enclave, announced as ROS 2 participants do (--expect-enclave /).
+  std::string enclave;
+  for (size_t i = 0; i + 1 < args.a.size(); ++i)
+    if (args.a[i] == "--expect-enclave") enclave = args.a[i + 1];
+  if (!d.participants.announced(enclave, "enclave=" + enclave + ";") && !enclave.empty()) {
+    std::fprintf(stderr, "FAILED: no participant named `%s` announced `enclave=%s;`\n",
+                 enclave.c_str(), enclave.c_str());
     rc = 1;
   }
   if (nan_at >= 0 && !nan_stopped) {
