@@ -45,10 +45,13 @@ def main():
     bridge = subprocess.Popen([arg("--bridge"), arg("--scenario")], stdin=subprocess.PIPE,
                               stdout=subprocess.PIPE, text=True, bufsize=1)
     stall_at = float(arg("--stall-at", "inf"))
-    # The drivers' clocks: each stamps with its own, offset from the joint states' (us).
-    ft_off = int(float(arg("--ft-offset-us", "0")) * 1000)
-    odom_off = int(float(arg("--odom-offset-us", "0")) * 1000)
-    pose_off = int(float(arg("--pose-offset-us", "0")) * 1000)
+    # The drivers' clocks: each stamps with its own, offset from the joint states' (us). Every
+    # clock reads the simulated time plus 1 s, so that no driver behind the joint states stamps
+    # a time before 0 at the start (ROS times are not negative).
+    epoch = 1_000_000_000
+    ft_off = epoch + int(float(arg("--ft-offset-us", "0")) * 1000)
+    odom_off = epoch + int(float(arg("--odom-offset-us", "0")) * 1000)
+    pose_off = epoch + int(float(arg("--pose-offset-us", "0")) * 1000)
     dp = DomainParticipant(0)
 
     d = Drivers(dp)
@@ -129,7 +132,7 @@ def main():
                 w_gest.write(String(data=CODES.get(d["gesture"], d["gesture"])))
             elif d["gesture"] is not None:
                 w_gest.write(String(data=d["gesture"]))
-        w_js.write(JointState(header=stamp(t), name=names, position=q[3:], velocity=qd[3:],
+        w_js.write(JointState(header=stamp(epoch + t), name=names, position=q[3:], velocity=qd[3:],
                               effort=[0.0] * 7))
 
     while True:

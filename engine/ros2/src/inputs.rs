@@ -101,9 +101,13 @@ impl Counters {
     }
 }
 
-/// Nanoseconds of a ROS time (negative seconds clamp to 0).
+/// Nanoseconds of a ROS time; a time before the epoch (negative seconds, whatever the
+/// nanoseconds: `-1 s + 998 ms` is 2 ms before it) reads as the epoch, 0.
 pub fn ns_of(t: &Time) -> u64 {
-    (t.sec.max(0) as u64) * 1_000_000_000 + u64::from(t.nanosec.min(999_999_999))
+    if t.sec < 0 {
+        return 0;
+    }
+    (t.sec as u64) * 1_000_000_000 + u64::from(t.nanosec.min(999_999_999))
 }
 
 /// The stamp checks of one stream: not ahead of the clock (beyond `tolerance_ns`), not older than
@@ -416,6 +420,16 @@ mod tests {
         let mut p = vec![0.0; 7];
         p[2] = f64::NAN;
         assert_eq!(mapper().map(&js(&refs, p)), Err(Reject::NonFinite));
+    }
+
+    #[test]
+    fn times_before_the_epoch_read_as_the_epoch() {
+        let t = |sec, nanosec| ns_of(&Time { sec, nanosec });
+        assert_eq!(t(2, 5), 2_000_000_005);
+        // 2 ms before the epoch, not 998 ms after it.
+        assert_eq!(t(-1, 998_000_000), 0);
+        assert_eq!(t(i32::MIN, 0), 0);
+        assert_eq!(t(0, u32::MAX), 999_999_999);
     }
 
     #[test]
