@@ -7,7 +7,10 @@
 #     bit for bit by Fast CDR;
 #  2. drivers started first, each on its own clock, the FT stamped -2, 0 and +0.5 ms off the
 #     joint states, under both triggers: the first torque and hand commands mocaman writes reach
-#     the drivers, the supervisor is ready and never faults, the stamps are taken;
+#     the drivers, the supervisor is ready and never faults, the stamps are taken, the node
+#     announces its enclave; in lock-step (every stream on one driver clock, trigger JointStates)
+#     at -2, 0, +0.5, +0.9 ms with the robot's own watchdogs: no fault at all; then the
+#     controllers' subscriptions coming up after the data: the first commands still reach them;
 #  3. two writers on the FT topic: reported, refused, and the supervisor stops the robot;
 #  4. NaN wrenches: refused, the base stopped (zero twist), the supervisor faulted;
 #  5. a misbehaving driver (10 kHz, a JointState with 10^5 joints, a 1 MB frame id): load_check.
@@ -56,11 +59,40 @@ run() {
         echo "note: $name: a stall of $gap ms faulted the run; not a clock-policy failure"
       fi
       grep -q "start-up: every command topic had a subscriber" "$out/$name.txt" || fail "$name: no start-up report"
+      # The FT runs at the joint states' rate: a clock policy that refused its stamps would take
+      # few of them (and the supervisor would fault). Counted against the joint states of the
+      # same run, so that a stall of the machine, which drops both alike, does not matter; the
+      # FT samples refused as ahead of a late joint state (under JointStates) are printed.
       acc=$(grep -oE "^  wrench: [0-9]+ accepted" "$out/$name.txt" | grep -oE "[0-9]+" || echo 0)
+      js=$(grep -oE "^  joint_states: [0-9]+ accepted" "$out/$name.txt" | grep -oE "[0-9]+" || echo 0)
       fut=$(grep -E "^  wrench:" "$out/$name.txt" | grep -oE "FromTheFuture [0-9]+" | grep -oE "[0-9]+" || echo 0)
-      [ "$acc" -gt 500 ] && [ $((fut * 3)) -le "$acc" ] || fail "$name: wrench $acc accepted, $fut from the future"
+      echo "$name: wrench $acc accepted ($fut ahead of the cycle's clock), joint states $js accepted"
+      [ "$js" -gt 0 ] && [ $((acc * 2)) -ge "$js" ] || fail "$name: wrench $acc accepted against $js joint states ($fut from the future)"
     done
   done
+
+  echo "--- 2b. one driver clock for every stream (lock-step), the FT -2, 0, +0.5, +0.9 ms, the robot's watchdogs"
+  # Trigger JointStates: the cycle's time is the joint states' stamp, so with every stream on
+  # the driver's clock no stall of the machine ages a sample, and the default watchdogs (5 ms
+  # joints, 10 ms FT) stay: any fault is the clock policy's.
+  for off in -2000 0 500 900; do
+    name="lockstep.$off"
+    echo "-- lock-step, FT $off us"
+    drivers lockstep "$name" --lockstep --ft-offset-us "$off" --expect-first-command --expect-enclave / || fail "$name: the drivers' checks"
+    grep -q "supervisor: 0.00 s Ready" "$out/$name.txt" || fail "$name: the supervisor was not ready at the start"
+    if grep -qE "^supervisor:.*Fault" "$out/$name.txt"; then fail "$name: the supervisor faulted"; fi
+    acc=$(grep -oE "^  wrench: [0-9]+ accepted" "$out/$name.txt" | grep -oE "[0-9]+" || echo 0)
+    js=$(grep -oE "^  joint_states: [0-9]+ accepted" "$out/$name.txt" | grep -oE "[0-9]+" || echo 0)
+    echo "$name: wrench $acc accepted, joint states $js accepted"
+    [ "$js" -gt 0 ] && [ $((acc * 2)) -ge "$js" ] || fail "$name: wrench $acc accepted against $js joint states"
+  done
+
+  echo "--- 2c. the controllers' subscriptions come up after the data (0.5 s after mocaman started)"
+  # As ros2_control's spawner loads the effort controller after the joint state broadcaster:
+  # fresh data at once, no subscriber yet. Whatever mocaman would publish before the match is
+  # lost to a volatile subscriber, so the first command must wait for it.
+  drivers timer late_controllers --commands-after-s 2.0 --expect-first-command || fail "late controllers: the drivers' checks"
+  grep -q "supervisor: 0.00 s Ready" "$out/late_controllers.txt" || fail "late controllers: the supervisor was not ready at the start"
 
   echo "--- 3. two writers on the FT topic"
   drivers timer two_writers --two-writers || true

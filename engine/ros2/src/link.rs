@@ -289,6 +289,8 @@ pub struct Link {
     command_topics: Vec<(GUID, String, BTreeSet<GUID>)>,
     taken: usize,
     checked: usize,
+    /// The stamped topics' depths together: the most stamps a poll checks.
+    check_cap: usize,
 }
 
 /// Take at most `input.cap` messages of `sub`: decoding (bounded, [`wire`]) and writer checks
@@ -476,6 +478,7 @@ impl Link {
             command_topics,
             taken: 0,
             checked: 0,
+            check_cap: cap(JS) + cap(ODOM) + cap(FT) + cap(POSE),
         })
     }
 
@@ -659,9 +662,9 @@ impl Link {
     }
 
     /// The most stamped samples a poll checks: the stamped topics' depths (the staging
-    /// capacity), whatever the drivers' rates.
+    /// capacity at creation), whatever the drivers' rates.
     pub fn check_bound(&self) -> usize {
-        self.staging_capacity()
+        self.check_cap
     }
 
     /// The staging buffers' capacity (fixed at creation: the depths).

@@ -34,7 +34,7 @@ pub struct SupervisorConfig {
     pub ft_range: [f64; 6],
     /// How far a sensor's stamp may be ahead of the tick's time and still be accepted (s): the
     /// skew between the drivers' clocks and the tick's clock. Default 0.001 s. The ROS 2 link's
-    /// stamp gate uses the same value (`clock.skew_s`, docs/ros2.md).
+    /// stamp gate uses the same value (`staleness.stamp_skew_s`, docs/ros2.md).
     pub stamp_skew_s: f64,
 }
 

@@ -633,3 +633,27 @@ fn random_traces_reach_every_mode() {
         assert!(reached.contains(mode), "never reached {mode}: {reached:?}");
     }
 }
+
+#[test]
+fn the_start_is_ready_with_stamps_of_other_clocks_ahead_within_the_skew() {
+    // A robot controller that samples the FT 0.5 ms after the joints and the wrist 0.2 ms after,
+    // all stamped by its clock; the tick's time is the joint state's stamp.
+    let mut r = Rig::new();
+    let v = r.tick(|t| {
+        let mut i = fresh(
+            t,
+            false,
+            0.0,
+            Request::Autonomous {
+                uses_human_pose: true,
+            },
+        );
+        i.ft_stamp_ns = t + MS / 2;
+        i.human_pose = Some(SensorSample {
+            stamp_ns: t + MS / 5,
+            finite: true,
+        });
+        i
+    });
+    assert_eq!(v.event, Some(Event::Ready), "{v:?}");
+}

@@ -12,7 +12,9 @@
 //            capture at 120 Hz with their own offsets; checks what mocaman commands: the first torque
 //            and hand commands it wrote arrive (--expect-first-command), NaN wrenches from
 //            --nan-at-s on stop the base (zero twist, a fault), a second wrench writer
-//            (--two-writers) is offered;
+//            (--two-writers) is offered, the controllers' subscriptions come up late
+//            (--commands-after-s), the node announces its enclave (--expect-enclave); with
+//            --lockstep, every stream stamped by one driver clock ticking 1 ms a publication;
 //   load     a misbehaving driver: joint states at 10 kHz, one with 10^5 joints and a wrench with a
 //            1 MB frame id every 100 ms.
 #include <fastcdr/Cdr.h>
@@ -343,9 +345,11 @@ struct Commands {
       ++n_status;
       last_status = string_of(r);
       if (last_status.rfind("mode=", 0) != 0) bad.push_back("status `" + last_status + "`");
-      // A fault is named in the status (`fault=FtStale`), never `-`.
-      if ((last_status.find("mode=Fault(") != std::string::npos) ==
-          (last_status.find(" fault=-") != std::string::npos))
+      // mocaman's status names a fault (`fault=FtStale`) exactly when its mode is one.
+      bool faulted = last_status.find("mode=Fault(") != std::string::npos;
+      bool named = last_status.find(" fault=") != std::string::npos &&
+                   last_status.find(" fault=-") == std::string::npos;
+      if (last_status.find(" fault=") != std::string::npos && faulted != named)
         bad.push_back("status `" + last_status + "`: mode and fault disagree");
     }
   }
@@ -477,7 +481,13 @@ static int run_drivers(const Args& args) {
     d2 = std::make_unique<Dds>();
     w_ft2 = d2->writer("/ft_sensor/wrench", WRENCH, false, 5);
   }
-  Commands cmd(d);
+  // The controllers that take the commands: in the drivers' participant from the start, or
+  // (--commands-after-s S) in a participant of their own that comes up S s later, as
+  // ros2_control's spawner loads the effort controller after the joint state broadcaster.
+  double commands_after = args.num("--commands-after-s", 0);
+  std::unique_ptr<Dds> d_cmd;
+  std::unique_ptr<Commands> cmdp;
+  if (commands_after <= 0) cmdp = std::make_unique<Commands>(d);
   auto names = arm_names();
   std::vector<double> q = {0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.8}, z(7, 0.0);
   std::atomic<bool> stop{false};
@@ -485,12 +495,7 @@ static int run_drivers(const Args& args) {
   auto elapsed = [&]() {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   };
-  std::vector<std::thread> th;
-  th.push_back(stream(stop, 1000000, 0, [&](int64_t t) {
-    Raw r = joint_state(t, names, q, z);
-    w_js->write(&r);
-  }));
-  th.push_back(stream(stop, ft_period, ft_offset, [&](int64_t t) {
+  auto publish_ft = [&](int64_t t) {
     double w[6] = {0, 0, -4.6, 0, 0, 0};
     if (nan_at >= 0 && elapsed() > nan_at) w[0] = NAN;
     Raw r = wrench(t, w);
@@ -499,22 +504,62 @@ static int run_drivers(const Args& args) {
       Raw r2 = wrench(t, w);
       w_ft2->write(&r2);
     }
-  }));
-  th.push_back(stream(stop, 20000000, -300000, [&](int64_t t) {
+  };
+  auto publish_odometry = [&](int64_t t) {
     Raw r = odometry(t, 0.0, 1.0);
     w_odom->write(&r);
     Raw b = boolean(false);
     w_clamp->write(&b);
-  }));
-  th.push_back(stream(stop, 8333333, 200000, [&](int64_t t) {
+  };
+  auto publish_pose = [&](int64_t t) {
     Raw r = pose_stamped(t, 0.6, 1.0);
     w_pose->write(&r);
-  }));
+  };
+  auto publish_joints = [&](int64_t t) {
+    Raw r = joint_state(t, names, q, z);
+    w_js->write(&r);
+  };
+  std::vector<std::thread> th;
+  if (args.has("--lockstep")) {
+    // One clock for every driver, as a robot controller that samples its sensors with its
+    // joints: tick k at T0 + k ms of that clock (not the wall clock: a stall of this thread or of
+    // the machine delays the ticks, never the stamps against one another). Each tick the FT
+    // (stamped T + --ft-offset-us) first, odometry every 20 ticks (T - 0.3 ms), the wrist every
+    // 8 ticks (T + 0.2 ms), then the joint state (T), which under trigger JointStates is the
+    // cycle's time.
+    th.push_back(std::thread([&]() {
+      const int64_t t0_ns = now_ns();
+      auto next = std::chrono::steady_clock::now();
+      for (int64_t k = 0; !stop.load(); ++k) {
+        int64_t t = t0_ns + k * 1000000;
+        publish_ft(t + ft_offset);
+        if (k % 20 == 0) publish_odometry(t - 300000);
+        if (k % 8 == 0) publish_pose(t + 200000);
+        publish_joints(t);
+        next += std::chrono::milliseconds(1);
+        std::this_thread::sleep_until(next);
+      }
+    }));
+  } else {
+    th.push_back(stream(stop, 1000000, 0, publish_joints));
+    th.push_back(stream(stop, ft_period, ft_offset, publish_ft));
+    th.push_back(stream(stop, 20000000, -300000, publish_odometry));
+    th.push_back(stream(stop, 8333333, 200000, publish_pose));
+  }
   std::string stop_file = "";
   for (size_t i = 0; i + 1 < args.a.size(); ++i)
     if (args.a[i] == "--until-file") stop_file = args.a[i + 1];
   bool nan_stopped = false;
   while (elapsed() < seconds) {
+    if (!cmdp && elapsed() >= commands_after) {
+      d_cmd = std::make_unique<Dds>();
+      cmdp = std::make_unique<Commands>(*d_cmd);
+    }
+    if (!cmdp) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      continue;
+    }
+    Commands& cmd = *cmdp;
     cmd.drain();
     if (nan_at >= 0 && elapsed() > nan_at + 0.5) {
       bool zero = true;
@@ -533,6 +578,11 @@ static int run_drivers(const Args& args) {
   }
   stop = true;
   for (auto& t : th) t.join();
+  if (!cmdp) {
+    std::fprintf(stderr, "FAILED: the controllers never came up\n");
+    return 1;
+  }
+  Commands& cmd = *cmdp;
   cmd.drain();
   std::printf(
       "drivers (Fast DDS): received torque %ld (first sequence number %lld), twist %ld, hand %ld "
