@@ -25,7 +25,7 @@ stage verify cargo run --quiet -- verify tasks/
 bag="$log/co_carry_bag"
 stage recording bash -c "cargo run --quiet -- run tasks/co_carry.ron --out '$bag' && '$python' tests/recording/read_bag.py '$bag' --expect-success && '$python' tests/recording/read_mcap.py '$bag'"
 stage ros2 bash -c "cargo build --quiet --bin mocaman -p mocaman -p mocaman-ros2 --examples && bash tests/ros2/interop.sh target/debug '$python' '$log/ros2'"
-stage ros2-fastdds bash -c "peer=\$(bash scripts/fastdds.sh) && cargo build --quiet --bin mocaman -p mocaman -p mocaman-ros2 --examples && bash tests/ros2/interop_fastdds.sh target/debug \"\$peer\" '$log/ros2-fastdds'"
+stage ros2-fastdds bash -c "peer=\$(bash scripts/fastdds.sh) && cargo build --quiet --bin mocaman -p mocaman -p mocaman-ros2 --examples && CARGO_TARGET_DIR=target/rustdds-vendored cargo test --quiet --manifest-path engine/ros2/vendor/rustdds/Cargo.toml --lib --no-run && bash tests/ros2/interop_fastdds.sh target/debug \"\$peer\" '$log/ros2-fastdds'"
 stage crash bash tests/recording/crash.sh target/debug/mocaman "$python" "$log/killed_bag"
 
 # Count tests: nextest's summary line, and one per cross-checked model.

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The ROS 2 backend against eProsima Fast DDS (Debian's libfastrtps 2.9, ROS 2's default
 # middleware), a C++ peer built by scripts/fastdds.sh, in a private network namespace: no DDS
-# traffic leaves the machine. The matrix:
+# traffic leaves the machine. The matrix (after the vendored RustDDS's unit tests):
 #  1. the link: good and malformed messages (NaN among them) on every input, a best-effort
 #     clamp-switch writer against our reliable subscription (a QoS mismatch), every output decoded
 #     bit for bit by Fast CDR;
@@ -24,6 +24,13 @@ run() {
   ip link set lo up multicast on
   cd "$root"
   fail() { echo "FAILED: $*"; exit 1; }
+  echo "--- 0. the vendored RustDDS's unit tests (its fixes among them: engine/ros2/vendor/rustdds/PATCHES.md)"
+  if ! CARGO_TARGET_DIR="$root/target/rustdds-vendored" cargo test --quiet --offline \
+      --manifest-path "$root/engine/ros2/vendor/rustdds/Cargo.toml" --lib > "$out/rustdds_tests.txt" 2>&1; then
+    tail -40 "$out/rustdds_tests.txt"
+    fail "RustDDS's unit tests"
+  fi
+  grep -E "^test result" "$out/rustdds_tests.txt"
   echo "--- 1. the link (link_check against the Fast DDS peer)"
   "$peer" link --seconds 7 & p=$!
   rc=0
