@@ -537,6 +537,11 @@ static int run_drivers(const Args& args) {
         if (k % 8 == 0) publish_pose(t + 200000);
         publish_joints(t);
         next += std::chrono::milliseconds(1);
+        // Behind by more than 2 ticks (this thread or the machine stalled): go on from now, one
+        // tick at a time, as a driver samples at its rate; a burst of the missed ticks would
+        // bring joint states newer than the FT a poll has just taken.
+        auto now = std::chrono::steady_clock::now();
+        if (next + std::chrono::milliseconds(2) < now) next = now;
         std::this_thread::sleep_until(next);
       }
     }));
