@@ -3,7 +3,9 @@
 every message with its ROS 2 Jazzy type store. Fails if a message does not decode, a topic is
 missing or empty, or the decoded values are implausible.
 
-Usage: read_bag.py BAG_DIR [--expect-success]
+Usage: read_bag.py BAG_DIR [--expect-success] [--robot]
+  --robot: a bag of `mocaman run --backend ros2`: the simulator's ground truth (/worker_force)
+  is absent on the robot, so that topic may be empty (it must still be declared).
 """
 import math
 import sys
@@ -27,6 +29,8 @@ EXPECTED = {
     "/controller/gains": "std_msgs/msg/Float64MultiArray",
     "/worker_force": "geometry_msgs/msg/WrenchStamped",
 }
+# The simulator's ground truth: no messages in a robot's bag.
+GROUND_TRUTH = {"/worker_force"}
 
 
 def main():
@@ -56,7 +60,11 @@ def main():
                 assert len(msg.data) == 26 and all(math.isfinite(x) and x >= 0 for x in msg.data)
             elif conn.topic == "/arm_torque_cmd":
                 assert len(msg.data) == 7 and all(abs(x) <= 87.0 for x in msg.data)
+    robot = "--robot" in sys.argv
     for t, n in counts.items():
+        if robot and t in GROUND_TRUTH:
+            assert n == 0, f"{t}: {n} messages of the simulator's ground truth in a robot's bag"
+            continue
         assert n > 0, f"{t}: no messages"
     total = sum(counts.values())
     if "--expect-success" in sys.argv:

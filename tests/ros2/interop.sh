@@ -35,7 +35,7 @@ run() {
   "$bin/mocaman" run tasks/co_carry.ron --backend ros2 --config "$here/carry.ron" --out "$out/carry_bag" || rc=1
   wait "$peer" || rc=1
   [ $rc = 0 ] || { echo "FAILED: co_carry over DDS"; exit 1; }
-  "$python" "$root/tests/recording/read_bag.py" "$out/carry_bag" --expect-success
+  "$python" "$root/tests/recording/read_bag.py" "$out/carry_bag" --expect-success --robot
   "$python" "$root/tests/recording/read_mcap.py" "$out/carry_bag"
 
   echo "--- 3. the peer goes silent at 20 s, then Ctrl-C"
