@@ -5,15 +5,8 @@
 //! configuration does not accept reported as a QoS mismatch. Exit status 1 when a
 //! check fails. Run inside a private network namespace (scripts/test.sh, stage `ros2`).
 
-use mocaman_ros2::{Reject, Ros2Config, link::Link};
-use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
-
-fn now_ns() -> u64 {
-    SystemTime::now()
-        .duration_since(UNIX_EPOCH)
-        .map(|d| d.as_nanos() as u64)
-        .unwrap_or(0)
-}
+use mocaman_ros2::{Reject, Ros2Config, backend::wall_ns, link::Link};
+use std::time::{Duration, Instant};
 
 fn main() {
     let seconds: f64 = std::env::args()
@@ -54,7 +47,7 @@ fn main() {
     while t0.elapsed() < Duration::from_secs_f64(seconds) {
         // Poll at 1 kHz (the control rate: the joint-state watchdog is 5 ms), publish at 100 Hz.
         tick += 1;
-        link.poll(now_ns);
+        link.poll(wall_ns);
         gestures.extend(link.latest.gestures.iter().copied());
         std::thread::sleep(Duration::from_millis(1));
         if tick.is_multiple_of(100) {

@@ -12,9 +12,9 @@
 //! (information, not a check). Exit status 1 when a check fails. Run inside a private network
 //! namespace.
 
-use mocaman_ros2::{Reject, Ros2Config, link::Link};
+use mocaman_ros2::{Reject, Ros2Config, backend::wall_ns, link::Link};
 use mocaman_testkit::{CountingAllocator, allocations_during};
-use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+use std::time::{Duration, Instant};
 
 #[global_allocator]
 static A: CountingAllocator = CountingAllocator;
@@ -23,13 +23,6 @@ static A: CountingAllocator = CountingAllocator;
 /// topics, 720 messages) at a few allocations per message (names, arrays, the sample), with
 /// room; a single oversized message decoded in full would make 10^5.
 const ALLOCATIONS_PER_POLL: usize = 20_000;
-
-fn now_ns() -> u64 {
-    SystemTime::now()
-        .duration_since(UNIX_EPOCH)
-        .map(|d| d.as_nanos() as u64)
-        .unwrap_or(0)
-}
 
 /// Peak resident memory (kB), from /proc/self/status.
 fn peak_kb() -> u64 {
@@ -67,7 +60,7 @@ fn main() {
     while t0.elapsed() < Duration::from_secs_f64(seconds) {
         let start = Instant::now();
         let allocations = allocations_during(|| {
-            link.poll(now_ns);
+            link.poll(wall_ns);
         });
         poll_us.push(start.elapsed().as_micros().min(u128::from(u32::MAX)) as u32);
         worst_take = worst_take.max(link.taken_last_poll());

@@ -198,7 +198,9 @@ pub fn realtime(priority: Option<u8>) -> String {
 /// A setup error, or a failure at run time, with what and where.
 pub type BackendError = String;
 
-fn wall_ns() -> u64 {
+/// The wall clock (ns since the Unix epoch, 0 before it): the cycle's time under trigger `Timer`,
+/// the drivers' stamps' clock.
+pub fn wall_ns() -> u64 {
     SystemTime::now()
         .duration_since(UNIX_EPOCH)
         .map(|d| d.as_nanos() as u64)
