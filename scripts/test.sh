@@ -27,6 +27,7 @@ stage verify cargo run --quiet -- verify tasks/
 bag="$log/co_carry_bag"
 stage recording bash -c "cargo run --quiet -- run tasks/co_carry.ron --out '$bag' > '$log/co_carry_summary.txt' && cat '$log/co_carry_summary.txt' && '$python' tests/recording/read_bag.py '$bag' --expect-success && '$python' tests/recording/read_mcap.py '$bag' && '$python' tests/recording/carry_metrics.py '$bag' --check-summary '$log/co_carry_summary.txt'"
 stage ros2 bash -c "cargo build --quiet --bin mocaman -p mocaman -p mocaman-ros2 --examples && bash tests/ros2/interop.sh target/debug '$python' '$log/ros2'"
+stage ros2-fastdds bash -c "peer=\$(bash scripts/fastdds.sh) && cargo build --quiet --bin mocaman -p mocaman -p mocaman-ros2 --examples && CARGO_TARGET_DIR=target/rustdds-vendored cargo test --quiet --manifest-path engine/ros2/vendor/rustdds/Cargo.toml --lib --no-run && bash tests/ros2/interop_fastdds.sh target/debug \"\$peer\" '$log/ros2-fastdds'"
 # co_carry and co_drill on MuJoCo (a physics engine we did not write) over Cyclone DDS (tests/mujoco/).
 stage mujoco bash tests/mujoco/run.sh target/debug/mocaman "$python" "$log/mujoco"
 stage crash bash tests/recording/crash.sh target/debug/mocaman "$python" "$log/killed_bag"
