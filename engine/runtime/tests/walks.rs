@@ -76,7 +76,10 @@ fn walk(name: &str, peak_n: f64) {
             continue;
         };
         let text = summary.text();
-        let line = text.lines().find(|l| l.starts_with("carry (")).unwrap_or("");
+        let line = text
+            .lines()
+            .find(|l| l.starts_with("carry ("))
+            .unwrap_or("");
         println!("{name}, {label}: {}, {line}", summary.status);
         let ok = summary.status == "SUCCESS"
             && ended.is_none()
