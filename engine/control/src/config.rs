@@ -88,6 +88,10 @@ pub struct ControllerConfig {
     pub ee_speed_cap_m_per_s: f64,
     /// Fraction of the joint acceleration limit assumed available for braking before a position limit.
     pub braking_fraction: f64,
+    /// The controller's joint position limits lie this far inside the robot's (rad): the room for
+    /// what the braking envelope cannot foresee (the coupling of the joints under the torque rate,
+    /// a push), so that the robot's own limits, where a Panda stops with a reflex, are not reached.
+    pub joint_limit_margin_rad: f64,
     /// Speed at which a joint beyond its position limit is driven back, per rad beyond (1/s).
     pub limit_return_gain_per_s: f64,
     /// Arm damping of the fallback command (N m s/rad), per joint.
@@ -186,6 +190,14 @@ impl ControllerConfig {
             if !(v.is_finite() && v > 0.0) {
                 return Err(format!("field `{name}`: {v} must be finite and > 0"));
             }
+        }
+        if !(self.joint_limit_margin_rad.is_finite()
+            && (0.0..=0.1).contains(&self.joint_limit_margin_rad))
+        {
+            return Err(format!(
+                "field `joint_limit_margin_rad`: {} must be in [0, 0.1] rad",
+                self.joint_limit_margin_rad
+            ));
         }
         if !(self.braking_fraction > 0.0 && self.braking_fraction <= 1.0) {
             return Err(format!(

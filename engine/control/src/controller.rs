@@ -403,8 +403,15 @@ impl WholeBodyController {
             }
             limits.tau_max[i] = j.limits.effort;
             limits.qd_max[i] = j.limits.velocity;
-            limits.q_min[i] = j.limits.lower;
-            limits.q_max[i] = j.limits.upper;
+            let margin = config.joint_limit_margin_rad;
+            if j.limits.upper - j.limits.lower <= 2.0 * margin {
+                return Err(format!(
+                    "joint '{}': its range is narrower than twice joint_limit_margin_rad",
+                    j.name
+                ));
+            }
+            limits.q_min[i] = j.limits.lower + margin;
+            limits.q_max[i] = j.limits.upper - margin;
             limits.qdd_max[i] = al.joint_accel_max_rad_per_s2[i];
         }
         if let Some(b) = &robot.base {
