@@ -860,15 +860,21 @@ impl WholeBodyController {
         // `x_plan = Jbar_W b_plan + M^-1 N_W Gamma_n`; where the base follows the EE, the base's
         // part of the plan is that task's. The correction weights distribute the rest of the task,
         // `x = x_plan + Jbar_C (b - J x_plan)` (with W_C = W and no base task: the paper's law).
-        let mut x_plan = wi.closed_form(&j, &b_plan, &gamma_n);
+        let f_ext = Vector6::from_column_slice(&input.external_wrench);
+        let mut gamma_d = j.transpose() * f_ext;
+        // The measured wrench's own acceleration, M^-1 J^T F_ext, taken out of the plan: the
+        // correction below puts back its task part J M^-1 J^T F_ext, distributed by W_C, so the push
+        // moves the EE as the task's stiffness allows and nothing else. Without it, the part of a
+        // sustained push outside the task (W is not M, so the W-null space is not dynamically
+        // consistent) drifts the posture and the base, which only the soft posture resists: a 40 N
+        // push held for a second carried joint 4 past its limit by 0.57 rad (docs/controller.md).
+        let mut x_plan = wi.closed_form(&j, &b_plan, &gamma_n) - wi.m_inv * gamma_d;
         if let Some(a) = base_plan {
             x_plan.fixed_rows_mut::<NB>(0).copy_from(&a);
         }
         let x_cf = x_plan + wi_c.jbar_w * (b - j * x_plan);
         // The drift of the realised acceleration beyond x: the measured external wrench on every joint
         // and the base's virtual damping, d = M^-1 (J^T F_ext - [D_adm v; 0]). Limits bound x + d.
-        let f_ext = Vector6::from_column_slice(&input.external_wrench);
-        let mut gamma_d = j.transpose() * f_ext;
         for i in 0..NB {
             gamma_d[i] -= self.limits.d_adm[i] * self.state.base_velocity[i];
         }

@@ -80,20 +80,13 @@ fn a_constant_external_force_gives_the_static_deflection() {
     );
     let e = pose.trans - target.trans;
     let expected = Vector3::new(6.0 / 500.0, -4.0 / 500.0, -9.0 / 300.0);
-    // Along z (the base cannot move there) the deflection has settled to K^-1 F within 2 %.
-    assert!(
-        (e.z - expected.z).abs() < 0.02 * expected.z.abs(),
-        "z deflection {} vs {}",
-        e.z,
-        expected.z
-    );
-    // In the plane the force also pushes the base through its admittance; while the soft null space
-    // drifts the base, its virtual damping (not compensated: it is what makes the base an admittance)
-    // disturbs the task, so x and y approach K^-1 F slowly (measured: 9.1 / 12 mm at 8 s, 11.4 / 12 mm
-    // at 25 s). Within 30 % at 8 s, and on the right side.
-    for i in 0..2 {
+    // The measured wrench's own acceleration is taken out of the plan, so the push moves the EE as
+    // the stiffness allows and does not drift the null space (the base through its admittance): on
+    // every axis the deflection has settled to K^-1 F within 2 % (measured: 12.00, -8.00, -30.00 mm
+    // at 8 s; without the compensation x was 10.1 / 12 mm, still drifting).
+    for i in 0..3 {
         assert!(
-            (e[i] - expected[i]).abs() < 0.3 * expected[i].abs(),
+            (e[i] - expected[i]).abs() < 0.02 * expected[i].abs(),
             "axis {i}: {} vs {}",
             e[i],
             expected[i]

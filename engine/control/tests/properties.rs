@@ -468,9 +468,8 @@ fn the_base_acceleration_is_bounded_in_its_norm() {
 }
 
 /// Random states within the braking envelope near a joint's limit, moving towards it, with a goal
-/// beyond the limit and a random push at the EE (up to 20 N and 1 N m, held for the whole second;
-/// at the clamp's 40 N and 2 N m a sustained push drifts the null space into the limits, an open
-/// defect: docs/controller.md, "Joint limits"): over a closed-loop second on the full rigid-body plant no joint passes
+/// beyond the limit and a random push at the EE (up to 40 N and 2 N m, the clamp's capacity, held
+/// for the whole second): over a closed-loop second on the full rigid-body plant no joint passes
 /// the robot's position limit (the URDF's, where a Panda stops with a reflex). The controller's own
 /// limits lie `joint_limit_margin_rad` inside; the QP's joint rows are soft (an exact penalty, for
 /// states beyond a limit), and this is the evidence that from within they hold the robot's limits
@@ -511,8 +510,8 @@ proptest! {
         let mut beyond = q;
         beyond[3 + joint] += side * 0.5;
         let goal = goal_at(ee_pose(&c, &beyond), Preset::ArmPriority);
-        let f = [20.0 * push[0] / 3f64.sqrt(), 20.0 * push[1] / 3f64.sqrt(), 20.0 * push[2] / 3f64.sqrt(),
-                 1.0 * push[3] / 3f64.sqrt(), 1.0 * push[4] / 3f64.sqrt(), 1.0 * push[5] / 3f64.sqrt()];
+        let f = [40.0 * push[0] / 3f64.sqrt(), 40.0 * push[1] / 3f64.sqrt(), 40.0 * push[2] / 3f64.sqrt(),
+                 2.0 * push[3] / 3f64.sqrt(), 2.0 * push[4] / 3f64.sqrt(), 2.0 * push[5] / 3f64.sqrt()];
         let (mut worst, mut which) = (f64::NEG_INFINITY, 0);
         for _ in 0..1000 {
             let mut inp = input(plant.q, plant.qd, goal);
