@@ -27,7 +27,10 @@ if [ -n "$(git status --porcelain -- "$rel")" ]; then
 fi
 restore() {
   if [ -n "$(git status --porcelain --untracked-files=no -- "$rel")" ]; then
-    echo "mutants: $rel was left modified (interrupted run); restoring it to HEAD" >&2
+    # An interrupted run leaves a mutant behind; a proptest failing under a mutant writes its
+    # seed to a *.proptest-regressions file. Neither belongs to the tree.
+    echo "mutants: the run left these files of $rel changed; restoring them to HEAD:" >&2
+    git status --short --untracked-files=no -- "$rel" >&2
     git checkout -- "$rel"
   fi
 }
