@@ -657,3 +657,701 @@ fn the_start_is_ready_with_stamps_of_other_clocks_ahead_within_the_skew() {
     });
     assert_eq!(v.event, Some(Event::Ready), "{v:?}");
 }
+
+/// The clamp check takes the Euclidean norm of the force and of the moment: a pull along several
+/// axes at once, each component well below the limit, is over it when the norm is, and a pull
+/// whose norm is just below the limit is not. Exactly at the limit is not over (`>`).
+#[test]
+fn the_clamp_check_uses_the_norm_over_all_three_axes() {
+    let p = params();
+    let over = |w: [f64; 6]| SupervisorState::over_limit(&p, &w);
+    // Force (limit 36.54 N): 22 N on each axis is 38.1 N; 21 N on each is 36.37 N.
+    assert_eq!(
+        over([22.0, 22.0, 22.0, 0.0, 0.0, 0.0]),
+        Some(EndReason::ForceExceeded)
+    );
+    assert_eq!(over([21.0, 21.0, 21.0, 0.0, 0.0, 0.0]), None);
+    // One large and two small components: 36.0 N, 6.0 N, 0.5 N is 36.50 N (within); 36.0 N,
+    // 6.5 N, 0.5 N is 36.59 N (over).
+    assert_eq!(over([36.0, 6.0, 0.5, 0.0, 0.0, 0.0]), None);
+    assert_eq!(
+        over([0.5, 6.5, 36.0, 0.0, 0.0, 0.0]),
+        Some(EndReason::ForceExceeded)
+    );
+    assert_eq!(
+        over([6.5, 36.0, 0.5, 0.0, 0.0, 0.0]),
+        Some(EndReason::ForceExceeded)
+    );
+    // Signs do not matter.
+    assert_eq!(
+        over([-22.0, 22.0, -22.0, 0.0, 0.0, 0.0]),
+        Some(EndReason::ForceExceeded)
+    );
+    // Exactly at the limit, along any axis: not over (sqrt(x * x) == |x| exactly).
+    for axis in 0..3 {
+        let mut w = [0.0; 6];
+        w[axis] = p.force_limit_n;
+        assert_eq!(over(w), None, "force axis {axis}");
+        w[axis] = p.force_limit_n.next_up();
+        assert_eq!(over(w), Some(EndReason::ForceExceeded), "force axis {axis}");
+    }
+    // Moment (limit 2.1 N m): 1.25 N m on each axis is 2.17 N m; 1.2 N m on each is 2.08 N m.
+    assert_eq!(
+        over([0.0, 0.0, 0.0, 1.25, 1.25, 1.25]),
+        Some(EndReason::MomentExceeded)
+    );
+    assert_eq!(over([0.0, 0.0, 0.0, 1.2, 1.2, 1.2]), None);
+    assert_eq!(over([0.0, 0.0, 0.0, 2.05, 0.4, 0.1]), None);
+    assert_eq!(
+        over([0.0, 0.0, 0.0, 0.1, 0.45, 2.07]),
+        Some(EndReason::MomentExceeded)
+    );
+    assert_eq!(
+        over([0.0, 0.0, 0.0, 0.45, 2.07, 0.1]),
+        Some(EndReason::MomentExceeded)
+    );
+    for axis in 3..6 {
+        let mut w = [0.0; 6];
+        w[axis] = p.moment_limit_nm;
+        assert_eq!(over(w), None, "moment axis {axis}");
+        w[axis] = p.moment_limit_nm.next_up();
+        assert_eq!(
+            over(w),
+            Some(EndReason::MomentExceeded),
+            "moment axis {axis}"
+        );
+    }
+    // Force first when both are over; NaN counts as over (fail-safe).
+    assert_eq!(
+        over([40.0, 0.0, 0.0, 3.0, 0.0, 0.0]),
+        Some(EndReason::ForceExceeded)
+    );
+    assert_eq!(
+        over([f64::NAN, 0.0, 0.0, 0.0, 0.0, 0.0]),
+        Some(EndReason::ForceExceeded)
+    );
+    assert_eq!(
+        over([0.0, 0.0, 0.0, 0.0, f64::NAN, 0.0]),
+        Some(EndReason::MomentExceeded)
+    );
+}
+
+/// The same, through the mode machine: a diagonal pull ends conjoined mode, and conjoined mode
+/// cannot start under one; a diagonal pull just within the limit keeps it.
+#[test]
+fn a_pull_along_several_axes_ends_conjoined_mode() {
+    let with = |t: u64, w: [f64; 6], request: Request| {
+        let mut i = fresh(t, true, 0.0, request);
+        i.ft_raw = w;
+        i.wrench_sensor = w;
+        i
+    };
+    let arm = Request::Conjoined(Priority::Arm);
+    let mut r = Rig::conjoined();
+    let v = r.tick(|t| with(t, [21.0, 21.0, 21.0, 0.0, 0.0, 0.0], arm));
+    assert_eq!(v.mode, Mode::Conjoined(Priority::Arm), "36.37 N");
+    let v = r.tick(|t| with(t, [22.0, 22.0, 22.0, 0.0, 0.0, 0.0], arm));
+    assert_eq!(
+        v.event,
+        Some(Event::ConjoinedEnded(EndReason::ForceExceeded)),
+        "38.1 N"
+    );
+    let mut r = Rig::conjoined();
+    let v = r.tick(|t| with(t, [0.0, 0.0, 0.0, 1.25, 1.25, 1.25], arm));
+    assert_eq!(
+        v.event,
+        Some(Event::ConjoinedEnded(EndReason::MomentExceeded)),
+        "2.17 N m"
+    );
+    // Starting conjoined mode under a diagonal pull over the limit is refused.
+    let mut r = Rig::new();
+    for _ in 0..30 {
+        r.tick(|t| fresh(t, true, 0.0, Request::Hold));
+    }
+    let v = r.tick(|t| with(t, [22.0, 22.0, 22.0, 0.0, 0.0, 0.0], arm));
+    assert_eq!(v.refused, Some(Refusal::ForceTooHigh));
+    assert_eq!(v.mode, Mode::Autonomous);
+    let v = r.tick(|t| with(t, [21.0, 21.0, 21.0, 0.0, 0.0, 0.0], arm));
+    assert_eq!(v.mode, Mode::Conjoined(Priority::Arm));
+}
+
+/// A reading exactly at the sensor's range on an axis is in range; just beyond it is a fault
+/// (`FtOutOfRange`), on every axis, with the per-axis ranges (z has twice the range of x and y).
+#[test]
+fn the_range_check_is_strict_on_every_axis() {
+    let p = params();
+    for axis in 0..6 {
+        for (value, faults) in [
+            (p.ft_range[axis], false),
+            (-p.ft_range[axis], false),
+            (p.ft_range[axis].next_up(), true),
+            (-p.ft_range[axis].next_up(), true),
+        ] {
+            let mut r = Rig::new();
+            r.tick(|t| fresh(t, false, 0.0, Request::Hold));
+            let v = r.tick(|t| {
+                let mut i = fresh(t, false, 0.0, Request::Hold);
+                i.ft_raw[axis] = value;
+                i
+            });
+            let expected = if faults {
+                Mode::Fault(FaultKind::FtOutOfRange)
+            } else {
+                Mode::Autonomous
+            };
+            assert_eq!(v.mode, expected, "axis {axis}, {value}");
+        }
+    }
+    // z reads up to 580 N: 300 N along z is in range (along x it is not, see above).
+    let mut r = Rig::new();
+    let v = r.tick(|t| {
+        let mut i = fresh(t, false, 0.0, Request::Hold);
+        i.ft_raw[2] = 300.0;
+        i
+    });
+    assert_eq!(v.event, Some(Event::Ready));
+}
+
+/// The stamp window of every sensor: a stamp up to the skew (1 ms) ahead of the tick is taken,
+/// one nanosecond further is not; a stamp older than the last taken one is not taken (the
+/// stamp stays), an equal one is taken again but is not a new sample (its reading is not
+/// range-checked again).
+#[test]
+fn the_stamp_window_edges() {
+    let skew = params().skew_ns;
+    // FT.
+    for (ahead, taken) in [(0, true), (skew - 1, true), (skew, true), (skew + 1, false)] {
+        let mut r = Rig::new();
+        r.tick(|t| fresh(t, false, 0.0, Request::Hold));
+        let before = r.s.ft_stamp_ns;
+        r.tick(|t| {
+            let mut i = fresh(t, false, 0.0, Request::Hold);
+            i.ft_stamp_ns = t + ahead;
+            i
+        });
+        let want = if taken { Some(r.now + ahead) } else { before };
+        assert_eq!(r.s.ft_stamp_ns, want, "FT {ahead} ns ahead");
+    }
+    // Joint state and human pose: the same window.
+    for (ahead, taken) in [(skew, true), (skew + 1, false)] {
+        let mut r = Rig::new();
+        r.tick(|t| fresh(t, false, 0.0, Request::Hold));
+        let before = (r.s.joint_stamp_ns, r.s.human_stamp_ns);
+        r.s.step(&r.p, &{
+            let mut i = fresh(r.now + MS, false, 0.0, Request::Hold);
+            i.joints.stamp_ns = r.now + MS + ahead;
+            i.human_pose = Some(SensorSample {
+                stamp_ns: r.now + MS + ahead,
+                finite: true,
+            });
+            i
+        });
+        let t = r.now + MS + ahead;
+        let want = if taken { (Some(t), Some(t)) } else { before };
+        assert_eq!(
+            (r.s.joint_stamp_ns, r.s.human_stamp_ns),
+            want,
+            "{ahead} ns ahead"
+        );
+    }
+    // Older than the last taken: not taken, for each sensor.
+    let mut r = Rig::new();
+    r.tick(|t| fresh(t, false, 0.0, Request::Hold));
+    let last = r.now;
+    let v = r.tick(|t| {
+        let mut i = fresh(t, false, 0.0, Request::Hold);
+        i.ft_stamp_ns = last - 1;
+        i.joints.stamp_ns = last - 1;
+        i.human_pose = Some(SensorSample {
+            stamp_ns: last - 1,
+            finite: true,
+        });
+        i
+    });
+    assert_eq!(v.mode, Mode::Autonomous);
+    assert_eq!(
+        (r.s.ft_stamp_ns, r.s.joint_stamp_ns, r.s.human_stamp_ns),
+        (Some(last), Some(last), Some(last))
+    );
+    // The same stamp again: taken (the stamp stays), not new, so a reading out of range that
+    // comes with it is not range-checked again; a new stamp with it faults.
+    let v = r.tick(|t| {
+        let mut i = fresh(t, false, 0.0, Request::Hold);
+        i.ft_stamp_ns = last;
+        i.ft_raw[0] = 300.0;
+        i
+    });
+    assert_eq!(v.mode, Mode::Autonomous);
+    assert_eq!(r.s.ft_stamp_ns, Some(last));
+    let v = r.tick(|t| {
+        let mut i = fresh(t, false, 0.0, Request::Hold);
+        i.ft_raw[0] = 300.0;
+        i
+    });
+    assert_eq!(v.mode, Mode::Fault(FaultKind::FtOutOfRange));
+}
+
+/// A duration in the settings must be finite, >= 0 and < 1e6 s; the message names the field.
+#[test]
+fn durations_out_of_bounds_are_refused_by_name() {
+    for (value, ok) in [
+        (-1.0, false),
+        (-1e-9, false),
+        (1e6, false),
+        (0.0, true),
+        (3.0, true),
+    ] {
+        let c = SupervisorConfig {
+            hold_after_conjoined_s: value,
+            ..SupervisorConfig::default()
+        };
+        match SupervisorParams::new(&c) {
+            Ok(p) => {
+                assert!(ok, "{value} s accepted");
+                assert_eq!(p.hold_ns, (value * 1e9) as u64);
+            }
+            Err(e) => {
+                assert!(!ok, "{value} s refused: {e}");
+                assert!(e.contains("hold_after_conjoined_s"), "{e}");
+            }
+        }
+    }
+}
+
+/// What a fault refuses: nothing for `Hold`, `Faulted` for a motion, `SensorsNotValid` for a
+/// reset while a sensor is still bad; a reset with valid data begins the hold.
+#[test]
+fn a_fault_says_why_it_refuses() {
+    let mut r = Rig::new();
+    r.tick(|t| fresh(t, false, 0.0, Request::Hold));
+    let v = r.tick(|t| {
+        let mut i = fresh(t, false, 0.0, Request::Hold);
+        i.joints.finite = false;
+        i
+    });
+    assert_eq!(v.event, Some(Event::Fault(FaultKind::JointStateNonFinite)));
+    let v = r.tick(|t| fresh(t, false, 0.0, Request::Hold));
+    assert_eq!((v.motion, v.refused), (MotionPermission::Stop, None));
+    let v = r.tick(|t| {
+        fresh(
+            t,
+            false,
+            0.0,
+            Request::Autonomous {
+                uses_human_pose: false,
+            },
+        )
+    });
+    assert_eq!(v.refused, Some(Refusal::Faulted));
+    let v = r.tick(|t| {
+        let mut i = fresh(t, false, 0.0, Request::ResetFault);
+        i.joints.finite = false;
+        i
+    });
+    assert_eq!(v.refused, Some(Refusal::SensorsNotValid));
+    assert_eq!(v.mode, Mode::Fault(FaultKind::JointStateNonFinite));
+    let v = r.tick(|t| fresh(t, false, 0.0, Request::ResetFault));
+    assert_eq!(v.event, Some(Event::FaultReset));
+    assert_eq!(
+        (v.mode, v.motion, v.refused),
+        (Mode::Hold, MotionPermission::Hold, None)
+    );
+}
+
+/// Before the sensors are ready, only staleness waits; bad values fault at once. Two ticks at the
+/// same time are not a clock going backwards. A non-finite human pose faults while the motion
+/// uses it.
+#[test]
+fn startup_faults_on_bad_values_and_a_repeated_time_is_not_backwards() {
+    let mut r = Rig::new();
+    let v = r.tick(|t| {
+        let mut i = fresh(t, false, 0.0, Request::Hold);
+        i.wrench_sensor[0] = f64::NAN;
+        i
+    });
+    assert_eq!(v.mode, Mode::Fault(FaultKind::FtNonFinite));
+    assert_eq!(v.event, Some(Event::Fault(FaultKind::FtNonFinite)));
+
+    let mut r = Rig::new();
+    r.tick(|t| fresh(t, false, 0.0, Request::Hold));
+    let i = fresh(
+        r.now,
+        false,
+        0.0,
+        Request::Autonomous {
+            uses_human_pose: false,
+        },
+    );
+    let v = r.s.step(&r.p, &i);
+    assert_eq!(
+        (v.mode, v.motion),
+        (Mode::Autonomous, MotionPermission::Free)
+    );
+
+    let v = r.tick(|t| {
+        let mut i = fresh(
+            t,
+            false,
+            0.0,
+            Request::Autonomous {
+                uses_human_pose: true,
+            },
+        );
+        i.human_pose = Some(SensorSample {
+            stamp_ns: t,
+            finite: false,
+        });
+        i
+    });
+    assert_eq!(v.mode, Mode::Fault(FaultKind::HumanPoseNonFinite));
+}
+
+// The monitor on its own, fed hand-made verdicts: each property flags the verdict that breaks it
+// and passes the one just inside it (so a monitor that never reports, or reports too early, fails).
+
+fn verdict(mode: Mode, motion: MotionPermission) -> Verdict {
+    Verdict {
+        mode,
+        motion,
+        event: None,
+        refused: None,
+    }
+}
+
+const AUTO_HOLD: Verdict = Verdict {
+    mode: Mode::Autonomous,
+    motion: MotionPermission::Hold,
+    event: None,
+    refused: None,
+};
+
+const FREE: Request = Request::Autonomous {
+    uses_human_pose: false,
+};
+
+const APPROACH: Request = Request::Autonomous {
+    uses_human_pose: true,
+};
+
+/// A monitor that has seen one tick of fresh data at 1 ms.
+fn monitor() -> SafetyMonitor {
+    let mut m = SafetyMonitor::new(&params());
+    m.observe(&fresh(MS, false, 0.0, Request::Hold), &AUTO_HOLD)
+        .unwrap();
+    m
+}
+
+/// A change that makes one sensor's data bad.
+type Spoil = fn(&mut SupervisorInput);
+
+fn bad_data(e: Result<(), Violation>) -> Option<&'static str> {
+    match e {
+        Err(Violation::BadDataDidNotStop { what, .. }) => Some(what),
+        Ok(()) => None,
+        Err(e) => panic!("{e:?}"),
+    }
+}
+
+#[test]
+fn the_monitor_reports_staleness_at_the_first_tick_past_each_watchdog() {
+    let p = params();
+    // FT (10 ms), joint state (5 ms), human pose (100 ms, only while a motion uses it).
+    for (what, timeout) in [
+        ("FT sensor", p.ft_timeout_ns),
+        ("joint state", p.joint_timeout_ns),
+        ("human pose", p.human_timeout_ns),
+    ] {
+        let input = |now: u64| {
+            let mut i = fresh(now, false, 0.0, APPROACH);
+            match what {
+                "FT sensor" => i.ft_stamp_ns = MS,
+                "joint state" => i.joints.stamp_ns = MS,
+                _ => {
+                    i.human_pose = Some(SensorSample {
+                        stamp_ns: MS,
+                        finite: true,
+                    })
+                }
+            }
+            i
+        };
+        let mut m = monitor();
+        let auto_free = verdict(Mode::Autonomous, MotionPermission::Free);
+        // Exactly the watchdog old: still fresh.
+        assert_eq!(
+            bad_data(m.observe(&input(MS + timeout), &auto_free)),
+            None,
+            "{what}"
+        );
+        // One nanosecond older: stale, and motion must stop.
+        assert_eq!(
+            bad_data(m.observe(&input(MS + timeout + 1), &auto_free)),
+            Some(what),
+            "{what}"
+        );
+        // Stopping is what the property asks.
+        let stop = verdict(Mode::Fault(FaultKind::FtStale), MotionPermission::Stop);
+        assert_eq!(bad_data(m.observe(&input(MS + timeout + 2), &stop)), None);
+    }
+    // The human pose is not watched while no motion uses it, even when none ever arrived.
+    let mut m = SafetyMonitor::new(&p);
+    let mut i = fresh(MS, false, 0.0, FREE);
+    i.human_pose = None;
+    let auto_free = verdict(Mode::Autonomous, MotionPermission::Free);
+    assert_eq!(bad_data(m.observe(&i, &auto_free)), None);
+    i.request = APPROACH;
+    i.now_ns += MS;
+    assert_eq!(bad_data(m.observe(&i, &auto_free)), Some("human pose"));
+}
+
+#[test]
+fn the_monitor_takes_stamps_within_the_skew_only() {
+    let p = params();
+    let skew = p.skew_ns;
+    for (ahead, taken) in [(skew, true), (skew + 1, false)] {
+        let mut m = monitor();
+        // A stamp `ahead` of the tick at 2 ms, then silence: stale after the watchdog from
+        // that stamp if it was taken, else from the one at 1 ms.
+        let mut i = fresh(2 * MS, false, 0.0, Request::Hold);
+        i.ft_stamp_ns = 2 * MS + ahead;
+        m.observe(&i, &AUTO_HOLD).unwrap();
+        let newest = if taken { 2 * MS + ahead } else { MS };
+        for (now, stale) in [
+            (newest + p.ft_timeout_ns, false),
+            (newest + p.ft_timeout_ns + 1, true),
+        ] {
+            let mut i = fresh(now, false, 0.0, Request::Hold);
+            i.ft_stamp_ns = MS;
+            let e = m.observe(&i, &AUTO_HOLD);
+            assert_eq!(
+                bad_data(e),
+                stale.then_some("FT sensor"),
+                "{ahead} ns ahead, at {now}"
+            );
+        }
+    }
+    // An older stamp does not refresh; the same stamp again is not a new sample, so its reading
+    // is not range-checked again (as in the supervisor); a new one out of range is flagged.
+    let mut m = monitor();
+    let mut i = fresh(2 * MS, false, 0.0, Request::Hold);
+    i.ft_stamp_ns = MS;
+    i.ft_raw[0] = 300.0;
+    assert_eq!(bad_data(m.observe(&i, &AUTO_HOLD)), None);
+    let mut i = fresh(3 * MS, false, 0.0, Request::Hold);
+    i.ft_stamp_ns = MS - 1;
+    m.observe(&i, &AUTO_HOLD).unwrap();
+    let mut i = fresh(MS + p.ft_timeout_ns + 1, false, 0.0, Request::Hold);
+    i.ft_stamp_ns = MS - 1;
+    assert_eq!(bad_data(m.observe(&i, &AUTO_HOLD)), Some("FT sensor"));
+    let mut m = monitor();
+    let mut i = fresh(2 * MS, false, 0.0, Request::Hold);
+    i.ft_raw[0] = 300.0;
+    assert_eq!(bad_data(m.observe(&i, &AUTO_HOLD)), Some("FT sensor"));
+}
+
+#[test]
+fn the_monitor_flags_bad_values_of_each_sensor() {
+    let p = params();
+    let auto_free = verdict(Mode::Autonomous, MotionPermission::Free);
+    // Range: exactly at it is fine, beyond it is not, per axis.
+    for axis in 0..6 {
+        for (value, bad) in [
+            (p.ft_range[axis], false),
+            (p.ft_range[axis].next_up(), true),
+        ] {
+            let mut m = monitor();
+            let mut i = fresh(2 * MS, false, 0.0, FREE);
+            i.ft_raw[axis] = -value;
+            let e = m.observe(&i, &auto_free);
+            assert_eq!(bad_data(e), bad.then_some("FT sensor"), "axis {axis}");
+        }
+    }
+    // Non-finite values, fresh stamps.
+    let cases: [(Spoil, &str); 4] = [
+        (|i| i.wrench_sensor[1] = f64::NAN, "FT sensor"),
+        (|i| i.ft_raw[4] = f64::NEG_INFINITY, "FT sensor"),
+        (|i| i.joints.finite = false, "joint state"),
+        (
+            |i| {
+                i.human_pose = Some(SensorSample {
+                    stamp_ns: i.now_ns,
+                    finite: false,
+                })
+            },
+            "human pose",
+        ),
+    ];
+    for (spoil, what) in cases {
+        let mut m = monitor();
+        let mut i = fresh(2 * MS, false, 0.0, APPROACH);
+        spoil(&mut i);
+        assert_eq!(bad_data(m.observe(&i, &auto_free)), Some(what));
+        let mut m = monitor();
+        let stop = verdict(Mode::Fault(FaultKind::FtNonFinite), MotionPermission::Stop);
+        assert_eq!(bad_data(m.observe(&i, &stop)), None, "{what}");
+    }
+    // A non-finite pose is fine while no motion uses it; valid data with free motion is fine.
+    let mut m = monitor();
+    let mut i = fresh(2 * MS, false, 0.0, FREE);
+    i.human_pose = Some(SensorSample {
+        stamp_ns: i.now_ns,
+        finite: false,
+    });
+    assert_eq!(bad_data(m.observe(&i, &auto_free)), None);
+    let mut m = monitor();
+    assert_eq!(
+        bad_data(m.observe(&fresh(2 * MS, false, 0.0, APPROACH), &auto_free)),
+        None
+    );
+}
+
+#[test]
+fn the_monitor_flags_a_clock_going_backwards_only() {
+    let mut m = monitor();
+    let auto_free = verdict(Mode::Autonomous, MotionPermission::Free);
+    m.observe(&fresh(5 * MS, false, 0.0, FREE), &auto_free)
+        .unwrap();
+    // The same time again is not backwards.
+    m.observe(&fresh(5 * MS, false, 0.0, FREE), &auto_free)
+        .unwrap();
+    let back = fresh(5 * MS - 1, false, 0.0, FREE);
+    assert_eq!(bad_data(m.observe(&back, &auto_free)), Some("tick clock"));
+    let stop = verdict(
+        Mode::Fault(FaultKind::ClockBackwards),
+        MotionPermission::Stop,
+    );
+    assert_eq!(bad_data(m.observe(&back, &stop)), None);
+    assert_eq!(m.ticks(), 5);
+}
+
+#[test]
+fn the_monitor_checks_the_debounce_and_the_clamp_capacity_to_the_edge() {
+    let p = params();
+    let conj = verdict(Mode::Conjoined(Priority::Arm), MotionPermission::Follow);
+    // Switch closed from 2 ms: conjoined 1 ns before 2 ms + debounce is flagged.
+    let mut m = monitor();
+    m.observe(&fresh(2 * MS, true, 0.0, Request::Hold), &AUTO_HOLD)
+        .unwrap();
+    let early = fresh(2 * MS + p.debounce_ns - 1, true, 0.0, Request::Hold);
+    let e = m.observe(&early, &conj);
+    assert!(
+        matches!(e, Err(Violation::ConjoinedWithSwitchOpen { .. })),
+        "{e:?}"
+    );
+    let conjoined_monitor = || {
+        let mut m = monitor();
+        m.observe(&fresh(2 * MS, true, 0.0, Request::Hold), &AUTO_HOLD)
+            .unwrap();
+        m.observe(
+            &fresh(2 * MS + p.debounce_ns, true, 0.0, Request::Hold),
+            &conj,
+        )
+        .unwrap();
+        m
+    };
+    // Capacity: the norms, to the edge.
+    let lim_f = p.force_limit_n;
+    let lim_m = p.moment_limit_nm;
+    for (w, over) in [
+        ([lim_f, 0.0, 0.0, 0.0, 0.0, 0.0], false),
+        ([0.0, 0.0, 0.0, 0.0, 0.0, lim_m], false),
+        ([21.0, 21.0, 21.0, 1.2, 1.2, 1.2], false),
+        ([lim_f.next_up(), 0.0, 0.0, 0.0, 0.0, 0.0], true),
+        ([22.0, 22.0, 22.0, 0.0, 0.0, 0.0], true),
+        ([0.0, 0.0, 0.0, 0.0, lim_m.next_up(), 0.0], true),
+        ([0.0, 0.0, 0.0, 1.25, 1.25, 1.25], true),
+    ] {
+        let mut m = conjoined_monitor();
+        let mut i = fresh(3 * MS + p.debounce_ns, true, 0.0, Request::Hold);
+        i.wrench_sensor = w;
+        let e = m.observe(&i, &conj);
+        assert_eq!(
+            matches!(e, Err(Violation::ConjoinedAboveClampCapacity { .. })),
+            over,
+            "{w:?}: {e:?}"
+        );
+        if !over {
+            assert_eq!(e, Ok(()), "{w:?}");
+        }
+    }
+}
+
+#[test]
+fn the_monitor_checks_the_hold_to_the_nanosecond() {
+    let p = params();
+    let conj = verdict(Mode::Conjoined(Priority::Arm), MotionPermission::Follow);
+    let auto_free = verdict(Mode::Autonomous, MotionPermission::Free);
+    // Free motion right after the start, with no conjoined mode before: fine.
+    let mut m = SafetyMonitor::new(&p);
+    m.observe(&fresh(MS, false, 0.0, FREE), &auto_free).unwrap();
+    m.observe(&fresh(2 * MS, false, 0.0, FREE), &auto_free)
+        .unwrap();
+    // Conjoined from 1 ms + debounce, ended at `end`.
+    let mut m = SafetyMonitor::new(&p);
+    m.observe(&fresh(MS, true, 0.0, Request::Hold), &AUTO_HOLD)
+        .unwrap();
+    let end = MS + p.debounce_ns + MS;
+    m.observe(&fresh(end - MS, true, 0.0, Request::Hold), &conj)
+        .unwrap();
+    let hold = verdict(Mode::Hold, MotionPermission::Hold);
+    m.observe(&fresh(end, false, 0.0, Request::Hold), &hold)
+        .unwrap();
+    // Within the hold: Hold and Stop are fine, Free is not, up to the last nanosecond.
+    for (t, v) in [
+        (end + MS, hold),
+        (end + 2 * MS, verdict(Mode::Hold, MotionPermission::Stop)),
+    ] {
+        m.observe(&fresh(t, false, 0.0, Request::Hold), &v).unwrap();
+    }
+    let last = end + p.hold_ns - 1;
+    let mut probe = m.clone();
+    let e = probe.observe(&fresh(last, false, 0.0, FREE), &auto_free);
+    assert!(
+        matches!(e, Err(Violation::MotionDuringHold { ended_ns, .. }) if ended_ns == end),
+        "{e:?}"
+    );
+    m.observe(&fresh(last, false, 0.0, FREE), &hold).unwrap();
+    // The hold over: free motion is fine.
+    m.observe(&fresh(end + p.hold_ns, false, 0.0, FREE), &auto_free)
+        .unwrap();
+}
+
+#[test]
+fn the_monitor_checks_faults_clear_only_on_reset_and_motion_matches_the_mode() {
+    let stop = verdict(Mode::Fault(FaultKind::FtStale), MotionPermission::Stop);
+    // Staying faulted is fine, whatever the request.
+    let mut m = monitor();
+    m.observe(&fresh(2 * MS, false, 0.0, Request::Hold), &stop)
+        .unwrap();
+    m.observe(&fresh(3 * MS, false, 0.0, FREE), &stop).unwrap();
+    let mut cleared = m.clone();
+    // Cleared on a reset: fine; cleared otherwise: flagged.
+    cleared
+        .observe(&fresh(4 * MS, false, 0.0, Request::ResetFault), &AUTO_HOLD)
+        .unwrap();
+    let e = m.observe(&fresh(4 * MS, false, 0.0, FREE), &AUTO_HOLD);
+    assert!(
+        matches!(e, Err(Violation::FaultClearedWithoutReset { .. })),
+        "{e:?}"
+    );
+    // Free only when autonomous, Follow only when conjoined.
+    for (mode, motion, ok) in [
+        (Mode::Autonomous, MotionPermission::Free, true),
+        (Mode::Hold, MotionPermission::Free, false),
+        (Mode::Startup, MotionPermission::Free, false),
+        (Mode::Autonomous, MotionPermission::Follow, false),
+        (Mode::Hold, MotionPermission::Hold, true),
+        (Mode::Startup, MotionPermission::Stop, true),
+    ] {
+        let mut m = monitor();
+        let e = m.observe(&fresh(2 * MS, false, 0.0, FREE), &verdict(mode, motion));
+        if ok {
+            assert_eq!(e, Ok(()), "{mode:?} {motion:?}");
+        } else {
+            assert!(
+                matches!(e, Err(Violation::MotionInWrongMode { .. })),
+                "{mode:?} {motion:?}: {e:?}"
+            );
+        }
+    }
+}
