@@ -7,6 +7,14 @@ use proptest::prelude::*;
 
 const MS: u64 = 1_000_000;
 
+/// An autonomous motion that does not use the human pose, and the approach, which does.
+const FREE: Request = Request::Autonomous {
+    uses_human_pose: false,
+};
+const APPROACH: Request = Request::Autonomous {
+    uses_human_pose: true,
+};
+
 fn params() -> SupervisorParams {
     SupervisorParams::new(&SupervisorConfig::default()).unwrap()
 }
@@ -664,76 +672,46 @@ fn the_start_is_ready_with_stamps_of_other_clocks_ahead_within_the_skew() {
 #[test]
 fn the_clamp_check_uses_the_norm_over_all_three_axes() {
     let p = params();
-    let over = |w: [f64; 6]| SupervisorState::over_limit(&p, &w);
-    // Force (limit 36.54 N): 22 N on each axis is 38.1 N; 21 N on each is 36.37 N.
-    assert_eq!(
-        over([22.0, 22.0, 22.0, 0.0, 0.0, 0.0]),
-        Some(EndReason::ForceExceeded)
+    let (f, m) = (
+        Some(EndReason::ForceExceeded),
+        Some(EndReason::MomentExceeded),
     );
-    assert_eq!(over([21.0, 21.0, 21.0, 0.0, 0.0, 0.0]), None);
-    // One large and two small components: 36.0 N, 6.0 N, 0.5 N is 36.50 N (within); 36.0 N,
-    // 6.5 N, 0.5 N is 36.59 N (over).
-    assert_eq!(over([36.0, 6.0, 0.5, 0.0, 0.0, 0.0]), None);
-    assert_eq!(
-        over([0.5, 6.5, 36.0, 0.0, 0.0, 0.0]),
-        Some(EndReason::ForceExceeded)
-    );
-    assert_eq!(
-        over([6.5, 36.0, 0.5, 0.0, 0.0, 0.0]),
-        Some(EndReason::ForceExceeded)
-    );
-    // Signs do not matter.
-    assert_eq!(
-        over([-22.0, 22.0, -22.0, 0.0, 0.0, 0.0]),
-        Some(EndReason::ForceExceeded)
-    );
-    // Exactly at the limit, along any axis: not over (sqrt(x * x) == |x| exactly).
-    for axis in 0..3 {
-        let mut w = [0.0; 6];
-        w[axis] = p.force_limit_n;
-        assert_eq!(over(w), None, "force axis {axis}");
-        w[axis] = p.force_limit_n.next_up();
-        assert_eq!(over(w), Some(EndReason::ForceExceeded), "force axis {axis}");
+    for (w, want) in [
+        // Force (limit 36.54 N): 22 N on each axis is 38.11 N, 21 N on each is 36.37 N.
+        ([22.0, 22.0, 22.0, 0.0, 0.0, 0.0], f),
+        ([-22.0, 22.0, -22.0, 0.0, 0.0, 0.0], f),
+        ([21.0, 21.0, 21.0, 0.0, 0.0, 0.0], None),
+        // One large and two small components: 36.50 N (within), 36.59 N (over).
+        ([36.0, 6.0, 0.5, 0.0, 0.0, 0.0], None),
+        ([0.5, 6.5, 36.0, 0.0, 0.0, 0.0], f),
+        ([6.5, 36.0, 0.5, 0.0, 0.0, 0.0], f),
+        // Moment (limit 2.1 N m): 2.17 N m and 2.08 N m; 2.09 N m and 2.12 N m.
+        ([0.0, 0.0, 0.0, 1.25, 1.25, 1.25], m),
+        ([0.0, 0.0, 0.0, 1.2, 1.2, 1.2], None),
+        ([0.0, 0.0, 0.0, 2.05, 0.4, 0.1], None),
+        ([0.0, 0.0, 0.0, 0.1, 0.45, 2.07], m),
+        ([0.0, 0.0, 0.0, 0.45, 2.07, 0.1], m),
+        // Force first when both are over; NaN counts as over (fail-safe).
+        ([40.0, 0.0, 0.0, 3.0, 0.0, 0.0], f),
+        ([f64::NAN, 0.0, 0.0, 0.0, 0.0, 0.0], f),
+        ([0.0, 0.0, 0.0, 0.0, f64::NAN, 0.0], m),
+    ] {
+        assert_eq!(SupervisorState::over_limit(&p, &w), want, "{w:?}");
     }
-    // Moment (limit 2.1 N m): 1.25 N m on each axis is 2.17 N m; 1.2 N m on each is 2.08 N m.
-    assert_eq!(
-        over([0.0, 0.0, 0.0, 1.25, 1.25, 1.25]),
-        Some(EndReason::MomentExceeded)
-    );
-    assert_eq!(over([0.0, 0.0, 0.0, 1.2, 1.2, 1.2]), None);
-    assert_eq!(over([0.0, 0.0, 0.0, 2.05, 0.4, 0.1]), None);
-    assert_eq!(
-        over([0.0, 0.0, 0.0, 0.1, 0.45, 2.07]),
-        Some(EndReason::MomentExceeded)
-    );
-    assert_eq!(
-        over([0.0, 0.0, 0.0, 0.45, 2.07, 0.1]),
-        Some(EndReason::MomentExceeded)
-    );
-    for axis in 3..6 {
+    // Exactly at the limit, along any axis: not over (sqrt(x * x) == |x| exactly); the next
+    // float above it is.
+    for axis in 0..6 {
+        let (limit, reason) = if axis < 3 {
+            (p.force_limit_n, f)
+        } else {
+            (p.moment_limit_nm, m)
+        };
         let mut w = [0.0; 6];
-        w[axis] = p.moment_limit_nm;
-        assert_eq!(over(w), None, "moment axis {axis}");
-        w[axis] = p.moment_limit_nm.next_up();
-        assert_eq!(
-            over(w),
-            Some(EndReason::MomentExceeded),
-            "moment axis {axis}"
-        );
+        w[axis] = limit;
+        assert_eq!(SupervisorState::over_limit(&p, &w), None, "axis {axis}");
+        w[axis] = limit.next_up();
+        assert_eq!(SupervisorState::over_limit(&p, &w), reason, "axis {axis}");
     }
-    // Force first when both are over; NaN counts as over (fail-safe).
-    assert_eq!(
-        over([40.0, 0.0, 0.0, 3.0, 0.0, 0.0]),
-        Some(EndReason::ForceExceeded)
-    );
-    assert_eq!(
-        over([f64::NAN, 0.0, 0.0, 0.0, 0.0, 0.0]),
-        Some(EndReason::ForceExceeded)
-    );
-    assert_eq!(
-        over([0.0, 0.0, 0.0, 0.0, f64::NAN, 0.0]),
-        Some(EndReason::MomentExceeded)
-    );
 }
 
 /// The same, through the mode machine: a diagonal pull ends conjoined mode, and conjoined mode
@@ -747,22 +725,22 @@ fn a_pull_along_several_axes_ends_conjoined_mode() {
         i
     };
     let arm = Request::Conjoined(Priority::Arm);
-    let mut r = Rig::conjoined();
-    let v = r.tick(|t| with(t, [21.0, 21.0, 21.0, 0.0, 0.0, 0.0], arm));
-    assert_eq!(v.mode, Mode::Conjoined(Priority::Arm), "36.37 N");
-    let v = r.tick(|t| with(t, [22.0, 22.0, 22.0, 0.0, 0.0, 0.0], arm));
-    assert_eq!(
-        v.event,
-        Some(Event::ConjoinedEnded(EndReason::ForceExceeded)),
-        "38.1 N"
-    );
-    let mut r = Rig::conjoined();
-    let v = r.tick(|t| with(t, [0.0, 0.0, 0.0, 1.25, 1.25, 1.25], arm));
-    assert_eq!(
-        v.event,
-        Some(Event::ConjoinedEnded(EndReason::MomentExceeded)),
-        "2.17 N m"
-    );
+    for (w, end) in [
+        ([21.0, 21.0, 21.0, 1.2, 1.2, 1.2], None), // 36.37 N, 2.08 N m
+        (
+            [22.0, 22.0, 22.0, 0.0, 0.0, 0.0],
+            Some(EndReason::ForceExceeded),
+        ), // 38.11 N
+        (
+            [0.0, 0.0, 0.0, 1.25, 1.25, 1.25],
+            Some(EndReason::MomentExceeded),
+        ), // 2.17 N m
+    ] {
+        let mut r = Rig::conjoined();
+        let v = r.tick(|t| with(t, w, arm));
+        assert_eq!(v.event, end.map(Event::ConjoinedEnded), "{w:?}");
+        assert_eq!(v.mode.is_conjoined(), end.is_none(), "{w:?}");
+    }
     // Starting conjoined mode under a diagonal pull over the limit is refused.
     let mut r = Rig::new();
     for _ in 0..30 {
@@ -932,16 +910,7 @@ fn a_fault_says_why_it_refuses() {
     assert_eq!(v.event, Some(Event::Fault(FaultKind::JointStateNonFinite)));
     let v = r.tick(|t| fresh(t, false, 0.0, Request::Hold));
     assert_eq!((v.motion, v.refused), (MotionPermission::Stop, None));
-    let v = r.tick(|t| {
-        fresh(
-            t,
-            false,
-            0.0,
-            Request::Autonomous {
-                uses_human_pose: false,
-            },
-        )
-    });
+    let v = r.tick(|t| fresh(t, false, 0.0, FREE));
     assert_eq!(v.refused, Some(Refusal::Faulted));
     let v = r.tick(|t| {
         let mut i = fresh(t, false, 0.0, Request::ResetFault);
@@ -974,14 +943,7 @@ fn startup_faults_on_bad_values_and_a_repeated_time_is_not_backwards() {
 
     let mut r = Rig::new();
     r.tick(|t| fresh(t, false, 0.0, Request::Hold));
-    let i = fresh(
-        r.now,
-        false,
-        0.0,
-        Request::Autonomous {
-            uses_human_pose: false,
-        },
-    );
+    let i = fresh(r.now, false, 0.0, FREE);
     let v = r.s.step(&r.p, &i);
     assert_eq!(
         (v.mode, v.motion),
@@ -989,14 +951,7 @@ fn startup_faults_on_bad_values_and_a_repeated_time_is_not_backwards() {
     );
 
     let v = r.tick(|t| {
-        let mut i = fresh(
-            t,
-            false,
-            0.0,
-            Request::Autonomous {
-                uses_human_pose: true,
-            },
-        );
+        let mut i = fresh(t, false, 0.0, APPROACH);
         i.human_pose = Some(SensorSample {
             stamp_ns: t,
             finite: false,
@@ -1023,14 +978,6 @@ const AUTO_HOLD: Verdict = Verdict {
     motion: MotionPermission::Hold,
     event: None,
     refused: None,
-};
-
-const FREE: Request = Request::Autonomous {
-    uses_human_pose: false,
-};
-
-const APPROACH: Request = Request::Autonomous {
-    uses_human_pose: true,
 };
 
 /// A monitor that has seen one tick of fresh data at 1 ms.
