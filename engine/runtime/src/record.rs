@@ -70,11 +70,37 @@ struct ClosedFile {
     topic_counts: Vec<u64>,
 }
 
+/// A topic of the bag beyond [`TOPICS`] (a backend's own: the ROS 2 backend's inputs and
+/// commands as they crossed the wire): its name, type and `ros2msg` schema.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ExtraTopic {
+    /// Name.
+    pub name: String,
+    /// ROS type (`sensor_msgs/msg/JointState`).
+    pub ty: String,
+    /// The `ros2msg` schema text.
+    pub schema: String,
+}
+
+fn channel(
+    w: &mut mcap::Writer<BufWriter<File>>,
+    topic: &str,
+    ty: &str,
+    text: &str,
+) -> Result<u16, String> {
+    let sid = w
+        .add_schema(ty, "ros2msg", text.as_bytes())
+        .map_err(io("schema"))?;
+    w.add_channel(sid, topic, "cdr", &BTreeMap::new())
+        .map_err(io("channel"))
+}
+
 /// Writes a run's bag.
 pub struct Recorder {
     dir: PathBuf,
     stem: String,
     writer: Option<mcap::Writer<BufWriter<File>>>,
+    extra: Vec<ExtraTopic>,
     channels: Vec<u16>,
     counts: Vec<u64>,
     sequence: u32,
@@ -132,6 +158,7 @@ impl Recorder {
             dir: dir.to_path_buf(),
             stem,
             writer: None,
+            extra: Vec::new(),
             channels: Vec::new(),
             counts: vec![0; TOPICS.len()],
             sequence: 0,
@@ -164,18 +191,58 @@ impl Recorder {
             .create(BufWriter::new(file))
             .map_err(io("cannot start the MCAP file"))?;
         self.channels.clear();
-        for (topic, ty) in TOPICS {
-            let sid = writer
-                .add_schema(ty, "ros2msg", schema(ty).as_bytes())
-                .map_err(io("schema"))?;
-            let cid = writer
-                .add_channel(sid, topic, "cdr", &BTreeMap::new())
-                .map_err(io("channel"))?;
-            self.channels.push(cid);
+        let extra = self
+            .extra
+            .iter()
+            .map(|t| (t.name.as_str(), t.ty.as_str(), t.schema.clone()));
+        for (topic, ty, text) in TOPICS.iter().map(|(n, t)| (*n, *t, schema(t))).chain(extra) {
+            self.channels.push(channel(&mut writer, topic, ty, &text)?);
         }
         self.writer = Some(writer);
         self.file_start_ns = None;
         self.file_messages = 0;
+        Ok(())
+    }
+
+    /// Add a topic beyond [`TOPICS`] (from now on, and in every later file of the bag); its index
+    /// for [`Recorder::put_cdr`].
+    pub fn add_topic(&mut self, topic: ExtraTopic) -> Result<usize, String> {
+        let Some(w) = self.writer.as_mut() else {
+            return Err("the recording is closed".into());
+        };
+        self.channels
+            .push(channel(w, &topic.name, &topic.ty, &topic.schema)?);
+        self.extra.push(topic);
+        self.counts.push(0);
+        Ok(self.channels.len() - 1)
+    }
+
+    /// Write a message already encoded (CDR with its encapsulation header) on topic `topic` (an
+    /// index from [`Recorder::add_topic`]), at `log_ns` on the bag's clock, with the MCAP
+    /// `sequence` given (what the backend links it by).
+    pub fn put_cdr(
+        &mut self,
+        topic: usize,
+        log_ns: u64,
+        sequence: u32,
+        cdr: &[u8],
+    ) -> Result<(), String> {
+        let Some(&channel_id) = self.channels.get(topic) else {
+            return Err(format!("no topic {topic} in the recording"));
+        };
+        let header = mcap::records::MessageHeader {
+            channel_id,
+            sequence,
+            log_time: log_ns,
+            publish_time: log_ns,
+        };
+        let Some(w) = self.writer.as_mut() else {
+            return Err("the recording is closed".into());
+        };
+        w.write_to_known_channel(&header, cdr)
+            .map_err(io("write"))?;
+        self.counts[topic] += 1;
+        self.file_messages += 1;
         Ok(())
     }
 
@@ -407,9 +474,11 @@ impl Recorder {
         y.push_str(&format!("  duration:\n    nanoseconds: {duration}\n  starting_time:\n    nanoseconds_since_epoch: {start}\n  message_count: {total}\n"));
         y.push_str("  topics_with_message_count:\n");
         // Per-topic counts of the closed files (the last one carries the running totals).
-        let zeros = vec![0; TOPICS.len()];
+        let zeros = vec![0; self.counts.len()];
         let per_topic = self.closed.last().map_or(&zeros, |f| &f.topic_counts);
-        for ((topic, ty), n) in TOPICS.iter().zip(per_topic) {
+        let extra = self.extra.iter().map(|t| (t.name.as_str(), t.ty.as_str()));
+        let all = TOPICS.iter().copied().chain(extra);
+        for ((topic, ty), n) in all.zip(per_topic.iter().chain(std::iter::repeat(&0))) {
             y.push_str(&format!("    - topic_metadata:\n        name: {topic}\n        type: {ty}\n        serialization_format: cdr\n        offered_qos_profiles: ''\n      message_count: {n}\n"));
         }
         y.push_str("  compression_format: ''\n  compression_mode: ''\n");

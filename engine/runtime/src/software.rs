@@ -79,6 +79,10 @@ pub struct TreeOutput {
     pub goal: TaskGoal,
     /// Counts the tare requests so far: the control loop tares once per new value.
     pub tare_seq: u32,
+    /// Counts the fault resets asked for so far (an operator's, outside the tree): the control
+    /// loop asks the supervisor for `ResetFault` once per new value (granted only with valid
+    /// sensors).
+    pub reset_seq: u32,
     /// The tree's status after the tick.
     pub status: Status,
     /// The deepest running leaf, if any.
@@ -168,6 +172,7 @@ pub struct ControlLoop {
     sensor_from_ee: Se3,
     no_stiffness_raise: bool,
     tare_seen: u32,
+    reset_seen: u32,
     /// A tare asked for and not yet taken: conjoined mode waits for it.
     tare_pending: bool,
     /// The reference tare (start-up) is taken.
@@ -216,6 +221,7 @@ impl ControlLoop {
             sensor_from_ee: world_from_sensor.inverse().mul(&world_from_ee),
             no_stiffness_raise: opts.no_stiffness_raise,
             tare_seen: 0,
+            reset_seen: 0,
             tare_pending: false,
             tare_reference: false,
             decoder: GestureDecoder::new(),
@@ -303,6 +309,10 @@ impl ControlLoop {
                 Err(_) => ([f64::NAN; 6], [0.0; 6]),
             };
         let request = match out.goal.request() {
+            _ if out.reset_seq != self.reset_seen => {
+                self.reset_seen = out.reset_seq;
+                Request::ResetFault
+            }
             Request::Conjoined(_) if self.tare_pending && !self.sup.mode.is_conjoined() => {
                 Request::Hold
             }
@@ -512,6 +522,7 @@ impl TaskRunner {
             out: TreeOutput {
                 goal,
                 tare_seq: 0,
+                reset_seq: 0,
                 status: Status::Running,
                 active_leaf: None,
                 phase: None,
@@ -522,9 +533,18 @@ impl TaskRunner {
         })
     }
 
-    /// One tick at `input.now_ns`; a completed tree is not ticked again.
+    /// One tick at `input.now_ns`; a completed tree is not ticked again. A cancelled tree's
+    /// pending halts are driven instead ([`TaskRunner::cancel`]).
     pub fn tick(&mut self, input: &TreeInput) -> TreeOutput {
         if self.out.status != Status::Running {
+            if !self.state.pending.is_empty() {
+                self.cx.snapshot = input.snapshot;
+                self.cx.snapshot.gesture = None;
+                let mut d = Driver::new(&mut self.leaves, &mut self.cx);
+                self.state
+                    .drive_halts(&self.spec, &mut self.bb, &mut d, input.now_ns, &mut ());
+                self.out.goal = self.cx.goal;
+            }
             return self.out;
         }
         let now = input.now_ns;
@@ -573,9 +593,35 @@ impl TaskRunner {
         self.out = TreeOutput {
             goal: self.cx.goal,
             tare_seq: self.tare_seq,
+            reset_seq: self.out.reset_seq,
             status: r.status,
             active_leaf: self.active_leaf(),
             phase: self.phase(),
+        };
+        self.out
+    }
+
+    /// Halt the running tree at `input.now_ns` with its halting protocol (every running node,
+    /// children first; a leaf that needs more ticks to halt is driven by the following
+    /// [`TaskRunner::tick`]s, within its manifest's bound). The tree is then `Idle`, its reason
+    /// `cancelled`, and it is not ticked again; the goal is what the halted leaves left. A tree
+    /// that has completed is left as it is.
+    pub fn cancel(&mut self, input: &TreeInput) -> TreeOutput {
+        if self.out.status != Status::Running {
+            return self.out;
+        }
+        self.cx.snapshot = input.snapshot;
+        self.cx.snapshot.gesture = None;
+        let mut d = Driver::new(&mut self.leaves, &mut self.cx);
+        self.state
+            .halt(&self.spec, &mut self.bb, &mut d, input.now_ns, &mut ());
+        self.reason = Some("cancelled".into());
+        self.out = TreeOutput {
+            goal: self.cx.goal,
+            status: Status::Idle,
+            active_leaf: None,
+            phase: None,
+            ..self.out
         };
         self.out
     }

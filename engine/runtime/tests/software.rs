@@ -146,3 +146,129 @@ fn a_tick_without_a_wrist_measurement_records_and_the_bag_closes() {
     assert!(bag.join("metadata.yaml").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_fault_is_reset_once_per_new_reset_sequence_number() {
+    // An operator's reset crosses to the control loop as a sequence number, as a tare does: the
+    // supervisor is asked for `ResetFault` in the one cycle that sees a new value.
+    let (mut c, tree) = software();
+    let mut out = tree.out;
+    let ms = 1_000_000u64;
+    for k in 0..20u64 {
+        let m = at(k * ms, k * ms);
+        c.sense(&m, &out);
+    }
+    // Stale joints: a fault that stays.
+    for k in 20..40u64 {
+        let m = at(k * ms, 19 * ms);
+        c.sense(&m, &out);
+    }
+    assert_eq!(c.supervisor().mode, Mode::Fault(FaultKind::JointStateStale));
+    // Fresh again: still faulted until a reset is asked for.
+    let m = at(40 * ms, 40 * ms);
+    c.sense(&m, &out);
+    assert_eq!(c.supervisor().mode, Mode::Fault(FaultKind::JointStateStale));
+    out.reset_seq = out.reset_seq.wrapping_add(1);
+    let s = c.sense(&at(41 * ms, 41 * ms), &out);
+    assert_eq!(s.verdict.event, Some(mocaman_safety::Event::FaultReset));
+    assert_eq!(c.supervisor().mode, Mode::Hold);
+    // The same value again asks for nothing: a later fault stays.
+    for k in 42..60u64 {
+        c.sense(&at(k * ms, 41 * ms), &out);
+    }
+    let s = c.sense(&at(60 * ms, 60 * ms), &out);
+    assert_eq!(s.verdict.event, None);
+    assert_eq!(c.supervisor().mode, Mode::Fault(FaultKind::JointStateStale));
+}
+
+#[test]
+fn a_cancelled_tree_halts_every_node_and_is_not_ticked_again() {
+    let (mut c, mut tree) = software();
+    let mut out = tree.out;
+    let ms = 1_000_000u64;
+    let mut input = None;
+    for k in 0..500u64 {
+        let m = at(k * ms, k * ms);
+        let s = c.sense(&m, &out);
+        if k % 10 == 0 {
+            out = tree.tick(&s.tree_input);
+        }
+        input = Some(s.tree_input);
+    }
+    assert_eq!(out.status, Status::Running);
+    assert!(
+        tree.active_leaf().is_some(),
+        "a leaf runs (the call's wait)"
+    );
+    let input = input.unwrap();
+    let cancelled = tree.cancel(&input);
+    assert_eq!(cancelled.status, Status::Idle);
+    assert_eq!((cancelled.active_leaf, cancelled.phase), (None, None));
+    assert_eq!(tree.reason.as_deref(), Some("cancelled"));
+    assert!(
+        tree.state.nodes.iter().all(|n| n.status == Status::Idle),
+        "every node halted: {:?}",
+        tree.state
+            .nodes
+            .iter()
+            .map(|n| n.status)
+            .collect::<Vec<_>>()
+    );
+    // Later ticks do not restart it.
+    let mut later = input;
+    later.now_ns += 10 * ms;
+    assert_eq!(tree.tick(&later).status, Status::Idle);
+    assert!(tree.state.nodes.iter().all(|n| n.status == Status::Idle));
+}
+
+#[test]
+fn a_backend_topic_is_recorded_in_every_file_and_listed() {
+    use mocaman_runtime::record::{ExtraTopic, Recorder, SPLIT_NS};
+    let (mut c, tree) = software();
+    let out = tree.out;
+    let m = at(0, 0);
+    let s = c.sense(&m, &out);
+    let a = c.act(&m, &s, &out);
+    let mut t = mocaman_runtime::Tick::from_software(&m, &s, &a, &c.params);
+    let dir = std::env::temp_dir().join(format!("mocaman-extra-topic-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let mut rec = Recorder::create(&dir).unwrap();
+    let topic = rec
+        .add_topic(ExtraTopic {
+            name: "/softhand/closure".into(),
+            ty: "std_msgs/msg/Float64".into(),
+            schema: "float64 data\n".into(),
+        })
+        .unwrap();
+    let msg = mocaman_runtime::msgs::cdr(&mocaman_runtime::msgs::Float64Msg { data: 0.5 }).unwrap();
+    for k in 0..3u64 {
+        t.now_ns = k * SPLIT_NS;
+        rec.record(&t, "Autonomous", "").unwrap();
+        rec.put_cdr(topic, t.now_ns, k as u32 + 7, &msg).unwrap();
+    }
+    let bag = rec.finish().unwrap();
+    let meta = std::fs::read_to_string(bag.join("metadata.yaml")).unwrap();
+    assert!(
+        meta.contains("name: /softhand/closure\n        type: std_msgs/msg/Float64\n        serialization_format: cdr\n        offered_qos_profiles: ''\n      message_count: 3"),
+        "{meta}"
+    );
+    // Each of the three files has the channel and its message, with the sequence given.
+    for k in 0..3u64 {
+        let bytes = std::fs::read(bag.join(format!(
+            "{}_{k}.mcap",
+            bag.file_name().unwrap().to_string_lossy()
+        )))
+        .unwrap();
+        let found: Vec<(String, u32, Vec<u8>)> = mcap::MessageStream::new(&bytes)
+            .unwrap()
+            .map(|m| m.unwrap())
+            .filter(|m| m.channel.topic == "/softhand/closure")
+            .map(|m| (m.channel.topic.clone(), m.sequence, m.data.to_vec()))
+            .collect();
+        assert_eq!(
+            found,
+            vec![("/softhand/closure".to_string(), k as u32 + 7, msg.clone())]
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
