@@ -10,6 +10,7 @@ pub mod record;
 pub mod sim_run;
 pub mod software;
 pub mod summary;
+pub mod track;
 
 pub use sim_run::{RunError, RunOptions, SimRun, Tick};
 pub use summary::{AxisStats, PhaseSummary, RunSummary};

@@ -196,6 +196,39 @@ pub struct StringMsg {
     pub data: String,
 }
 
+/// diagnostic_msgs/msg/KeyValue.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct KeyValue {
+    /// Key.
+    pub key: String,
+    /// Value.
+    pub value: String,
+}
+
+/// diagnostic_msgs/msg/DiagnosticStatus.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct DiagnosticStatus {
+    /// `OK` 0, `WARN` 1, `ERROR` 2, `STALE` 3.
+    pub level: u8,
+    /// What is reported on (a node's path, a part of the backend).
+    pub name: String,
+    /// A short text.
+    pub message: String,
+    /// The hardware, if any.
+    pub hardware_id: String,
+    /// Key values.
+    pub values: Vec<KeyValue>,
+}
+
+/// diagnostic_msgs/msg/DiagnosticArray.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct DiagnosticArray {
+    /// Header.
+    pub header: Header,
+    /// One status per thing reported on.
+    pub status: Vec<DiagnosticStatus>,
+}
+
 const SEP: &str =
     "================================================================================\n";
 const TIME: &str = "MSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec\n";
@@ -251,6 +284,31 @@ pub fn schema(ty: &str) -> String {
             ],
         ),
         "std_msgs/msg/String" => "string data\n".to_string(),
+        "std_msgs/msg/Bool" => "bool data\n".to_string(),
+        "std_msgs/msg/Float64" => "float64 data\n".to_string(),
+        "nav_msgs/msg/Odometry" => deps(
+            "std_msgs/Header header\nstring child_frame_id\ngeometry_msgs/PoseWithCovariance pose\ngeometry_msgs/TwistWithCovariance twist\n",
+            &[
+                HEADER,
+                TIME,
+                "MSG: geometry_msgs/PoseWithCovariance\ngeometry_msgs/Pose pose\nfloat64[36] covariance\n",
+                "MSG: geometry_msgs/Pose\ngeometry_msgs/Point position\ngeometry_msgs/Quaternion orientation\n",
+                POINT,
+                QUAT,
+                "MSG: geometry_msgs/TwistWithCovariance\ngeometry_msgs/Twist twist\nfloat64[36] covariance\n",
+                "MSG: geometry_msgs/Twist\ngeometry_msgs/Vector3 linear\ngeometry_msgs/Vector3 angular\n",
+                VECTOR3,
+            ],
+        ),
+        "diagnostic_msgs/msg/DiagnosticArray" => deps(
+            "std_msgs/Header header\ndiagnostic_msgs/DiagnosticStatus[] status\n",
+            &[
+                HEADER,
+                TIME,
+                "MSG: diagnostic_msgs/DiagnosticStatus\nbyte level\nstring name\nstring message\nstring hardware_id\ndiagnostic_msgs/KeyValue[] values\n",
+                "MSG: diagnostic_msgs/KeyValue\nstring key\nstring value\n",
+            ],
+        ),
         _ => String::new(),
     }
 }

@@ -8,10 +8,11 @@
 
 use crate::carry::{CarrySample, carry_metrics};
 use crate::software::{
-    Acted, ControlLoop, Measurements, Sensed, SoftwareOptions, TareOutcome, TaskRunner, load_task,
+    Acted, ControlLoop, Measurements, Sensed, SoftwareOptions, TaskRunner, load_task,
 };
-use crate::summary::{AxisStats, PhaseSummary, RunSummary};
-use mocaman_control::{ControllerConfig, StepStatus};
+use crate::summary::RunSummary;
+use crate::track::RunTracker;
+use mocaman_control::ControllerConfig;
 use mocaman_human::AdmittanceConfig;
 use mocaman_robot::{Model, RobotConfig, Se3};
 use mocaman_safety::{Mode, Priority, SupervisorParams, SupervisorState, Verdict};
@@ -182,18 +183,13 @@ pub struct SimRun {
     /// The world.
     pub world: World,
     control: ControlLoop,
-    last_refused: Option<mocaman_safety::Refusal>,
     /// Tree status after the last tree tick.
     pub status: Status,
     /// The failure reason, if it failed.
     pub reason: Option<String>,
-    summary: RunSummary,
-    phase_open: Option<(usize, f64)>,
-    last_gesture: Option<(f64, String)>,
-    last_switch: bool,
+    tracker: RunTracker,
     wrist_hist: [Option<nalgebra::Vector3<f64>>; 2],
     carry: Vec<CarrySample>,
-    tare_refused: bool,
 }
 
 /// The robot description, its configuration and the controller settings of `opts`.
@@ -251,26 +247,16 @@ impl SimRun {
         let world_from_ee = control.world_from_ee(&world.q);
         let k0 = control.initial_stiffness_z_n_per_m();
         let tree = TaskRunner::new(spec, world_from_ee, k0).map_err(RunError::Task)?;
-        let summary = RunSummary {
-            task: tree.spec.name.clone(),
-            status: "RUNNING".into(),
-            clamp_held: true,
-            ..RunSummary::default()
-        };
+        let tracker = RunTracker::new(tree.spec.name.clone());
         Ok(Self {
             tree,
             world,
             control,
-            last_refused: None,
             status: Status::Running,
             reason: None,
-            summary,
-            phase_open: None,
-            last_gesture: None,
-            last_switch: false,
+            tracker,
             wrist_hist: [None, None],
             carry: Vec::new(),
-            tare_refused: false,
         })
     }
 
@@ -303,56 +289,17 @@ impl SimRun {
             hand_closure: s.hand_closure,
         };
         let sensed = self.control.sense(&m, &self.tree.out);
-        if let Some(g) = sensed.gesture_event {
-            self.last_gesture = Some((t_s, g.name().to_string()));
-        }
-        match sensed.tare {
-            Some(TareOutcome::Refused { force_n, moment_nm }) if !self.tare_refused => {
-                self.tare_refused = true;
-                self.summary.supervisor.push((
-                    t_s,
-                    format!("tare refused ({force_n:.1} N, {moment_nm:.2} N m from the start-up bias: the worker pulls; conjoined mode waits)"),
-                ));
-            }
-            Some(TareOutcome::Taken { force_n, .. }) => {
-                self.tare_refused = false;
-                self.summary
-                    .supervisor
-                    .push((t_s, format!("tare ({force_n:.2} N from the start-up bias)")));
-            }
-            _ => {}
-        }
+        self.tracker.sensed(t_s, &sensed);
         let v = sensed.verdict;
-        if let Some(e) = v.event {
-            self.summary.supervisor.push((t_s, format!("{e:?}")));
-        }
-        if let Some(r) = v.refused
-            && self.last_refused != Some(r)
-        {
-            self.summary
-                .supervisor
-                .push((t_s, format!("refused {r:?}")));
-        }
-        self.last_refused = v.refused;
-        if self.world.truth().clamp_detached {
-            self.summary
+        let detached = self.world.truth().clamp_detached;
+        if detached {
+            let summary = self.tracker.summary_mut();
+            summary
                 .clamp_events
                 .push((t_s, "pulled off (force above the clamp's capacity)".into()));
-            self.summary.clamp_held = false;
+            summary.clamp_held = false;
         }
-        if s.switch_closed != self.last_switch {
-            self.last_switch = s.switch_closed;
-            if !self.world.truth().clamp_detached {
-                self.summary.clamp_events.push((
-                    t_s,
-                    if s.switch_closed {
-                        "closed".into()
-                    } else {
-                        "opened".into()
-                    },
-                ));
-            }
-        }
+        self.tracker.switch(t_s, s.switch_closed, detached);
         // The tree at 100 Hz.
         if now.is_multiple_of(TREE_EVERY * DT_NS) && self.status == Status::Running {
             let out = self.tree.tick(&sensed.tree_input);
@@ -364,23 +311,7 @@ impl SimRun {
         let out = self.tree.out;
         let acted = self.control.act(&m, &sensed, &out);
         let cmd = acted.command;
-        let a = cmd.active;
-        for (i, on) in [
-            a.torque,
-            a.joint,
-            a.base_accel,
-            a.base_speed,
-            a.ee_speed,
-            a.task_relaxed,
-        ]
-        .into_iter()
-        .enumerate()
-        {
-            self.summary.limits[i] += u64::from(on);
-        }
-        if matches!(cmd.status, StepStatus::Fallback(_)) {
-            self.summary.fallbacks += 1;
-        }
+        self.tracker.acted(&acted);
         self.world.step(&Actuation {
             arm_torque_nm: cmd.arm_torque_nm,
             base_twist: cmd.base_twist,
@@ -391,7 +322,15 @@ impl SimRun {
         let f_world = sensed.world_from_sensor.rot * nalgebra::Vector3::new(ws[0], ws[1], ws[2]);
         let truth = *self.world.truth();
         let phase = self.tree.phase();
-        self.track_phase(phase, t_s, &f_world);
+        let (spec, state) = (&self.tree.spec, &self.tree.state);
+        let root = &spec.nodes[0].children;
+        self.tracker.phase(
+            t_s,
+            phase,
+            &[f_world.x, f_world.y, f_world.z],
+            |i| root.get(i).map(|c| spec.node(*c).name.clone()),
+            |i| root.get(i).map(|c| state.status(*c)),
+        );
         let w = truth.world_from_wrist.trans;
         let wrist_accel = match self.wrist_hist {
             [Some(p1), Some(p2)] => Some((w - p1 * 2.0 + p2) / 1e-6),
@@ -400,17 +339,18 @@ impl SimRun {
         self.wrist_hist = [Some(w), self.wrist_hist[0]];
         let mut effort = (None, None);
         if let (Some(i), true) = (truth.held, v.mode.is_conjoined()) {
+            let summary = self.tracker.summary_mut();
             for k in 0..3 {
-                self.summary.human_force_holding[k].add(-truth.coupling_world[k]);
+                summary.human_force_holding[k].add(-truth.coupling_world[k]);
             }
             let c = &truth.coupling_world;
             let with = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt();
-            self.summary.force_with_robot.add(with);
+            summary.force_with_robot.add(with);
             effort.0 = Some(with);
             if let (Some(a), Some(o)) = (wrist_accel, self.world.scenario.objects.get(i)) {
                 let g = self.control.model().gravity;
                 let alone = ((a - g) * o.mass_kg).norm();
-                self.summary.force_alone.add(alone);
+                summary.force_alone.add(alone);
                 effort.1 = Some(alone);
             }
         }
@@ -442,79 +382,17 @@ impl SimRun {
         tick
     }
 
-    fn track_phase(&mut self, phase: Option<usize>, t_s: f64, f: &nalgebra::Vector3<f64>) {
-        let open = self.phase_open.map(|p| p.0);
-        if open != phase {
-            if let Some((i, _)) = self.phase_open {
-                let outcome = self.tree.spec.nodes[0]
-                    .children
-                    .get(i)
-                    .map(|c| self.tree.state.status(*c).name())
-                    .unwrap_or("?");
-                if let Some(p) = self.summary.phases.last_mut() {
-                    p.outcome = if outcome == "RUNNING" || outcome == "IDLE" {
-                        "SUCCESS".into()
-                    } else {
-                        outcome.into()
-                    };
-                }
-            }
-            if let Some(i) = phase {
-                let name = self.tree.spec.nodes[0]
-                    .children
-                    .get(i)
-                    .map(|c| self.tree.spec.node(*c).name.clone())
-                    .unwrap_or_default();
-                let gesture = self
-                    .last_gesture
-                    .as_ref()
-                    .filter(|(t, _)| t_s - t <= 1.0)
-                    .map(|(_, g)| g.clone());
-                self.summary.phases.push(PhaseSummary {
-                    name,
-                    start_s: t_s,
-                    duration_s: 0.0,
-                    gesture,
-                    force: [AxisStats::default(); 3],
-                    outcome: "RUNNING".into(),
-                });
-            }
-            self.phase_open = phase.map(|i| (i, t_s));
-        }
-        if let (Some(_), Some(p)) = (phase, self.summary.phases.last_mut()) {
-            p.duration_s = t_s - p.start_s;
-            for i in 0..3 {
-                p.force[i].add(f[i]);
-            }
-        }
-    }
-
     /// The summary so far.
     pub fn summary(&self) -> RunSummary {
-        let mut s = self.summary.clone();
-        s.status = self.status.name().to_string();
-        s.reason = self.reason.clone();
-        s.sim_time_s = self.world.now_ns() as f64 * 1e-9;
+        let (spec, state) = (&self.tree.spec, &self.tree.state);
+        let root = &spec.nodes[0].children;
+        let mut s = self.tracker.summary(
+            self.status,
+            self.reason.clone(),
+            self.world.now_ns() as f64 * 1e-9,
+            |i| root.get(i).map(|c| state.status(*c)),
+        );
         s.carry = carry_metrics(&self.carry, CARRY_WINDOW_S);
-        if let (Some(p), Some((i, _))) = (s.phases.last_mut(), self.phase_open) {
-            let st = self.tree.spec.nodes[0]
-                .children
-                .get(i)
-                .map(|c| self.tree.state.status(*c).name())
-                .unwrap_or("?");
-            p.outcome = if self.status == Status::Running {
-                "RUNNING".into()
-            } else {
-                st.into()
-            };
-        }
-        if let (Some(p), true) = (
-            s.phases.last_mut(),
-            self.status != Status::Running && self.phase_open.is_none(),
-        ) && p.outcome == "RUNNING"
-        {
-            p.outcome = self.status.name().into();
-        }
         s
     }
 }
