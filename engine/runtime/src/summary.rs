@@ -67,8 +67,11 @@ pub struct RunSummary {
     pub status: String,
     /// The reason of a failure.
     pub reason: Option<String>,
-    /// Simulated time (s).
+    /// Simulated time (s); on the robot, the robot's time.
     pub sim_time_s: f64,
+    /// The clock the times are on: empty for the simulator's (`simulated time`), else its name
+    /// (`robot time`).
+    pub clock: &'static str,
     /// Phases in order.
     pub phases: Vec<PhaseSummary>,
     /// Clamp events: (time s, what).
@@ -102,9 +105,14 @@ impl RunSummary {
             .as_ref()
             .map(|r| format!(" ({r})"))
             .unwrap_or_default();
+        let clock = if self.clock.is_empty() {
+            "simulated time"
+        } else {
+            self.clock
+        };
         let _ = writeln!(
             s,
-            "task `{}`: {}{why} after {:.2} s of simulated time",
+            "task `{}`: {}{why} after {:.2} s of {clock}",
             self.task, self.status, self.sim_time_s
         );
         let _ = writeln!(
