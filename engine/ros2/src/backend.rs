@@ -695,6 +695,7 @@ fn control<'scope>(
     let initial_out = TreeOutput {
         goal: mocaman_behaviours::TaskGoal::initial(world_from_ee),
         tare_seq: 0,
+        reset_seq: 0,
         status: Status::Running,
         active_leaf: None,
         phase: None,
