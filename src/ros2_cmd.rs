@@ -21,21 +21,18 @@ fn quantiles(h: &Histogram) -> String {
 /// The report as text.
 pub fn text(r: &Report) -> String {
     let mut s = String::new();
+    // The simulator's summary first (the same text), then the robot's own figures.
+    s.push_str(r.summary.text().trim_end());
+    s.push('\n');
     let _ = writeln!(
         s,
-        "task `{}` on the robot (ROS 2): {} after {:.2} s{}",
-        r.task,
-        r.status.name(),
-        r.duration_s,
+        "on the robot (ROS 2): {}",
         match r.ended {
-            Ended::TreeCompleted => "",
-            Ended::Interrupted => " (interrupted: Ctrl-C)",
-            Ended::Duration => " (--duration-s reached)",
+            Ended::TreeCompleted => "the tree completed",
+            Ended::Interrupted => "interrupted: Ctrl-C",
+            Ended::Duration => "--duration-s reached",
         }
     );
-    if let Some(why) = &r.reason {
-        let _ = writeln!(s, "reason: {why}");
-    }
     let _ = writeln!(s, "start-up: {}", r.startup);
     let _ = writeln!(
         s,
@@ -91,12 +88,6 @@ pub fn text(r: &Report) -> String {
     for m in &r.conflicts {
         let _ = writeln!(s, "two writers: {m}");
     }
-    let ev: Vec<String> = r
-        .supervisor
-        .iter()
-        .map(|(t, e)| format!("{t:.2} s {e}"))
-        .collect();
-    let _ = writeln!(s, "supervisor: {}", ev.join(", "));
     if let Some(d) = &r.recording {
         let _ = write!(
             s,

@@ -5,7 +5,8 @@
 #     and ROS 2's own graph (rclpy, rmw_fastrtps) lists the node in its enclave with its topics;
 #  2. co_carry to success over DDS, the peer running the simulator's physics in lock-step
 #     (sim_peer.py + the sim_bridge example), its FT, odometry and motion capture stamped by their
-#     own clocks (+0.5, -2, +0.3 ms), and its recording read back by the MCAP readers;
+#     own clocks (+0.5, -2, +0.3 ms), its summary the simulator's (summary_match.py), and its
+#     recording read back by the MCAP readers;
 #  3. the same task with the peer going silent at 20 s (the watchdog must stop the base within
 #     0.5 s), then Ctrl-C (the robot left commanded to stop, the recording closed).
 # Usage: interop.sh TARGET_DIR PYTHON OUT_DIR  (TARGET_DIR holds mocaman and examples/)
@@ -32,9 +33,15 @@ run() {
   "$python" "$here/sim_peer.py" --bridge "$bin/examples/sim_bridge" \
     --scenario tasks/co_carry.scenario.ron --codes \
     --ft-offset-us 500 --odom-offset-us -2000 --pose-offset-us 300 & peer=$!
-  "$bin/mocaman" run tasks/co_carry.ron --backend ros2 --config "$here/carry.ron" --out "$out/carry_bag" || rc=1
+  "$bin/mocaman" run tasks/co_carry.ron --backend ros2 --config "$here/carry.ron" --out "$out/carry_bag" \
+    > "$out/carry.txt" 2>&1 || rc=1
   wait "$peer" || rc=1
+  cat "$out/carry.txt"
   [ $rc = 0 ] || { echo "FAILED: co_carry over DDS"; exit 1; }
+  # The summary tells the simulator's story of the same task and scenario (phases, gestures,
+  # clamp and supervisor events).
+  "$bin/mocaman" run tasks/co_carry.ron --out "$out/sim_bag" > "$out/sim.txt"
+  "$python" "$here/summary_match.py" "$out/sim.txt" "$out/carry.txt"
   "$python" "$root/tests/recording/read_bag.py" "$out/carry_bag" --expect-success --robot
   "$python" "$root/tests/recording/read_mcap.py" "$out/carry_bag"
 

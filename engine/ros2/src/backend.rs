@@ -30,7 +30,8 @@ use mocaman_runtime::sim_run::read_robot;
 use mocaman_runtime::software::{
     ControlLoop, Measurements, SoftwareOptions, TaskRunner, TreeInput, TreeOutput, load_task,
 };
-use mocaman_runtime::{RunOptions, Tick};
+use mocaman_runtime::track::RunTracker;
+use mocaman_runtime::{RunOptions, RunSummary, Tick};
 use mocaman_tree::{NodeId, Status, TreeSpec};
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -39,6 +40,22 @@ use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 const PERIOD_NS: u64 = 1_000_000;
 const TREE_PERIOD_NS: u64 = 10_000_000;
+
+/// The phases (root children) whose statuses the tree hands the control loop with its output.
+pub const MAX_PHASES: usize = 32;
+
+/// The tree's output and the status of each phase (root child; the first [`MAX_PHASES`]), so
+/// that the control loop's summary knows how each phase ended.
+type Handoff = (TreeOutput, [Status; MAX_PHASES]);
+
+/// The statuses of the root's children (the first [`MAX_PHASES`]; `Idle` beyond them).
+fn phase_statuses(runner: &TaskRunner) -> [Status; MAX_PHASES] {
+    let mut out = [Status::Idle; MAX_PHASES];
+    for (o, c) in out.iter_mut().zip(&runner.spec.nodes[0].children) {
+        *o = runner.state.status(*c);
+    }
+    out
+}
 
 /// What to run and how.
 #[derive(Clone, Debug)]
@@ -160,8 +177,9 @@ pub struct Report {
     pub watchdog_stops: u64,
     /// The longest wall time between two control cycles (ms), and when (the robot's time, s).
     pub longest_gap_ms: (f64, f64),
-    /// The supervisor's events: (time from the start, s; event).
-    pub supervisor: Vec<(f64, String)>,
+    /// The simulator's summary of the run (phases with their gesture and force, clamp and
+    /// supervisor events, active limits, fallbacks; on the robot's clock: from the first cycle).
+    pub summary: RunSummary,
     /// The control thread's scheduling (`SCHED_FIFO 80`, or `normal` and why).
     pub scheduling: String,
     /// The bag, and the ticks the recorder could not take (its ring was full).
@@ -325,7 +343,7 @@ pub fn run(opts: &BackendOptions, stop: Arc<AtomicBool>) -> Result<Report, Backe
         watchdog_stops: AtomicU64::new(0),
     };
     let (tin_w, tin_r) = triple_buffer::triple_buffer(&None::<TreeInput>);
-    let (tout_w, tout_r) = triple_buffer::triple_buffer(&None::<TreeOutput>);
+    let (tout_w, tout_r) = triple_buffer::triple_buffer(&None::<Handoff>);
     let (ticks_w, ticks_r) = rtrb::RingBuffer::<Tick>::new(1024);
     let poll = mio::Poll::new().map_err(|e| format!("mio: {e}"))?;
     if cfg.control.trigger == Trigger::JointStates {
@@ -429,8 +447,8 @@ struct ControlParts<'a> {
     spec: TreeSpec,
     tin_w: triple_buffer::Input<Option<TreeInput>>,
     tin_r: triple_buffer::Output<Option<TreeInput>>,
-    tout_w: triple_buffer::Input<Option<TreeOutput>>,
-    tout_r: triple_buffer::Output<Option<TreeOutput>>,
+    tout_w: triple_buffer::Input<Option<Handoff>>,
+    tout_r: triple_buffer::Output<Option<Handoff>>,
     ticks_w: rtrb::Producer<Tick>,
     ticks_r: rtrb::Consumer<Tick>,
     recorder: Option<Recorder>,
@@ -650,26 +668,33 @@ fn control<'scope>(
     let task_name = spec.name.clone();
     let tree_spec = spec.clone();
     // The tree's thread: its leaves are built there and never leave it.
-    let tree = scope.spawn(move || -> Result<(Status, Option<String>), String> {
-        let mut runner = TaskRunner::new(tree_spec, world_from_ee, k0)?;
-        let mut next_ns: Option<u64> = None;
-        loop {
-            if sh.stop.load(Ordering::Acquire) || sh.done.load(Ordering::Acquire) {
-                return Ok((runner.out.status, runner.reason.clone()));
-            }
-            if let Some(input) = *tin_r.read()
-                && next_ns.is_none_or(|n| input.now_ns >= n)
-            {
-                let out = runner.tick(&input);
-                tout_w.write(Some(out));
-                next_ns = Some((input.now_ns / TREE_PERIOD_NS + 1) * TREE_PERIOD_NS);
-                if out.status != Status::Running {
-                    return Ok((out.status, runner.reason.clone()));
+    let tree = scope.spawn(
+        move || -> Result<(Status, Option<String>, [Status; MAX_PHASES]), String> {
+            let mut runner = TaskRunner::new(tree_spec, world_from_ee, k0)?;
+            let mut next_ns: Option<u64> = None;
+            loop {
+                if sh.stop.load(Ordering::Acquire) || sh.done.load(Ordering::Acquire) {
+                    return Ok((
+                        runner.out.status,
+                        runner.reason.clone(),
+                        phase_statuses(&runner),
+                    ));
                 }
+                if let Some(input) = *tin_r.read()
+                    && next_ns.is_none_or(|n| input.now_ns >= n)
+                {
+                    let out = runner.tick(&input);
+                    let phases = phase_statuses(&runner);
+                    tout_w.write(Some((out, phases)));
+                    next_ns = Some((input.now_ns / TREE_PERIOD_NS + 1) * TREE_PERIOD_NS);
+                    if out.status != Status::Running {
+                        return Ok((out.status, runner.reason.clone(), phases));
+                    }
+                }
+                std::thread::sleep(Duration::from_micros(500));
             }
-            std::thread::sleep(Duration::from_micros(500));
-        }
-    });
+        },
+    );
     // The recorder's thread.
     let rec_spec = spec.clone();
     let recorder_thread = scope.spawn(move || -> Result<Option<PathBuf>, String> {
@@ -716,18 +741,22 @@ fn control<'scope>(
         counters: Counters::default(),
         qos_mismatches: Vec::new(),
         conflicts: Vec::new(),
+        summary: RunSummary::default(),
         startup: format!(
             "every command topic had a subscriber and every input fresh data after {startup_s:.3} s"
         ),
         watchdog_stops: 0,
         longest_gap_ms: (0.0, 0.0),
         scheduling: String::new(),
-        supervisor: Vec::with_capacity(64),
         recording: None,
         recording_dropped: 0,
     };
     report.scheduling = scheduling;
     let t0_ns = first.now_ns;
+    let mut tracker = RunTracker::new(spec.name.clone());
+    let root = &spec.nodes[0].children;
+    let phase_name = |i: usize| root.get(i).map(|c| spec.node(*c).name.clone());
+    let mut phases = [Status::Idle; MAX_PHASES];
     let mut m = first;
     let mut hand = 0.0f64;
     let mut next_record_ns = t0_ns;
@@ -737,12 +766,31 @@ fn control<'scope>(
     let max_ns = opts.max_duration_s.map(|s| (s * 1e9) as u64);
     let ended = loop {
         let start = Instant::now();
-        let out = tout_r.read().unwrap_or(initial_out);
+        let out = match *tout_r.read() {
+            Some((out, p)) => {
+                phases = p;
+                out
+            }
+            None => initial_out,
+        };
         end_out = out;
         let sensed = control.sense(&m, &out);
+        let t_s = m.now_ns.saturating_sub(t0_ns) as f64 * 1e-9;
+        tracker.sensed(t_s, &sensed);
+        tracker.switch(t_s, m.switch_closed, false);
         tin_w.write(Some(sensed.tree_input));
         let acted = control.act(&m, &sensed, &out);
         let cmd = acted.command;
+        tracker.acted(&acted);
+        let ws = sensed.wrench_sensor;
+        let f_world = sensed.world_from_sensor.rot * nalgebra::Vector3::new(ws[0], ws[1], ws[2]);
+        tracker.phase(
+            t_s,
+            out.phase,
+            &[f_world.x, f_world.y, f_world.z],
+            phase_name,
+            |i| phases.get(i).copied(),
+        );
         let target = if acted.hand_close { 1.0 } else { 0.0 };
         publish(
             link,
@@ -765,11 +813,6 @@ fn control<'scope>(
         sh.heartbeat_ns.store(beat, Ordering::Release);
         sh.cycling.store(true, Ordering::Release);
         let rel_ns = m.now_ns.saturating_sub(t0_ns);
-        if let Some(e) = sensed.verdict.event {
-            report
-                .supervisor
-                .push((rel_ns as f64 * 1e-9, format!("{e:?}")));
-        }
         if m.now_ns >= next_status_ns {
             next_status_ns = m.now_ns + 100_000_000;
             let line = status_line(
@@ -855,7 +898,7 @@ fn control<'scope>(
         std::thread::sleep(Duration::from_millis(20));
     }
     sh.done.store(true, Ordering::Release);
-    let (status, reason) = tree
+    let (status, reason, last_phases) = tree
         .join()
         .map_err(|_| "the tree's thread panicked".to_string())??;
     report.recording = recorder_thread
@@ -868,6 +911,16 @@ fn control<'scope>(
     };
     report.reason = reason;
     report.ended = ended;
+    // The tree's last statuses (it may have ticked once more than the control loop read).
+    phases = last_phases;
+    let mut summary = tracker.summary(
+        report.status,
+        report.reason.clone(),
+        report.duration_s,
+        |i| phases.get(i).copied(),
+    );
+    summary.clock = "robot time";
+    report.summary = summary;
     report.missed_cycles = waiter.metronome.missed;
     Ok(report)
 }
