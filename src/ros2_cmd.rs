@@ -88,6 +88,11 @@ pub fn text(r: &Report) -> String {
     for m in &r.conflicts {
         let _ = writeln!(s, "two writers: {m}");
     }
+    let _ = writeln!(
+        s,
+        "way out: zero twist, the arm's torque ramped to zero in {} cycles, largest step {:.3} N m (limit {:.3} N m per cycle)",
+        r.release.0, r.release.1, r.release.2
+    );
     if let Some(d) = &r.recording {
         let _ = write!(
             s,
@@ -151,7 +156,7 @@ pub fn run_ros2(
         report: Some(t),
         message: match report.ended {
             Ended::Interrupted => {
-                "interrupted (Ctrl-C): the robot was left commanded to stop (zero twist, zero torque)"
+                "interrupted (Ctrl-C): the robot was left commanded to stop (zero twist, zero torque reached within the rate limit)"
                     .into()
             }
             _ => format!("task `{}` ended {}", report.task, report.status.name()),

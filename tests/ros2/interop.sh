@@ -8,7 +8,8 @@
 #     own clocks (+0.5, -2, +0.3 ms), its summary the simulator's (summary_match.py), and its
 #     recording read back by the MCAP readers;
 #  3. the same task with the peer going silent at 20 s (the watchdog must stop the base within
-#     0.5 s), then Ctrl-C (the robot left commanded to stop, the recording closed).
+#     0.5 s), then Ctrl-C (the robot left commanded to stop, its torque ramped to zero within the
+#     rate limit as the peer receives it, the recording closed).
 # Usage: interop.sh TARGET_DIR PYTHON OUT_DIR  (TARGET_DIR holds mocaman and examples/)
 set -euo pipefail
 bin=$(cd "$1" && pwd); python="$2"; out="$3"; here=$(cd "$(dirname "$0")" && pwd)

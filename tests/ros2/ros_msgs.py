@@ -160,14 +160,18 @@ class Drivers:
     """The robot's drivers on mocaman's default topics and QoS: writers for its six inputs,
     readers for its four outputs."""
 
-    def __init__(self, dp):
+    def __init__(self, dp, torque_depth=10):
+        # torque_depth: the torque reader's history (a peer that checks every step of a ramp
+        # keeps more than the default 10, so that a slow poll loses none).
         self.joint_states = writer(dp, "/franka/joint_states", JointState, SENSOR)
         self.odometry = writer(dp, "/robot/robotnik_base_control/odom", Odometry, SENSOR)
         self.wrench = writer(dp, "/ft_sensor/wrench", WrenchStamped, SENSOR)
         self.clamp = writer(dp, "/moca/clamp_switch", Bool, RELIABLE)
         self.gestures = writer(dp, "/myo/gesture", String, RELIABLE)
         self.pose = writer(dp, "/optitrack/wrist/pose", PoseStamped, SENSOR)
-        self.torque = reader(dp, "/effort_controller/commands", Float64MultiArray)
+        deep = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.Durability.Volatile,
+                   Policy.History.KeepLast(torque_depth))
+        self.torque = reader(dp, "/effort_controller/commands", Float64MultiArray, deep)
         self.twist = reader(dp, "/robot/robotnik_base_control/cmd_vel", Twist)
         self.hand = reader(dp, "/softhand/closure", Float64)
         self.status = reader(dp, "/mocaman/status", String)

@@ -13,7 +13,9 @@ peer stops publishing at simulated time S and checks instead that the base is co
 twist within the base's own 0.5 s watchdog (the backend's watchdog publishes it).
 
 Then, with `--interrupt PID`, it sends the backend SIGINT (Ctrl-C) and checks that the last torque
-command is zero.
+command is zero, reached from the last command before the silence (at least 2 N m: mid-carry)
+within the Panda's torque-rate limit: no joint's torque changes by more than 1 N m from one 1 ms
+command to the next.
 
 Usage: sim_peer.py --bridge BIN --scenario FILE [--codes] [--stall-at S [--interrupt PID]]
 Exit status 1 when a check fails.
@@ -54,7 +56,7 @@ def main():
     pose_off = epoch + int(float(arg("--pose-offset-us", "0")) * 1000)
     dp = DomainParticipant(0)
 
-    d = Drivers(dp)
+    d = Drivers(dp, torque_depth=1000)
     w_js, w_odom, w_ft, w_clamp = d.joint_states, d.odometry, d.wrench, d.clamp
     w_gest, w_pose = d.gestures, d.pose
     r_tau, r_twist, r_hand, r_status = d.torque, d.twist, d.hand, d.status
@@ -70,6 +72,7 @@ def main():
     recent = collections.deque(maxlen=200)  # |twist| commanded over the last 200 steps
     t_wall = time.time()
     d = {}
+    taus = []  # every torque command, in order, once `taus` holds the one before Ctrl-C
 
     def take_commands():
         got = [0, 0, 0]
@@ -79,6 +82,8 @@ def main():
                 if len(s.data) != 7 or not all(math.isfinite(v) for v in s.data):
                     bad.append(f"torque {s.data}")
                 act["tau"] = list(s.data)
+                if taus:
+                    taus.append(act["tau"])
         for s in r_twist.take(N=50):
             if isinstance(s, Twist):
                 got[1] += 1
@@ -179,21 +184,28 @@ def main():
             take_commands()
             time.sleep(0.002)
         moving = max(recent, default=0.0)
-        # Then Ctrl-C: the backend must leave the robot commanded to stop (zero twist, zero torque).
+        # Then Ctrl-C: the backend must leave the robot commanded to stop (zero twist, zero
+        # torque), the torque ramped there within the Panda's rate limit (1000 N m/s: 1 N m per
+        # 1 ms command) from the last command before the silence (mid-carry), never a step.
         final = {"tau": None, "status": None}
         pid = arg("--interrupt")
         if pid is not None:
+            take_commands()
+            taus.append(act["tau"])
             os.kill(int(pid), signal.SIGINT)
             t_int = time.time()
             while time.time() - t_int < 3.0:
-                for s in r_tau.take(N=50):
-                    if isinstance(s, Float64MultiArray):
-                        final["tau"] = list(s.data)
                 take_commands()
                 final["status"] = status["last"]
                 time.sleep(0.005)
+            final["tau"] = taus[-1] if len(taus) > 1 else None
+            steps_nm = [max(abs(a - b) for a, b in zip(x, y)) for x, y in zip(taus, taus[1:])]
+            final["from"] = max(abs(v) for v in taus[0])
+            final["step"] = max(steps_nm, default=float("nan"))
         print(f"sim peer (cyclonedds): stalled at {sim_s:.3f} s, the base commanded up to {moving:.3f} in the last 0.2 s; "
-              f"zero twist after {zero_after:.3f} s of silence; after Ctrl-C: torque {final['tau']}, "
+              f"zero twist after {zero_after:.3f} s of silence; after Ctrl-C: torque {final['tau']} "
+              f"(from {final.get('from', float('nan')):.2f} N m in {len(taus) - 1} commands, "
+              f"largest step {final.get('step', float('nan')):.3f} N m), "
               f"status `{final['status']}`" if zero_after is not None else
               f"sim peer (cyclonedds): stalled at {sim_s:.3f} s; no zero twist")
         bridge.stdin.close()
@@ -206,6 +218,13 @@ def main():
             sys.exit(1)
         if pid is not None and (final["tau"] is None or any(v != 0.0 for v in final["tau"])):
             print(f"FAILED: after Ctrl-C the last torque is {final['tau']}, not zero", file=sys.stderr)
+            sys.exit(1)
+        if pid is not None and final["from"] < 2.0:
+            print(f"FAILED: the torque before Ctrl-C was {final['from']:.2f} N m: no ramp shown", file=sys.stderr)
+            sys.exit(1)
+        if pid is not None and not final["step"] <= 1.0 + 1e-9:
+            print(f"FAILED: after Ctrl-C the torque stepped by {final['step']:.3f} N m in one command "
+                  "(the rate limit: 1 N m per 1 ms command)", file=sys.stderr)
             sys.exit(1)
         return
     take_commands()

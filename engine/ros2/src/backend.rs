@@ -19,7 +19,8 @@
 //! Stale data stops motion: the supervisor faults on a joint state or a wrench older than its
 //! watchdog and the controller then commands a zero twist and damping; odometry older than
 //! `staleness.odometry_s` counts as a stale joint state. On the way out (the tree completed,
-//! Ctrl-C, `--duration-s`, an error) the last commands are a zero twist and a zero arm torque.
+//! Ctrl-C, `--duration-s`, an error) the last commands are a zero twist and a zero arm torque,
+//! the torque ramped to zero within the arm's torque-rate limit ([`release_step`]).
 
 use crate::config::{Ros2Config, Trigger};
 use crate::inputs::Counters;
@@ -47,6 +48,24 @@ pub const MAX_PHASES: usize = 32;
 /// The tree's output and the status of each phase (root child; the first [`MAX_PHASES`]), so
 /// that the control loop's summary knows how each phase ended.
 type Handoff = (TreeOutput, [Status; MAX_PHASES]);
+
+/// The longest release of the way out (cycles of 1 ms): then zero, whatever is left (at the
+/// Panda's 1000 N m/s and its 87 N m torque limit a release takes at most 87 cycles).
+pub const MAX_RELEASE_CYCLES: u32 = 200;
+
+/// One cycle of the way out's release: each joint's torque (N m) moved toward zero by at most
+/// `step_nm` (the torque-rate limit times the 1 ms period); a non-finite torque becomes zero.
+pub fn release_step(tau_nm: &[f64; 7], step_nm: f64) -> [f64; 7] {
+    let mut out = [0.0; 7];
+    for (o, t) in out.iter_mut().zip(tau_nm) {
+        *o = if t.is_finite() {
+            *t - t.clamp(-step_nm, step_nm)
+        } else {
+            0.0
+        };
+    }
+    out
+}
 
 /// The statuses of the root's children (the first [`MAX_PHASES`]; `Idle` beyond them).
 fn phase_statuses(runner: &TaskRunner) -> [Status; MAX_PHASES] {
@@ -182,6 +201,9 @@ pub struct Report {
     pub summary: RunSummary,
     /// The control thread's scheduling (`SCHED_FIFO 80`, or `normal` and why).
     pub scheduling: String,
+    /// The way out's release: the cycles it took, the largest torque step between two commands
+    /// from the last cycle's command to the final zero (N m), and the rate limit per cycle (N m).
+    pub release: (u32, f64, f64),
     /// The bag, and the ticks the recorder could not take (its ring was full).
     pub recording: Option<PathBuf>,
     /// See above.
@@ -742,6 +764,7 @@ fn control<'scope>(
         qos_mismatches: Vec::new(),
         conflicts: Vec::new(),
         summary: RunSummary::default(),
+        release: (0, 0.0, 0.0),
         startup: format!(
             "every command topic had a subscriber and every input fresh data after {startup_s:.3} s"
         ),
@@ -888,9 +911,31 @@ fn control<'scope>(
         }
     };
     sh.cycling.store(false, Ordering::Release);
-    // Leave the robot commanded to stop: zero twist, zero torque (the robot compensates gravity),
-    // the hand as it is; and the final status, a few times, so that reliable readers have it.
+    // Leave the robot commanded to stop: zero twist at once; the arm's torque ramped to zero
+    // within the torque-rate limit, one step per 1 ms (the robot compensates gravity), never a
+    // step; the hand as it is.
     let h = last_cmd.2;
+    let step_nm = robot_cfg.arm_limits.torque_rate_max_nm_per_s * PERIOD_NS as f64 * 1e-9;
+    let mut tau = last_cmd.0;
+    let mut largest_nm = 0.0f64;
+    let mut release_cycles = 0u32;
+    let mut metronome = Metronome::new();
+    while tau.iter().any(|t| *t != 0.0) {
+        let next = if release_cycles >= MAX_RELEASE_CYCLES {
+            [0.0; 7]
+        } else {
+            release_step(&tau, step_nm)
+        };
+        for (a, b) in tau.iter().zip(&next) {
+            largest_nm = largest_nm.max((a - b).abs());
+        }
+        tau = next;
+        metronome.tick();
+        publish(link, &mut report, &tau, &[0.0; 3], h);
+        release_cycles += 1;
+    }
+    report.release = (release_cycles, largest_nm, step_nm);
+    // Then zero and the final status, a few times, so that reliable readers have them.
     let final_status = status_line(&control.supervisor().mode, "", end_out.status);
     for _ in 0..5 {
         publish(link, &mut report, &[0.0; 7], &[0.0; 3], h);
@@ -990,6 +1035,33 @@ mod tests {
         assert!(
             measurements(&l, now, &cfg, 0.0).is_none(),
             "no cycle without a wrench"
+        );
+    }
+
+    #[test]
+    fn the_release_ramps_every_joint_to_zero_within_the_rate_limit() {
+        // The simulated carry's largest torque (17.7 N m on joint 2) and both signs.
+        let mut tau = [0.4, -17.7, 3.0, 0.0, -0.999, 1.0, 87.0];
+        let step = 1.0;
+        let mut cycles = 0;
+        while tau.iter().any(|t| *t != 0.0) {
+            let next = release_step(&tau, step);
+            for (a, b) in tau.iter().zip(&next) {
+                assert!((a - b).abs() <= step, "a step of {} N m", (a - b).abs());
+                assert!(
+                    b.abs() <= a.abs() && a * b >= 0.0,
+                    "{a} -> {b}: not toward zero"
+                );
+            }
+            tau = next;
+            cycles += 1;
+            assert!(cycles <= MAX_RELEASE_CYCLES, "the release does not end");
+        }
+        assert_eq!(cycles, 87, "the largest torque sets the length");
+        assert_eq!(
+            release_step(&[f64::NAN, f64::INFINITY, 0.5, 0.0, 0.0, 0.0, 0.0], step),
+            [0.0; 7],
+            "non-finite torques are not ramped from"
         );
     }
 
