@@ -19,7 +19,8 @@
 //! Stale data stops motion: the supervisor faults on a joint state or a wrench older than its
 //! watchdog and the controller then commands a zero twist and damping; odometry older than
 //! `staleness.odometry_s` counts as a stale joint state. On the way out (the tree completed,
-//! Ctrl-C, `--duration-s`, an error) the last commands are a zero twist and a zero arm torque.
+//! Ctrl-C, `--duration-s`, an error) the last commands are a zero twist and a zero arm torque,
+//! the torque ramped to zero within the arm's torque-rate limit ([`release_step`]).
 
 use crate::config::{Ros2Config, Trigger};
 use crate::inputs::Counters;
@@ -30,7 +31,8 @@ use mocaman_runtime::sim_run::read_robot;
 use mocaman_runtime::software::{
     ControlLoop, Measurements, SoftwareOptions, TaskRunner, TreeInput, TreeOutput, load_task,
 };
-use mocaman_runtime::{RunOptions, Tick};
+use mocaman_runtime::track::RunTracker;
+use mocaman_runtime::{RunOptions, RunSummary, Tick};
 use mocaman_tree::{NodeId, Status, TreeSpec};
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -39,6 +41,40 @@ use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 const PERIOD_NS: u64 = 1_000_000;
 const TREE_PERIOD_NS: u64 = 10_000_000;
+
+/// The phases (root children) whose statuses the tree hands the control loop with its output.
+pub const MAX_PHASES: usize = 32;
+
+/// The tree's output and the status of each phase (root child; the first [`MAX_PHASES`]), so
+/// that the control loop's summary knows how each phase ended.
+type Handoff = (TreeOutput, [Status; MAX_PHASES]);
+
+/// The longest release of the way out (cycles of 1 ms): then zero, whatever is left (at the
+/// Panda's 1000 N m/s and its 87 N m torque limit a release takes at most 87 cycles).
+pub const MAX_RELEASE_CYCLES: u32 = 200;
+
+/// One cycle of the way out's release: each joint's torque (N m) moved toward zero by at most
+/// `step_nm` (the torque-rate limit times the 1 ms period); a non-finite torque becomes zero.
+pub fn release_step(tau_nm: &[f64; 7], step_nm: f64) -> [f64; 7] {
+    let mut out = [0.0; 7];
+    for (o, t) in out.iter_mut().zip(tau_nm) {
+        *o = if t.is_finite() {
+            *t - t.clamp(-step_nm, step_nm)
+        } else {
+            0.0
+        };
+    }
+    out
+}
+
+/// The statuses of the root's children (the first [`MAX_PHASES`]; `Idle` beyond them).
+fn phase_statuses(runner: &TaskRunner) -> [Status; MAX_PHASES] {
+    let mut out = [Status::Idle; MAX_PHASES];
+    for (o, c) in out.iter_mut().zip(&runner.spec.nodes[0].children) {
+        *o = runner.state.status(*c);
+    }
+    out
+}
 
 /// What to run and how.
 #[derive(Clone, Debug)]
@@ -160,10 +196,14 @@ pub struct Report {
     pub watchdog_stops: u64,
     /// The longest wall time between two control cycles (ms), and when (the robot's time, s).
     pub longest_gap_ms: (f64, f64),
-    /// The supervisor's events: (time from the start, s; event).
-    pub supervisor: Vec<(f64, String)>,
+    /// The simulator's summary of the run (phases with their gesture and force, clamp and
+    /// supervisor events, active limits, fallbacks; on the robot's clock: from the first cycle).
+    pub summary: RunSummary,
     /// The control thread's scheduling (`SCHED_FIFO 80`, or `normal` and why).
     pub scheduling: String,
+    /// The way out's release: the cycles it took, the largest torque step between two commands
+    /// from the last cycle's command to the final zero (N m), and the rate limit per cycle (N m).
+    pub release: (u32, f64, f64),
     /// The bag, and the ticks the recorder could not take (its ring was full).
     pub recording: Option<PathBuf>,
     /// See above.
@@ -325,7 +365,7 @@ pub fn run(opts: &BackendOptions, stop: Arc<AtomicBool>) -> Result<Report, Backe
         watchdog_stops: AtomicU64::new(0),
     };
     let (tin_w, tin_r) = triple_buffer::triple_buffer(&None::<TreeInput>);
-    let (tout_w, tout_r) = triple_buffer::triple_buffer(&None::<TreeOutput>);
+    let (tout_w, tout_r) = triple_buffer::triple_buffer(&None::<Handoff>);
     let (ticks_w, ticks_r) = rtrb::RingBuffer::<Tick>::new(1024);
     let poll = mio::Poll::new().map_err(|e| format!("mio: {e}"))?;
     if cfg.control.trigger == Trigger::JointStates {
@@ -429,8 +469,8 @@ struct ControlParts<'a> {
     spec: TreeSpec,
     tin_w: triple_buffer::Input<Option<TreeInput>>,
     tin_r: triple_buffer::Output<Option<TreeInput>>,
-    tout_w: triple_buffer::Input<Option<TreeOutput>>,
-    tout_r: triple_buffer::Output<Option<TreeOutput>>,
+    tout_w: triple_buffer::Input<Option<Handoff>>,
+    tout_r: triple_buffer::Output<Option<Handoff>>,
     ticks_w: rtrb::Producer<Tick>,
     ticks_r: rtrb::Consumer<Tick>,
     recorder: Option<Recorder>,
@@ -650,26 +690,33 @@ fn control<'scope>(
     let task_name = spec.name.clone();
     let tree_spec = spec.clone();
     // The tree's thread: its leaves are built there and never leave it.
-    let tree = scope.spawn(move || -> Result<(Status, Option<String>), String> {
-        let mut runner = TaskRunner::new(tree_spec, world_from_ee, k0)?;
-        let mut next_ns: Option<u64> = None;
-        loop {
-            if sh.stop.load(Ordering::Acquire) || sh.done.load(Ordering::Acquire) {
-                return Ok((runner.out.status, runner.reason.clone()));
-            }
-            if let Some(input) = *tin_r.read()
-                && next_ns.is_none_or(|n| input.now_ns >= n)
-            {
-                let out = runner.tick(&input);
-                tout_w.write(Some(out));
-                next_ns = Some((input.now_ns / TREE_PERIOD_NS + 1) * TREE_PERIOD_NS);
-                if out.status != Status::Running {
-                    return Ok((out.status, runner.reason.clone()));
+    let tree = scope.spawn(
+        move || -> Result<(Status, Option<String>, [Status; MAX_PHASES]), String> {
+            let mut runner = TaskRunner::new(tree_spec, world_from_ee, k0)?;
+            let mut next_ns: Option<u64> = None;
+            loop {
+                if sh.stop.load(Ordering::Acquire) || sh.done.load(Ordering::Acquire) {
+                    return Ok((
+                        runner.out.status,
+                        runner.reason.clone(),
+                        phase_statuses(&runner),
+                    ));
                 }
+                if let Some(input) = *tin_r.read()
+                    && next_ns.is_none_or(|n| input.now_ns >= n)
+                {
+                    let out = runner.tick(&input);
+                    let phases = phase_statuses(&runner);
+                    tout_w.write(Some((out, phases)));
+                    next_ns = Some((input.now_ns / TREE_PERIOD_NS + 1) * TREE_PERIOD_NS);
+                    if out.status != Status::Running {
+                        return Ok((out.status, runner.reason.clone(), phases));
+                    }
+                }
+                std::thread::sleep(Duration::from_micros(500));
             }
-            std::thread::sleep(Duration::from_micros(500));
-        }
-    });
+        },
+    );
     // The recorder's thread.
     let rec_spec = spec.clone();
     let recorder_thread = scope.spawn(move || -> Result<Option<PathBuf>, String> {
@@ -695,6 +742,7 @@ fn control<'scope>(
     let initial_out = TreeOutput {
         goal: mocaman_behaviours::TaskGoal::initial(world_from_ee),
         tare_seq: 0,
+        reset_seq: 0,
         status: Status::Running,
         active_leaf: None,
         phase: None,
@@ -715,18 +763,23 @@ fn control<'scope>(
         counters: Counters::default(),
         qos_mismatches: Vec::new(),
         conflicts: Vec::new(),
+        summary: RunSummary::default(),
+        release: (0, 0.0, 0.0),
         startup: format!(
             "every command topic had a subscriber and every input fresh data after {startup_s:.3} s"
         ),
         watchdog_stops: 0,
         longest_gap_ms: (0.0, 0.0),
         scheduling: String::new(),
-        supervisor: Vec::with_capacity(64),
         recording: None,
         recording_dropped: 0,
     };
     report.scheduling = scheduling;
     let t0_ns = first.now_ns;
+    let mut tracker = RunTracker::new(spec.name.clone());
+    let root = &spec.nodes[0].children;
+    let phase_name = |i: usize| root.get(i).map(|c| spec.node(*c).name.clone());
+    let mut phases = [Status::Idle; MAX_PHASES];
     let mut m = first;
     let mut hand = 0.0f64;
     let mut next_record_ns = t0_ns;
@@ -736,12 +789,31 @@ fn control<'scope>(
     let max_ns = opts.max_duration_s.map(|s| (s * 1e9) as u64);
     let ended = loop {
         let start = Instant::now();
-        let out = tout_r.read().unwrap_or(initial_out);
+        let out = match *tout_r.read() {
+            Some((out, p)) => {
+                phases = p;
+                out
+            }
+            None => initial_out,
+        };
         end_out = out;
         let sensed = control.sense(&m, &out);
+        let t_s = m.now_ns.saturating_sub(t0_ns) as f64 * 1e-9;
+        tracker.sensed(t_s, &sensed);
+        tracker.switch(t_s, m.switch_closed, false);
         tin_w.write(Some(sensed.tree_input));
         let acted = control.act(&m, &sensed, &out);
         let cmd = acted.command;
+        tracker.acted(&acted);
+        let ws = sensed.wrench_sensor;
+        let f_world = sensed.world_from_sensor.rot * nalgebra::Vector3::new(ws[0], ws[1], ws[2]);
+        tracker.phase(
+            t_s,
+            out.phase,
+            &[f_world.x, f_world.y, f_world.z],
+            phase_name,
+            |i| phases.get(i).copied(),
+        );
         let target = if acted.hand_close { 1.0 } else { 0.0 };
         publish(
             link,
@@ -764,11 +836,6 @@ fn control<'scope>(
         sh.heartbeat_ns.store(beat, Ordering::Release);
         sh.cycling.store(true, Ordering::Release);
         let rel_ns = m.now_ns.saturating_sub(t0_ns);
-        if let Some(e) = sensed.verdict.event {
-            report
-                .supervisor
-                .push((rel_ns as f64 * 1e-9, format!("{e:?}")));
-        }
         if m.now_ns >= next_status_ns {
             next_status_ns = m.now_ns + 100_000_000;
             let line = status_line(
@@ -844,9 +911,31 @@ fn control<'scope>(
         }
     };
     sh.cycling.store(false, Ordering::Release);
-    // Leave the robot commanded to stop: zero twist, zero torque (the robot compensates gravity),
-    // the hand as it is; and the final status, a few times, so that reliable readers have it.
+    // Leave the robot commanded to stop: zero twist at once; the arm's torque ramped to zero
+    // within the torque-rate limit, one step per 1 ms (the robot compensates gravity), never a
+    // step; the hand as it is.
     let h = last_cmd.2;
+    let step_nm = robot_cfg.arm_limits.torque_rate_max_nm_per_s * PERIOD_NS as f64 * 1e-9;
+    let mut tau = last_cmd.0;
+    let mut largest_nm = 0.0f64;
+    let mut release_cycles = 0u32;
+    let mut metronome = Metronome::new();
+    while tau.iter().any(|t| *t != 0.0) {
+        let next = if release_cycles >= MAX_RELEASE_CYCLES {
+            [0.0; 7]
+        } else {
+            release_step(&tau, step_nm)
+        };
+        for (a, b) in tau.iter().zip(&next) {
+            largest_nm = largest_nm.max((a - b).abs());
+        }
+        tau = next;
+        metronome.tick();
+        publish(link, &mut report, &tau, &[0.0; 3], h);
+        release_cycles += 1;
+    }
+    report.release = (release_cycles, largest_nm, step_nm);
+    // Then zero and the final status, a few times, so that reliable readers have them.
     let final_status = status_line(&control.supervisor().mode, "", end_out.status);
     for _ in 0..5 {
         publish(link, &mut report, &[0.0; 7], &[0.0; 3], h);
@@ -854,7 +943,7 @@ fn control<'scope>(
         std::thread::sleep(Duration::from_millis(20));
     }
     sh.done.store(true, Ordering::Release);
-    let (status, reason) = tree
+    let (status, reason, last_phases) = tree
         .join()
         .map_err(|_| "the tree's thread panicked".to_string())??;
     report.recording = recorder_thread
@@ -867,6 +956,16 @@ fn control<'scope>(
     };
     report.reason = reason;
     report.ended = ended;
+    // The tree's last statuses (it may have ticked once more than the control loop read).
+    phases = last_phases;
+    let mut summary = tracker.summary(
+        report.status,
+        report.reason.clone(),
+        report.duration_s,
+        |i| phases.get(i).copied(),
+    );
+    summary.clock = "robot time";
+    report.summary = summary;
     report.missed_cycles = waiter.metronome.missed;
     Ok(report)
 }
@@ -936,6 +1035,33 @@ mod tests {
         assert!(
             measurements(&l, now, &cfg, 0.0).is_none(),
             "no cycle without a wrench"
+        );
+    }
+
+    #[test]
+    fn the_release_ramps_every_joint_to_zero_within_the_rate_limit() {
+        // The simulated carry's largest torque (17.7 N m on joint 2) and both signs.
+        let mut tau = [0.4, -17.7, 3.0, 0.0, -0.999, 1.0, 87.0];
+        let step = 1.0;
+        let mut cycles = 0;
+        while tau.iter().any(|t| *t != 0.0) {
+            let next = release_step(&tau, step);
+            for (a, b) in tau.iter().zip(&next) {
+                assert!((a - b).abs() <= step, "a step of {} N m", (a - b).abs());
+                assert!(
+                    b.abs() <= a.abs() && a * b >= 0.0,
+                    "{a} -> {b}: not toward zero"
+                );
+            }
+            tau = next;
+            cycles += 1;
+            assert!(cycles <= MAX_RELEASE_CYCLES, "the release does not end");
+        }
+        assert_eq!(cycles, 87, "the largest torque sets the length");
+        assert_eq!(
+            release_step(&[f64::NAN, f64::INFINITY, 0.5, 0.0, 0.0, 0.0, 0.0], step),
+            [0.0; 7],
+            "non-finite torques are not ramped from"
         );
     }
 
