@@ -1,51 +1,36 @@
 //! CheckBool: a condition on a blackboard flag.
 
-use crate::{Behaviour, Ctx};
-use mocaman_tree::manifest::{Default, Direction, Outcomes, ParamSpec, ParamType, PortSpec};
-use mocaman_tree::{BbType, Blackboard, KeyId, LeafSpec, LeafStatus, Manifest};
-
-/// Manifest.
-pub const MANIFEST: Manifest = Manifest {
-    name: "CheckBool",
-    summary: "Succeeds when the key holds `expect`, fails otherwise. Instantaneous.",
-    params: &[ParamSpec {
-        name: "expect",
-        ty: ParamType::Bool,
-        default: Default::Bool(true),
-        doc: "the value that succeeds",
-    }],
-    ports: &[PortSpec {
-        name: "key",
-        dir: Direction::In,
-        ty: BbType::Bool,
-        required: true,
-        doc: "the flag",
-    }],
-    outcomes: Outcomes {
-        running: false,
-        success: true,
-        failure: true,
-    },
-    failure_reasons: &["flag differs"],
-    resources: &[],
-    halt_ticks: 0,
-};
-
-/// The abstract contract of CheckBool for the model checker (see `contract.rs`).
-pub const CONTRACT: crate::contract::Contract = {
-    #[allow(unused_imports)]
-    use crate::contract::{Fact, Rule};
-    crate::contract::Contract {
-        name: "CheckBool",
-        on_start: &[],
-        on_tick: &[],
-        on_halt: &[],
-        success: &[Rule::Must(&[Fact::KeyIsExpected])],
-        failure: &[Rule::Must(&[Fact::KeyIsNotExpected])],
-    }
-};
+use crate::contract::{Contract, Fact, Rule};
+use crate::goal::Ctx;
+use crate::leaf::{Behaviour, Leaf, need_port};
+use mocaman_tree::manifest::{Default, ParamSpec, ParamType, PortSpec};
+use mocaman_tree::{BbType, Blackboard, KeyId, LeafSpec, LeafStatus, Manifest, Outcomes};
 
 /// CheckBool.
+pub const LEAF: Leaf = Leaf {
+    manifest: Manifest {
+        name: "CheckBool",
+        summary: "Succeeds when the key holds `expect`, fails otherwise. Instantaneous.",
+        params: &[ParamSpec::of(
+            "expect",
+            ParamType::Bool,
+            Default::Bool(true),
+            "the value that succeeds",
+        )],
+        ports: &[PortSpec::input("key", BbType::Bool, "the flag")],
+        outcomes: Outcomes::CONDITION,
+        failure_reasons: &["flag differs"],
+        ..Manifest::BLANK
+    },
+    contract: Contract {
+        success: &[Rule::Must(&[Fact::KeyIsExpected])],
+        failure: &[Rule::Must(&[Fact::KeyIsNotExpected])],
+        ..Contract::NONE
+    },
+    make: |leaf| Ok(Box::new(CheckBool::new(leaf)?)),
+};
+
+/// The behaviour.
 pub struct CheckBool {
     key: KeyId,
     expect: bool,
@@ -55,7 +40,7 @@ impl CheckBool {
     /// From the loaded leaf.
     pub fn new(leaf: &LeafSpec) -> Result<Self, String> {
         Ok(Self {
-            key: leaf.port("key").ok_or("port `key` unbound")?,
+            key: need_port(leaf, "key")?,
             expect: leaf.bool("expect").unwrap_or(true),
         })
     }

@@ -1,49 +1,40 @@
 //! Clamp: wait for the magnetic clamp's switch, tare the FT sensor, enter conjoined mode.
 
-use crate::goal::ModeRequest;
+use crate::contract::{Command, Contract, Fact, Rule, Set};
+use crate::goal::{Ctx, ModeRequest};
+use crate::leaf::{Behaviour, Leaf, priority_of};
 use crate::resource::{MODE, PRIORITY};
-use crate::{Behaviour, Ctx, priority_of};
 use mocaman_safety::{Mode, Priority};
-use mocaman_tree::manifest::{Default, Outcomes, ParamSpec, ParamType};
-use mocaman_tree::{Blackboard, LeafSpec, LeafStatus, Manifest};
+use mocaman_tree::manifest::{Default, ParamSpec};
+use mocaman_tree::{Blackboard, LeafSpec, LeafStatus, Manifest, Outcomes};
 
-/// Manifest.
-pub const MANIFEST: Manifest = Manifest {
-    name: "Clamp",
-    summary: "Waits for the worker to clamp the interface to the forearm (the switch closes), then asks for the FT sensor to be tared and for conjoined mode with `priority`; succeeds when the supervisor has entered conjoined mode. The supervisor decides (debounce, force below the clamp capacity).",
-    params: &[ParamSpec {
-        name: "priority",
-        ty: ParamType::Enum(&["arm", "base"]),
-        default: Default::Enum("arm"),
-        doc: "the priority conjoined mode starts with",
-    }],
-    ports: &[],
-    outcomes: Outcomes {
-        running: true,
-        success: true,
-        failure: true,
-    },
-    failure_reasons: &["supervisor fault"],
-    resources: &[MODE, PRIORITY],
-    halt_ticks: 0,
-};
-
-/// The abstract contract of Clamp for the model checker (see `contract.rs`).
-pub const CONTRACT: crate::contract::Contract = {
-    #[allow(unused_imports)]
-    use crate::contract::{Command, Fact, Rule, Set};
-    crate::contract::Contract {
+/// Clamp.
+pub const LEAF: Leaf = Leaf {
+    manifest: Manifest {
         name: "Clamp",
-        on_start: &[],
+        summary: "Waits for the worker to clamp the interface to the forearm (the switch closes), then asks for the FT sensor to be tared and for conjoined mode with `priority`; succeeds when the supervisor has entered conjoined mode. The supervisor decides (debounce, force below the clamp capacity).",
+        params: &[ParamSpec::choice(
+            "priority",
+            &["arm", "base"],
+            Default::Enum("arm"),
+            "the priority conjoined mode starts with",
+        )],
+        outcomes: Outcomes::ANY,
+        failure_reasons: &["supervisor fault"],
+        resources: &[MODE, PRIORITY],
+        ..Manifest::BLANK
+    },
+    contract: Contract {
         on_tick: &[
             Command::when(&[Fact::ClampClosed], Set::TareFt),
             Command::when(&[Fact::ClampClosed], Set::ModeConjoined),
             Command::when(&[Fact::ClampClosed], Set::PriorityFromParam),
         ],
-        on_halt: &[],
         success: &[Rule::Must(&[Fact::Conjoined])],
         failure: &[Rule::Must(&[Fact::Fault])],
-    }
+        ..Contract::NONE
+    },
+    make: |leaf| Ok(Box::new(Clamp::new(leaf))),
 };
 
 /// The behaviour.
@@ -54,11 +45,11 @@ pub struct Clamp {
 
 impl Clamp {
     /// From the loaded leaf.
-    pub fn new(leaf: &LeafSpec) -> Result<Self, String> {
-        Ok(Self {
+    pub fn new(leaf: &LeafSpec) -> Self {
+        Self {
             priority: priority_of(leaf.choice("priority").unwrap_or("arm")),
             requested: false,
-        })
+        }
     }
 }
 

@@ -1,53 +1,43 @@
 //! Conjoined: follow the worker through the admittance interface with arm or base priority
-//! (SPEC.md sections 2-3), until halted or until conjoined mode ends.
+//! (docs/controller.md, "Presets"), until halted or until conjoined mode ends.
 
-use crate::goal::MotionGoal;
+use crate::contract::{Command, Contract, Fact, Rule, Set};
+use crate::goal::{Ctx, MotionGoal};
+use crate::leaf::{Behaviour, Leaf, need_choice, priority_of};
 use crate::resource::{PRIORITY, REFERENCE};
-use crate::{Behaviour, Ctx, priority_of};
 use mocaman_safety::{EndReason, Priority};
-use mocaman_tree::manifest::{Default, Outcomes, ParamSpec, ParamType};
-use mocaman_tree::{Blackboard, HaltProgress, LeafSpec, LeafStatus, Manifest};
+use mocaman_tree::manifest::{Default, ParamSpec};
+use mocaman_tree::{Blackboard, HaltProgress, LeafSpec, LeafStatus, Manifest, Outcomes};
 
-/// Manifest.
-pub const MANIFEST: Manifest = Manifest {
-    name: "Conjoined",
-    summary: "The conjoined follow/carry: the EE follows the admittance model driven by the worker's force, with arm priority (W, K of the arm preset: reach) or base priority (carry). Runs until halted. When conjoined mode ends it fails, except that with `on_unclamp: success` the worker opening the clamp is a success (the normal end of a carry). Halting holds the current pose.",
-    params: &[
-        ParamSpec {
-            name: "priority",
-            ty: ParamType::Enum(&["arm", "base"]),
-            default: Default::Required,
-            doc: "arm priority (reach, manipulate) or base priority (walk, carry)",
-        },
-        ParamSpec {
-            name: "on_unclamp",
-            ty: ParamType::Enum(&["failure", "success"]),
-            default: Default::Enum("failure"),
-            doc: "the status when the worker opens the clamp",
-        },
-    ],
-    ports: &[],
-    outcomes: Outcomes {
-        running: true,
-        success: true,
-        failure: true,
-    },
-    failure_reasons: &[
-        "not conjoined",
-        "left conjoined mode",
-        "clamp force exceeded",
-    ],
-    resources: &[REFERENCE, PRIORITY],
-    halt_ticks: 0,
-};
-
-/// The abstract contract of Conjoined for the model checker (see `contract.rs`).
-pub const CONTRACT: crate::contract::Contract = {
-    #[allow(unused_imports)]
-    use crate::contract::{Command, Fact, Rule, Set};
-    crate::contract::Contract {
+/// Conjoined.
+pub const LEAF: Leaf = Leaf {
+    manifest: Manifest {
         name: "Conjoined",
-        on_start: &[],
+        summary: "The conjoined follow/carry: the EE follows the admittance model driven by the worker's force, with arm priority (W, K of the arm preset: reach) or base priority (carry). Runs until halted. When conjoined mode ends it fails, except that with `on_unclamp: success` the worker opening the clamp is a success (the normal end of a carry). Halting holds the current pose.",
+        params: &[
+            ParamSpec::choice(
+                "priority",
+                &["arm", "base"],
+                Default::Required,
+                "arm priority (reach, manipulate) or base priority (walk, carry)",
+            ),
+            ParamSpec::choice(
+                "on_unclamp",
+                &["failure", "success"],
+                Default::Enum("failure"),
+                "the status when the worker opens the clamp",
+            ),
+        ],
+        outcomes: Outcomes::ANY,
+        failure_reasons: &[
+            "not conjoined",
+            "left conjoined mode",
+            "clamp force exceeded",
+        ],
+        resources: &[REFERENCE, PRIORITY],
+        ..Manifest::BLANK
+    },
+    contract: Contract {
         on_tick: &[
             Command::when(&[Fact::Conjoined], Set::ReferenceFollow),
             Command::when(&[Fact::Conjoined], Set::PriorityFromParam),
@@ -56,7 +46,9 @@ pub const CONTRACT: crate::contract::Contract = {
         on_halt: &[Command::always(Set::ReferenceHold)],
         success: &[Rule::Must(&[Fact::NotConjoined, Fact::UnclampAccepted])],
         failure: &[Rule::Must(&[Fact::NotConjoined])],
-    }
+        ..Contract::NONE
+    },
+    make: |leaf| Ok(Box::new(Conjoined::new(leaf)?)),
 };
 
 /// The behaviour.
@@ -69,10 +61,7 @@ impl Conjoined {
     /// From the loaded leaf.
     pub fn new(leaf: &LeafSpec) -> Result<Self, String> {
         Ok(Self {
-            priority: priority_of(
-                leaf.choice("priority")
-                    .ok_or("parameter `priority` missing")?,
-            ),
+            priority: priority_of(need_choice(leaf, "priority")?),
             unclamp_succeeds: leaf.choice("on_unclamp") == Some("success"),
         })
     }

@@ -1,15 +1,15 @@
 //! The abstract contract of each leaf: what it commands and when it may finish, in terms of a few
 //! discrete facts about the world. The model checker (`verify/`) runs the tree engine's own tick
 //! and the supervisor's own step with leaves that follow these contracts instead of the real
-//! behaviours (whose trajectories, ramps and timers are continuous); each behaviour file declares
-//! its `CONTRACT` next to its `MANIFEST`.
+//! behaviours (whose trajectories, ramps and timers are continuous); each leaf file declares its
+//! contract in its [`crate::leaf::Leaf`], next to its manifest.
 //!
 //! A contract over-approximates its behaviour: a `May` outcome can happen at any tick its facts
 //! hold (a trajectory's end, a hand's timeout), a `Must` outcome happens at the first tick its facts
-//! hold. `verify/tests/contracts.rs` checks, over whole simulated runs of the shipped tasks, that
-//! every status the real behaviours return is one their contract allows in that world.
+//! hold. `verify/tests/monitor_in_sim.rs` checks, over whole simulated runs of the shipped tasks,
+//! that every status the real behaviours return is one their contract allows in that world.
 
-/// A discrete fact about the world at a tick, as the leaf sees it (its [`crate::Snapshot`], its
+/// A discrete fact about the world at a tick, as the leaf sees it (its [`crate::goal::Snapshot`], its
 /// parameters and ports).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Fact {
@@ -131,8 +131,6 @@ impl Command {
 /// A leaf's contract.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct Contract {
-    /// The leaf it describes (its manifest's name).
-    pub name: &'static str,
     /// Commands when it starts.
     pub on_start: &'static [Command],
     /// Commands on every tick, before the outcome.
@@ -145,7 +143,19 @@ pub struct Contract {
     pub failure: &'static [Rule],
 }
 
-/// The world as a contract sees it at a tick (from a [`crate::Snapshot`] on the robot, from the
+impl Contract {
+    /// What a contract leaves out when it writes `..Contract::NONE`: it commands nothing and
+    /// never succeeds or fails.
+    pub const NONE: Self = Self {
+        on_start: &[],
+        on_tick: &[],
+        on_halt: &[],
+        success: &[],
+        failure: &[],
+    };
+}
+
+/// The world as a contract sees it at a tick (from a [`crate::goal::Snapshot`] on the robot, from the
 /// abstract world in the model checker).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct World {
@@ -165,13 +175,13 @@ pub struct World {
 
 impl World {
     /// From a leaf's snapshot (the hand's thresholds are Grasp's and Release's).
-    pub fn of(s: &crate::Snapshot) -> Self {
+    pub fn of(s: &crate::goal::Snapshot) -> Self {
         Self {
             gesture: s.gesture,
             clamp_closed: s.clamp_closed,
             mode: s.mode,
-            hand_closed: s.hand_closure >= crate::grasp::CLOSED,
-            hand_open: s.hand_closure <= 1.0 - crate::grasp::CLOSED,
+            hand_closed: s.hand_closed(),
+            hand_open: s.hand_open(),
             conjoined_end: s.conjoined_end,
         }
     }
@@ -285,31 +295,6 @@ pub fn allowed(
     }
 }
 
-/// Every contract, in the order of [`crate::MANIFESTS`].
-pub const CONTRACTS: &[&Contract] = &[
-    &crate::wait_gesture::CONTRACT,
-    &crate::approach::APPROACH_CONTRACT,
-    &crate::move_to::CONTRACT,
-    &crate::clamp::CONTRACT,
-    &crate::conjoined::CONTRACT,
-    &crate::set_priority::CONTRACT,
-    &crate::grasp::CONTRACT,
-    &crate::release::CONTRACT,
-    &crate::unclamp::CONTRACT,
-    &crate::hold::CONTRACT,
-    &crate::record_pose::CONTRACT,
-    &crate::is_conjoined::CONTRACT,
-    &crate::check_bool::CONTRACT,
-    &crate::set_bool::CONTRACT,
-    &crate::script::SCRIPT_CONTRACT,
-    &crate::script_condition::CONTRACT,
-];
-
-/// The contract of the leaf called `name`.
-pub fn contract(name: &str) -> Option<&'static Contract> {
-    CONTRACTS.iter().copied().find(|c| c.name == name)
-}
-
 fn snake(name: &str) -> String {
     let mut out = String::new();
     for (i, ch) in name.chars().enumerate() {
@@ -367,8 +352,8 @@ fn rules(r: &[Rule]) -> String {
         .join("; or ")
 }
 
-/// The contracts as a Markdown section of the node reference.
-pub fn markdown() -> String {
+/// The contracts of the leaves `(name, contract)` as a Markdown section of the node reference.
+pub fn markdown<'a>(contracts: impl IntoIterator<Item = (&'a str, &'a Contract)>) -> String {
     let mut s = String::from(
         "## Contracts (the leaves of the model checker)\n\n\
          `mocaman verify` runs each leaf as its contract (`behaviours/src/contract.rs`, declared next\n\
@@ -376,10 +361,10 @@ pub fn markdown() -> String {
          world. `verify/tests/monitor_in_sim.rs` checks every status the real behaviours return in\n\
          simulated runs against these. See docs/verify.md.\n\n",
     );
-    for c in CONTRACTS {
+    for (name, c) in contracts {
         s.push_str(&format!(
             "### {} (contract)\n\n- starts: {}\n- each tick: {}\n- halted: {}\n- succeeds: {}\n- fails: {}\n\n",
-            c.name,
+            name,
             commands(c.on_start),
             commands(c.on_tick),
             commands(c.on_halt),

@@ -29,7 +29,19 @@ pub struct Snapshot {
     pub stiffness_z_n_per_m: f64,
 }
 
+/// Hand closure at or above which the hand counts as closed (and at or below one minus which it
+/// counts as open): Grasp's and Release's thresholds, and their contracts' facts.
+pub const HAND_CLOSED: f64 = 0.95;
+
 impl Snapshot {
+    /// The hand reports closed.
+    pub fn hand_closed(&self) -> bool {
+        self.hand_closure >= HAND_CLOSED
+    }
+    /// The hand reports open.
+    pub fn hand_open(&self) -> bool {
+        self.hand_closure <= 1.0 - HAND_CLOSED
+    }
     /// A robot at rest at `world_from_ee`, autonomous, clamp open, hand open, K_z
     /// `stiffness_z_n_per_m` in effect.
     pub fn at_rest(world_from_ee: Se3, stiffness_z_n_per_m: f64) -> Self {

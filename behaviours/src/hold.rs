@@ -1,48 +1,34 @@
 //! Hold: keep the EE still.
 
-use crate::goal::MotionGoal;
+use crate::contract::{Command, Contract, Fact, Rule, Set};
+use crate::goal::{Ctx, MotionGoal};
+use crate::leaf::{Behaviour, Leaf, secs_to_ns};
 use crate::resource::REFERENCE;
-use crate::{Behaviour, Ctx, secs_to_ns};
-use mocaman_tree::manifest::{Default, Outcomes, ParamSpec, ParamType};
-use mocaman_tree::{Blackboard, LeafSpec, LeafStatus, Manifest};
+use mocaman_tree::manifest::{Default, ParamSpec};
+use mocaman_tree::{Blackboard, LeafSpec, LeafStatus, Manifest, Outcomes};
 
-/// Manifest.
-pub const MANIFEST: Manifest = Manifest {
-    name: "Hold",
-    summary: "Holds the EE at its pose when the leaf starts; succeeds after `duration_s`, or runs until halted when no duration is given.",
-    params: &[ParamSpec {
-        name: "duration_s",
-        ty: ParamType::Float {
-            unit: "s",
-            min: 0.0,
-            max: 3600.0,
-        },
-        default: Default::Optional,
-        doc: "how long to hold; absent: until halted",
-    }],
-    ports: &[],
-    outcomes: Outcomes {
-        running: true,
-        success: true,
-        failure: false,
-    },
-    failure_reasons: &[],
-    resources: &[REFERENCE],
-    halt_ticks: 0,
-};
-
-/// The abstract contract of Hold for the model checker (see `contract.rs`).
-pub const CONTRACT: crate::contract::Contract = {
-    #[allow(unused_imports)]
-    use crate::contract::{Command, Fact, Rule, Set};
-    crate::contract::Contract {
+/// Hold.
+pub const LEAF: Leaf = Leaf {
+    manifest: Manifest {
         name: "Hold",
+        summary: "Holds the EE at its pose when the leaf starts; succeeds after `duration_s`, or runs until halted when no duration is given.",
+        params: &[ParamSpec::float(
+            "duration_s",
+            "s",
+            [0.0, 3600.0],
+            Default::Optional,
+            "how long to hold; absent: until halted",
+        )],
+        outcomes: Outcomes::UNTIL_SUCCESS,
+        resources: &[REFERENCE],
+        ..Manifest::BLANK
+    },
+    contract: Contract {
         on_start: &[Command::always(Set::ReferenceHold)],
-        on_tick: &[],
-        on_halt: &[],
         success: &[Rule::May(&[Fact::HasDuration])],
-        failure: &[],
-    }
+        ..Contract::NONE
+    },
+    make: |leaf| Ok(Box::new(Hold::new(leaf))),
 };
 
 /// The behaviour.
@@ -53,11 +39,11 @@ pub struct Hold {
 
 impl Hold {
     /// From the loaded leaf.
-    pub fn new(leaf: &LeafSpec) -> Result<Self, String> {
-        Ok(Self {
+    pub fn new(leaf: &LeafSpec) -> Self {
+        Self {
             duration_ns: leaf.float("duration_s").map(secs_to_ns),
             start_ns: 0,
-        })
+        }
     }
 }
 

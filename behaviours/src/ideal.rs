@@ -3,7 +3,9 @@
 //! script. It checks task logic and the leaves' protocol with the supervisor; physics is the
 //! simulator's job.
 
-use crate::{Ctx, Driver, HandCommand, MotionGoal, Snapshot, TaskGoal, build, pose_from_se3};
+use crate::driver::Driver;
+use crate::goal::{Ctx, HandCommand, MotionGoal, Snapshot, TaskGoal};
+use crate::pose::pose_from_se3;
 use mocaman_human::Gesture;
 use mocaman_robot::Se3;
 use mocaman_safety::{
@@ -57,7 +59,7 @@ pub struct IdealWorld {
     /// See the type.
     pub bb: mocaman_tree::Blackboard,
     /// See the type.
-    pub leaves: Vec<Box<dyn crate::Behaviour>>,
+    pub leaves: Vec<Box<dyn crate::leaf::Behaviour>>,
     /// See the type.
     pub cx: Ctx,
     /// See the type.
@@ -77,7 +79,7 @@ pub struct IdealWorld {
 impl IdealWorld {
     /// The robot at its start pose, the worker's wrist 0.6 m ahead.
     pub fn new(spec: TreeSpec) -> Result<Self, String> {
-        let leaves = build(&spec).map_err(|e| e.join("\n"))?;
+        let leaves = crate::build(&spec).map_err(|e| e.join("\n"))?;
         let state = TreeState::new(&spec);
         let bb = spec.blackboard();
         let ee = Se3::from_xyz_rpy(

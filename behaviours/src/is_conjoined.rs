@@ -1,40 +1,28 @@
 //! IsConjoined: a condition on the supervisor's mode.
 
-use crate::{Behaviour, Ctx};
-use mocaman_tree::manifest::Outcomes;
-use mocaman_tree::{Blackboard, LeafStatus, Manifest};
-
-/// Manifest.
-pub const MANIFEST: Manifest = Manifest {
-    name: "IsConjoined",
-    summary: "Succeeds while the supervisor is in conjoined mode, fails otherwise. Instantaneous: a guard's condition.",
-    params: &[],
-    ports: &[],
-    outcomes: Outcomes {
-        running: false,
-        success: true,
-        failure: true,
-    },
-    failure_reasons: &["not conjoined"],
-    resources: &[],
-    halt_ticks: 0,
-};
-
-/// The abstract contract of IsConjoined for the model checker (see `contract.rs`).
-pub const CONTRACT: crate::contract::Contract = {
-    #[allow(unused_imports)]
-    use crate::contract::{Fact, Rule};
-    crate::contract::Contract {
-        name: "IsConjoined",
-        on_start: &[],
-        on_tick: &[],
-        on_halt: &[],
-        success: &[Rule::Must(&[Fact::Conjoined])],
-        failure: &[Rule::Must(&[Fact::NotConjoined])],
-    }
-};
+use crate::contract::{Contract, Fact, Rule};
+use crate::goal::Ctx;
+use crate::leaf::{Behaviour, Leaf};
+use mocaman_tree::{Blackboard, LeafStatus, Manifest, Outcomes};
 
 /// IsConjoined.
+pub const LEAF: Leaf = Leaf {
+    manifest: Manifest {
+        name: "IsConjoined",
+        summary: "Succeeds while the supervisor is in conjoined mode, fails otherwise. Instantaneous: a guard's condition.",
+        outcomes: Outcomes::CONDITION,
+        failure_reasons: &["not conjoined"],
+        ..Manifest::BLANK
+    },
+    contract: Contract {
+        success: &[Rule::Must(&[Fact::Conjoined])],
+        failure: &[Rule::Must(&[Fact::NotConjoined])],
+        ..Contract::NONE
+    },
+    make: |_| Ok(Box::new(IsConjoined)),
+};
+
+/// The behaviour.
 pub struct IsConjoined;
 
 impl Behaviour for IsConjoined {

@@ -1,43 +1,31 @@
 //! RecordPose: store the measured EE pose on the blackboard (e.g. to return there later).
 
-use crate::{Behaviour, Ctx, pose_from_se3};
-use mocaman_tree::manifest::{Direction, Outcomes, PortSpec};
-use mocaman_tree::{BbType, Blackboard, KeyId, LeafSpec, LeafStatus, Manifest, Value};
+use crate::contract::{Command, Contract, Fact, Rule, Set};
+use crate::goal::Ctx;
+use crate::leaf::{Behaviour, Leaf, need_port};
+use crate::pose::pose_from_se3;
+use mocaman_tree::manifest::PortSpec;
+use mocaman_tree::{BbType, Blackboard, KeyId, LeafSpec, LeafStatus, Manifest, Outcomes, Value};
 
-/// Manifest.
-pub const MANIFEST: Manifest = Manifest {
-    name: "RecordPose",
-    summary: "Writes the measured `world_from_ee` to `pose`. Instantaneous.",
-    params: &[],
-    ports: &[PortSpec {
-        name: "pose",
-        dir: Direction::Out,
-        ty: BbType::Pose,
-        required: true,
-        doc: "where to store `world_from_ee`",
-    }],
-    outcomes: Outcomes {
-        running: false,
-        success: true,
-        failure: false,
-    },
-    failure_reasons: &[],
-    resources: &[],
-    halt_ticks: 0,
-};
-
-/// The abstract contract of RecordPose for the model checker (see `contract.rs`).
-pub const CONTRACT: crate::contract::Contract = {
-    #[allow(unused_imports)]
-    use crate::contract::{Command, Fact, Rule, Set};
-    crate::contract::Contract {
+/// RecordPose.
+pub const LEAF: Leaf = Leaf {
+    manifest: Manifest {
         name: "RecordPose",
-        on_start: &[],
+        summary: "Writes the measured `world_from_ee` to `pose`. Instantaneous.",
+        ports: &[PortSpec::output(
+            "pose",
+            BbType::Pose,
+            "where to store `world_from_ee`",
+        )],
+        outcomes: Outcomes::INSTANT,
+        ..Manifest::BLANK
+    },
+    contract: Contract {
         on_tick: &[Command::always(Set::PortMeasured)],
-        on_halt: &[],
         success: &[Rule::Must(&[Fact::Always])],
-        failure: &[],
-    }
+        ..Contract::NONE
+    },
+    make: |leaf| Ok(Box::new(RecordPose::new(leaf)?)),
 };
 
 /// The behaviour.
@@ -49,7 +37,7 @@ impl RecordPose {
     /// From the loaded leaf.
     pub fn new(leaf: &LeafSpec) -> Result<Self, String> {
         Ok(Self {
-            key: leaf.port("pose").ok_or("port `pose` unbound")?,
+            key: need_port(leaf, "pose")?,
         })
     }
 }

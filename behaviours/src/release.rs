@@ -1,90 +1,53 @@
-//! Release: open the SoftHand and ramp the z stiffness back down (SPEC.md section 4).
+//! Release: open the SoftHand and ramp the z stiffness back down (docs/tree.md, "The shipped
+//! leaves": 1800 -> 300 N/m, the paper's values).
 
+use crate::contract::{Command, Set};
 use crate::goal::HandCommand;
-use crate::grasp::HandAction;
-use crate::resource::{HAND, STIFFNESS};
-use crate::{need_f, secs_to_ns};
-use mocaman_tree::manifest::{Default, Outcomes, ParamSpec, ParamType};
-use mocaman_tree::{LeafSpec, Manifest};
+use crate::hand::{self, HandAction};
+use crate::leaf::Leaf;
+use mocaman_tree::Manifest;
+use mocaman_tree::manifest::{Default, ParamSpec};
 
-/// Manifest.
-pub const MANIFEST: Manifest = Manifest {
-    name: "Release",
-    summary: "Opens the hand and ramps the z stiffness linearly from the value in effect to `stiffness_z_n_per_m` over `ramp_s`; the stiffness then stays the task's. Succeeds when the hand reports open and the ramp has ended. Halting leaves the hand and the stiffness as they are.",
-    params: &[
-        ParamSpec {
-            name: "stiffness_z_n_per_m",
-            ty: ParamType::Float {
-                unit: "N/m",
-                min: 0.0,
-                max: 3000.0,
-            },
-            default: Default::Float(300.0),
-            doc: "z stiffness without a load (paper: 300 N/m)",
-        },
-        ParamSpec {
-            name: "ramp_s",
-            ty: ParamType::Float {
-                unit: "s",
-                min: 0.0,
-                max: 10.0,
-            },
-            default: Default::Float(1.0),
-            doc: "duration of the stiffness ramp",
-        },
-        ParamSpec {
-            name: "open_timeout_s",
-            ty: ParamType::Float {
-                unit: "s",
-                min: 0.1,
-                max: 30.0,
-            },
-            default: Default::Float(3.0),
-            doc: "fail if the hand has not opened by then",
-        },
-    ],
-    ports: &[],
-    outcomes: Outcomes {
-        running: true,
-        success: true,
-        failure: true,
-    },
-    failure_reasons: &["hand did not open"],
-    resources: &[HAND, STIFFNESS],
-    halt_ticks: 0,
-};
-
-/// The abstract contract of Release for the model checker (see `contract.rs`).
-pub const CONTRACT: crate::contract::Contract = {
-    #[allow(unused_imports)]
-    use crate::contract::{Command, Fact, Rule, Set};
-    crate::contract::Contract {
+/// Release.
+pub const LEAF: Leaf = Leaf {
+    manifest: Manifest {
         name: "Release",
-        on_start: &[
+        summary: "Opens the hand and ramps the z stiffness linearly from the value in effect to `stiffness_z_n_per_m` over `ramp_s`; the stiffness then stays the task's. Succeeds when the hand reports open and the ramp has ended. Halting leaves the hand and the stiffness as they are.",
+        params: &[
+            ParamSpec::float(
+                "stiffness_z_n_per_m",
+                "N/m",
+                [0.0, 3000.0],
+                Default::Float(300.0),
+                "z stiffness without a load (paper: 300 N/m)",
+            ),
+            hand::RAMP_S,
+            ParamSpec::float(
+                "open_timeout_s",
+                "s",
+                [0.1, 30.0],
+                Default::Float(3.0),
+                "fail if the hand has not opened by then",
+            ),
+        ],
+        failure_reasons: &["hand did not open"],
+        ..hand::MANIFEST
+    },
+    contract: hand::contract(
+        &[
             Command::always(Set::HandOpen),
             Command::always(Set::StiffnessRamp),
         ],
-        on_tick: &[Command::always(Set::HandOpen)],
-        on_halt: &[],
-        success: &[Rule::May(&[Fact::HandOpen])],
-        failure: &[Rule::May(&[Fact::HandNotOpen])],
-    }
+        &[Command::always(Set::HandOpen)],
+        hand::OPEN,
+        hand::NOT_OPEN,
+    ),
+    make: |leaf| {
+        Ok(Box::new(HandAction::new(
+            leaf,
+            HandCommand::Open,
+            "open_timeout_s",
+            "hand did not open",
+        )?))
+    },
 };
-
-/// The Release behaviour.
-pub struct Release;
-
-impl Release {
-    /// From the loaded leaf.
-    #[allow(clippy::new_ret_no_self)]
-    pub fn new(leaf: &LeafSpec) -> Result<HandAction, String> {
-        Ok(HandAction {
-            command: HandCommand::Open,
-            stiffness_n_per_m: need_f(leaf, "stiffness_z_n_per_m")?,
-            ramp_ns: secs_to_ns(need_f(leaf, "ramp_s")?),
-            timeout_ns: secs_to_ns(need_f(leaf, "open_timeout_s")?),
-            start_ns: 0,
-            failure: "hand did not open",
-        })
-    }
-}

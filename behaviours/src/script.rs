@@ -1,56 +1,50 @@
 //! Scripted leaves, for testing trees without a robot: `Script` returns a given sequence of
-//! statuses; `ScriptCondition` (script_condition.rs) is its instantaneous form (a guard's condition). `stand_ins`
-//! replaces the leaves of any tree by scripted ones (what `mocaman tick --script` runs), checked
-//! against each leaf's manifest.
+//! statuses; `ScriptCondition` (`script_condition.rs`) is its instantaneous form (a guard's
+//! condition). `stand_ins` replaces the leaves of any tree by scripted ones (what `mocaman tick
+//! --script` runs), checked against each leaf's manifest.
 
-use crate::{Behaviour, Ctx};
-use mocaman_tree::manifest::{Default, Outcomes, ParamSpec, ParamType};
+use crate::contract::{Contract, Fact, Rule};
+use crate::goal::Ctx;
+use crate::leaf::{Behaviour, Leaf};
+use mocaman_tree::manifest::{Default, ParamSpec, ParamType};
 use mocaman_tree::{
-    Blackboard, HaltProgress, LeafSpec, LeafStatus, Manifest, ScriptStatus, TreeSpec,
+    Blackboard, HaltProgress, LeafSpec, LeafStatus, Manifest, Outcomes, ScriptStatus, TreeSpec,
 };
 use std::collections::BTreeMap;
 
-/// Manifest of Script.
-pub const SCRIPT: Manifest = Manifest {
-    name: "Script",
-    summary: "Returns `statuses` one per tick, then repeats the last (the position carries over when it restarts). Its halt takes `halt_ticks` ticks. For testing trees.",
-    params: &[
-        ParamSpec {
-            name: "statuses",
-            ty: ParamType::Statuses,
-            default: Default::Required,
-            doc: "the statuses to return, one per tick",
-        },
-        ParamSpec {
-            name: "halt_ticks",
-            ty: ParamType::Int { min: 0, max: 20 },
-            default: Default::Int(0),
-            doc: "ticks its halt takes after the tick that asks; above 10 (the manifest's bound) the engine reports an overrun",
-        },
-    ],
-    ports: &[],
-    outcomes: Outcomes {
-        running: true,
-        success: true,
-        failure: true,
+/// Script.
+pub const LEAF: Leaf = Leaf {
+    manifest: Manifest {
+        name: "Script",
+        summary: "Returns `statuses` one per tick, then repeats the last (the position carries over when it restarts). Its halt takes `halt_ticks` ticks. For testing trees.",
+        params: &[
+            ParamSpec::of(
+                "statuses",
+                ParamType::Statuses,
+                Default::Required,
+                "the statuses to return, one per tick",
+            ),
+            ParamSpec::of(
+                "halt_ticks",
+                ParamType::Int { min: 0, max: 20 },
+                Default::Int(0),
+                "ticks its halt takes after the tick that asks; above 10 (the manifest's bound) the engine reports an overrun",
+            ),
+        ],
+        outcomes: Outcomes::ANY,
+        failure_reasons: &["scripted failure"],
+        halt_ticks: 10,
+        ..Manifest::BLANK
     },
-    failure_reasons: &["scripted failure"],
-    resources: &[],
-    halt_ticks: 10,
+    contract: ANY_OUTCOME,
+    make: |leaf| Ok(Box::new(Scripted::from_leaf(leaf)?)),
 };
 
-/// The abstract contract of Script for the model checker (see `contract.rs`).
-pub const SCRIPT_CONTRACT: crate::contract::Contract = {
-    #[allow(unused_imports)]
-    use crate::contract::{Fact, Rule};
-    crate::contract::Contract {
-        name: "Script",
-        on_start: &[],
-        on_tick: &[],
-        on_halt: &[],
-        success: &[Rule::May(&[Fact::Always])],
-        failure: &[Rule::May(&[Fact::Always])],
-    }
+/// The contract of both scripted leaves: any outcome at any tick.
+pub(crate) const ANY_OUTCOME: Contract = Contract {
+    success: &[Rule::May(&[Fact::Always])],
+    failure: &[Rule::May(&[Fact::Always])],
+    ..Contract::NONE
 };
 
 /// A scripted leaf.

@@ -1,51 +1,35 @@
 //! SetBool: write a blackboard flag.
 
-use crate::{Behaviour, Ctx};
-use mocaman_tree::manifest::{Default, Direction, Outcomes, ParamSpec, ParamType, PortSpec};
-use mocaman_tree::{BbType, Blackboard, KeyId, LeafSpec, LeafStatus, Manifest, Value};
-
-/// Manifest.
-pub const MANIFEST: Manifest = Manifest {
-    name: "SetBool",
-    summary: "Writes `value` to the key. Instantaneous.",
-    params: &[ParamSpec {
-        name: "value",
-        ty: ParamType::Bool,
-        default: Default::Required,
-        doc: "the value to write",
-    }],
-    ports: &[PortSpec {
-        name: "key",
-        dir: Direction::Out,
-        ty: BbType::Bool,
-        required: true,
-        doc: "the flag",
-    }],
-    outcomes: Outcomes {
-        running: false,
-        success: true,
-        failure: false,
-    },
-    failure_reasons: &[],
-    resources: &[],
-    halt_ticks: 0,
-};
-
-/// The abstract contract of SetBool for the model checker (see `contract.rs`).
-pub const CONTRACT: crate::contract::Contract = {
-    #[allow(unused_imports)]
-    use crate::contract::{Command, Fact, Rule, Set};
-    crate::contract::Contract {
-        name: "SetBool",
-        on_start: &[],
-        on_tick: &[Command::always(Set::PortFromParam)],
-        on_halt: &[],
-        success: &[Rule::Must(&[Fact::Always])],
-        failure: &[],
-    }
-};
+use crate::contract::{Command, Contract, Fact, Rule, Set};
+use crate::goal::Ctx;
+use crate::leaf::{Behaviour, Leaf, need_port};
+use mocaman_tree::manifest::{Default, ParamSpec, ParamType, PortSpec};
+use mocaman_tree::{BbType, Blackboard, KeyId, LeafSpec, LeafStatus, Manifest, Outcomes, Value};
 
 /// SetBool.
+pub const LEAF: Leaf = Leaf {
+    manifest: Manifest {
+        name: "SetBool",
+        summary: "Writes `value` to the key. Instantaneous.",
+        params: &[ParamSpec::of(
+            "value",
+            ParamType::Bool,
+            Default::Required,
+            "the value to write",
+        )],
+        ports: &[PortSpec::output("key", BbType::Bool, "the flag")],
+        outcomes: Outcomes::INSTANT,
+        ..Manifest::BLANK
+    },
+    contract: Contract {
+        on_tick: &[Command::always(Set::PortFromParam)],
+        success: &[Rule::Must(&[Fact::Always])],
+        ..Contract::NONE
+    },
+    make: |leaf| Ok(Box::new(SetBool::new(leaf)?)),
+};
+
+/// The behaviour.
 pub struct SetBool {
     key: KeyId,
     value: bool,
@@ -55,7 +39,7 @@ impl SetBool {
     /// From the loaded leaf.
     pub fn new(leaf: &LeafSpec) -> Result<Self, String> {
         Ok(Self {
-            key: leaf.port("key").ok_or("port `key` unbound")?,
+            key: need_port(leaf, "key")?,
             value: leaf.bool("value").ok_or("parameter `value` missing")?,
         })
     }

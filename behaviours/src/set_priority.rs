@@ -1,44 +1,35 @@
-//! SetPriority: switch between arm and base priority (SPEC.md section 4: wave in / wave out).
+//! SetPriority: switch between arm and base priority (docs/tree.md, "The shipped leaves": the
+//! worker's wave in and wave out in the paper's tasks).
 
+use crate::contract::{Command, Contract, Fact, Rule, Set};
+use crate::goal::Ctx;
+use crate::leaf::{Behaviour, Leaf, need_choice, priority_of};
 use crate::resource::PRIORITY;
-use crate::{Behaviour, Ctx, priority_of};
 use mocaman_safety::Priority;
-use mocaman_tree::manifest::{Default, Outcomes, ParamSpec, ParamType};
-use mocaman_tree::{Blackboard, LeafSpec, LeafStatus, Manifest};
+use mocaman_tree::manifest::{Default, ParamSpec};
+use mocaman_tree::{Blackboard, LeafSpec, LeafStatus, Manifest, Outcomes};
 
-/// Manifest.
-pub const MANIFEST: Manifest = Manifest {
-    name: "SetPriority",
-    summary: "Sets the conjoined priority (arm: the weights and impedance for reaching; base: for walking). Instantaneous. The supervisor applies it while conjoined.",
-    params: &[ParamSpec {
-        name: "priority",
-        ty: ParamType::Enum(&["arm", "base"]),
-        default: Default::Required,
-        doc: "the new priority",
-    }],
-    ports: &[],
-    outcomes: Outcomes {
-        running: false,
-        success: true,
-        failure: false,
-    },
-    failure_reasons: &[],
-    resources: &[PRIORITY],
-    halt_ticks: 0,
-};
-
-/// The abstract contract of SetPriority for the model checker (see `contract.rs`).
-pub const CONTRACT: crate::contract::Contract = {
-    #[allow(unused_imports)]
-    use crate::contract::{Command, Fact, Rule, Set};
-    crate::contract::Contract {
+/// SetPriority.
+pub const LEAF: Leaf = Leaf {
+    manifest: Manifest {
         name: "SetPriority",
-        on_start: &[],
+        summary: "Sets the conjoined priority (arm: the weights and impedance for reaching; base: for walking). Instantaneous. The supervisor applies it while conjoined.",
+        params: &[ParamSpec::choice(
+            "priority",
+            &["arm", "base"],
+            Default::Required,
+            "the new priority",
+        )],
+        outcomes: Outcomes::INSTANT,
+        resources: &[PRIORITY],
+        ..Manifest::BLANK
+    },
+    contract: Contract {
         on_tick: &[Command::always(Set::PriorityFromParam)],
-        on_halt: &[],
         success: &[Rule::Must(&[Fact::Always])],
-        failure: &[],
-    }
+        ..Contract::NONE
+    },
+    make: |leaf| Ok(Box::new(SetPriority::new(leaf)?)),
 };
 
 /// The behaviour.
@@ -50,10 +41,7 @@ impl SetPriority {
     /// From the loaded leaf.
     pub fn new(leaf: &LeafSpec) -> Result<Self, String> {
         Ok(Self {
-            priority: priority_of(
-                leaf.choice("priority")
-                    .ok_or("parameter `priority` missing")?,
-            ),
+            priority: priority_of(need_choice(leaf, "priority")?),
         })
     }
 }

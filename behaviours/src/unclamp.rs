@@ -1,51 +1,33 @@
 //! Unclamp: wait for the worker to open the clamp, then for the supervisor's 3 s hold to end.
 
-use crate::goal::ModeRequest;
+use crate::contract::{Command, Contract, Fact, Rule, Set};
+use crate::goal::{Ctx, ModeRequest};
+use crate::leaf::{Behaviour, Leaf};
 use crate::resource::MODE;
-use crate::{Behaviour, Ctx};
 use mocaman_safety::Mode;
-use mocaman_tree::manifest::Outcomes;
-use mocaman_tree::{Blackboard, LeafSpec, LeafStatus, Manifest};
+use mocaman_tree::{Blackboard, LeafStatus, Manifest, Outcomes};
 
-/// Manifest.
-pub const MANIFEST: Manifest = Manifest {
-    name: "Unclamp",
-    summary: "Waits for the clamp's switch to open; then asks for autonomous mode, which the supervisor grants only after its 3 s hold (SPEC.md section 4). Succeeds when the robot is autonomous again.",
-    params: &[],
-    ports: &[],
-    outcomes: Outcomes {
-        running: true,
-        success: true,
-        failure: true,
-    },
-    failure_reasons: &["supervisor fault"],
-    resources: &[MODE],
-    halt_ticks: 0,
-};
-
-/// The abstract contract of Unclamp for the model checker (see `contract.rs`).
-pub const CONTRACT: crate::contract::Contract = {
-    #[allow(unused_imports)]
-    use crate::contract::{Command, Fact, Rule, Set};
-    crate::contract::Contract {
+/// Unclamp.
+pub const LEAF: Leaf = Leaf {
+    manifest: Manifest {
         name: "Unclamp",
-        on_start: &[],
+        summary: "Waits for the clamp's switch to open; then asks for autonomous mode, which the supervisor grants only after its 3 s hold (docs/supervisor.md). Succeeds when the robot is autonomous again.",
+        outcomes: Outcomes::ANY,
+        failure_reasons: &["supervisor fault"],
+        resources: &[MODE],
+        ..Manifest::BLANK
+    },
+    contract: Contract {
         on_tick: &[Command::when(&[Fact::ClampOpen], Set::ModeAutonomous)],
-        on_halt: &[],
         success: &[Rule::Must(&[Fact::ClampOpen, Fact::Autonomous])],
         failure: &[Rule::Must(&[Fact::Fault])],
-    }
+        ..Contract::NONE
+    },
+    make: |_| Ok(Box::new(Unclamp)),
 };
 
 /// The behaviour.
 pub struct Unclamp;
-
-impl Unclamp {
-    /// From the loaded leaf.
-    pub fn new(_leaf: &LeafSpec) -> Result<Self, String> {
-        Ok(Self)
-    }
-}
 
 impl Behaviour for Unclamp {
     fn tick(&mut self, cx: &mut Ctx, _bb: &mut Blackboard, _now_ns: u64) -> LeafStatus {

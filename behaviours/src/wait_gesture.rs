@@ -1,49 +1,38 @@
-//! WaitGesture: succeed when the worker makes a gesture (Myo armband, SPEC.md section 4).
+//! WaitGesture: succeed when the worker makes a gesture (the Myo armband's, docs/tree.md, "The
+//! shipped leaves").
 
-use crate::{Behaviour, Ctx};
+use crate::contract::{Contract, Fact, Rule};
+use crate::goal::Ctx;
+use crate::leaf::{Behaviour, Leaf, need_choice};
 use mocaman_human::Gesture;
-use mocaman_tree::manifest::{Default, Outcomes, ParamSpec, ParamType};
-use mocaman_tree::{Blackboard, LeafSpec, LeafStatus, Manifest};
+use mocaman_tree::manifest::{Default, ParamSpec};
+use mocaman_tree::{Blackboard, LeafSpec, LeafStatus, Manifest, Outcomes};
 
-/// Manifest.
-pub const MANIFEST: Manifest = Manifest {
-    name: "WaitGesture",
-    summary: "Waits until the worker makes `gesture` (an edge: a gesture held since before the leaf started does not count). Runs forever otherwise: put it under a `Timeout` or document why not.",
-    params: &[ParamSpec {
-        name: "gesture",
-        ty: ParamType::Enum(&[
-            "double_tap",
-            "wave_in",
-            "wave_out",
-            "fist",
-            "fingers_spread",
-        ]),
-        default: Default::Required,
-        doc: "the gesture to wait for",
-    }],
-    ports: &[],
-    outcomes: Outcomes {
-        running: true,
-        success: true,
-        failure: false,
-    },
-    failure_reasons: &[],
-    resources: &[],
-    halt_ticks: 0,
-};
-
-/// The abstract contract of WaitGesture for the model checker (see `contract.rs`).
-pub const CONTRACT: crate::contract::Contract = {
-    #[allow(unused_imports)]
-    use crate::contract::{Fact, Rule};
-    crate::contract::Contract {
+/// WaitGesture.
+pub const LEAF: Leaf = Leaf {
+    manifest: Manifest {
         name: "WaitGesture",
-        on_start: &[],
-        on_tick: &[],
-        on_halt: &[],
+        summary: "Waits until the worker makes `gesture` (an edge: a gesture held since before the leaf started does not count). Runs forever otherwise: put it under a `Timeout` or document why not.",
+        params: &[ParamSpec::choice(
+            "gesture",
+            &[
+                "double_tap",
+                "wave_in",
+                "wave_out",
+                "fist",
+                "fingers_spread",
+            ],
+            Default::Required,
+            "the gesture to wait for",
+        )],
+        outcomes: Outcomes::UNTIL_SUCCESS,
+        ..Manifest::BLANK
+    },
+    contract: Contract {
         success: &[Rule::Must(&[Fact::GestureArrived])],
-        failure: &[],
-    }
+        ..Contract::NONE
+    },
+    make: |leaf| Ok(Box::new(WaitGesture::new(leaf)?)),
 };
 
 /// The behaviour.
@@ -54,9 +43,7 @@ pub struct WaitGesture {
 impl WaitGesture {
     /// From the loaded leaf.
     pub fn new(leaf: &LeafSpec) -> Result<Self, String> {
-        let name = leaf
-            .choice("gesture")
-            .ok_or("parameter `gesture` missing")?;
+        let name = need_choice(leaf, "gesture")?;
         let want = Gesture::parse(name).ok_or_else(|| format!("unknown gesture `{name}`"))?;
         Ok(Self { want })
     }

@@ -18,10 +18,8 @@
 //! remaining times of the pending timers then take only values made of the tree's and the
 //! supervisor's constants, so the number of states does not grow with the lengths of the timeouts.
 
-use mocaman_behaviours::contract::{
-    self as contract_mod, Command, Contract, LeafFacts, Set, contract,
-};
-use mocaman_behaviours::{GestureGate, HandCommand, ModeRequest};
+use mocaman_behaviours::contract::{self as contract_mod, Command, Contract, LeafFacts, Set};
+use mocaman_behaviours::{GestureGate, HandCommand, ModeRequest, contract_of};
 use mocaman_human::Gesture;
 use mocaman_safety::{
     EndReason, Event as SupEvent, Mode, Priority, SensorSample, SupervisorInput, SupervisorParams,
@@ -235,7 +233,7 @@ pub struct Step {
     /// What the monitor saw.
     pub observation: Observation,
     /// The properties violated in this step.
-    pub violations: Vec<(crate::Property, String)>,
+    pub violations: Vec<(crate::props::Property, String)>,
     /// The step changed nothing but time (pruned by the search when the environment was quiet).
     pub idle: bool,
 }
@@ -246,7 +244,7 @@ impl<'a> Model<'a> {
         let mut leaves = Vec::with_capacity(spec.leaves.len());
         let mut gestures = Vec::new();
         for l in &spec.leaves {
-            let c = contract(l.manifest.name).ok_or_else(|| {
+            let c = contract_of(l.manifest.name).ok_or_else(|| {
                 format!(
                     "{}: leaf `{}` has no contract: the model checker cannot run it",
                     spec.location(l.node),

@@ -7,7 +7,8 @@
 //! Proptest draws the events: a pull at the clamp (time, size, direction), the FT sensor going
 //! silent, the worker unclamping early (mid-carry) or late, the gestures' timing.
 
-use mocaman_behaviours::contract::{LeafFacts, World, allowed, contract};
+use mocaman_behaviours::contract::{LeafFacts, World, allowed};
+use mocaman_behaviours::contract_of;
 use mocaman_runtime::{RunOptions, SimRun};
 use mocaman_safety::SupervisorConfig;
 use mocaman_sim::Scenario;
@@ -86,7 +87,7 @@ fn run(ev: &Events) -> Result<(usize, usize), TestCaseError> {
         {
             calls += 1;
             let leaf = &r.tree.spec.leaves[c.leaf as usize];
-            let Some(k) = contract(leaf.manifest.name) else {
+            let Some(k) = contract_of(leaf.manifest.name) else {
                 return Err(TestCaseError::fail(format!(
                     "no contract for {}",
                     leaf.manifest.name

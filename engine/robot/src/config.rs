@@ -217,18 +217,4 @@ impl RobotConfig {
         }
         Ok(())
     }
-
-    /// Load the URDF with this configuration: the base added, gravity set, the named frames checked.
-    pub fn load_model(&self, urdf: &Path) -> Result<crate::Model, ModelError> {
-        let mut model = crate::urdf::load_urdf_file(urdf, self.base.as_ref())?;
-        model.gravity = Vector3::from(self.gravity_m_per_s2);
-        for name in [
-            &self.frames.end_effector,
-            &self.frames.ft_sensor,
-            &self.frames.arm_base,
-        ] {
-            model.frame_id(name)?;
-        }
-        Ok(model)
-    }
 }

@@ -10,7 +10,12 @@ use crate::spatial::Motion;
 /// `data.world_from_joint[i]` (the parent must be placed already) and returns `parent_from_joint`.
 /// The first step of every algorithm's forward pass.
 #[inline]
-pub(crate) fn place_joint(model: &Model, data: &mut Data, i: usize, qi: f64) -> crate::Se3 {
+pub(crate) fn place_joint(
+    model: &Model,
+    data: &mut Data,
+    i: usize,
+    qi: f64,
+) -> crate::spatial::Se3 {
     let j = &model.joints[i];
     let li = j.parent_from_joint.mul(&j.joint_transform(qi));
     data.parent_from_joint[i] = li;
@@ -60,7 +65,11 @@ pub fn forward_kinematics_second_order(
 
 /// `world_from_frame` of frame `frame_id`, after [`forward_kinematics`]. Also stored in
 /// `data.world_from_frame[frame_id]`.
-pub fn update_frame_placement(model: &Model, data: &mut Data, frame_id: usize) -> crate::Se3 {
+pub fn update_frame_placement(
+    model: &Model,
+    data: &mut Data,
+    frame_id: usize,
+) -> crate::spatial::Se3 {
     let f = &model.frames[frame_id];
     let o = data.world_from_joint[f.parent_joint].mul(&f.joint_from_frame);
     data.world_from_frame[frame_id] = o;

@@ -10,7 +10,7 @@ use crate::model::{JointKind, Model};
 /// Frame Jacobian (6 x nv) of frame `frame_id`, after [`crate::forward_kinematics`]; written to
 /// `data.frame_jacobian`. Also updates `data.world_from_frame[frame_id]`.
 pub fn frame_jacobian(model: &Model, data: &mut Data, frame_id: usize) {
-    let world_from_frame = crate::update_frame_placement(model, data, frame_id);
+    let world_from_frame = crate::forward_kinematics::update_frame_placement(model, data, frame_id);
     let p_f = world_from_frame.trans;
     data.frame_jacobian.fill(0.0);
     let mut i = model.frames[frame_id].parent_joint;

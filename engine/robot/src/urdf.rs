@@ -20,7 +20,7 @@
 //!   or not, are never opened: the paths are neither resolved nor checked.
 //! - The URDF's root link is fixed in the world when no base is configured.
 
-use crate::config::MobileBaseConfig;
+use crate::config::{MobileBaseConfig, RobotConfig};
 use crate::error::{Location, ModelError, UrdfProblem};
 use crate::model::{Frame, FrameKind, Joint, JointKind, JointLimits, Model};
 use crate::spatial::{Inertia, Se3};
@@ -681,4 +681,20 @@ fn add_base(model: &mut Model, b: &MobileBaseConfig) {
         joint_from_frame: Se3::identity(),
         kind: FrameKind::Link,
     });
+}
+
+impl RobotConfig {
+    /// Load the URDF with this configuration: the base added, gravity set, the named frames checked.
+    pub fn load_model(&self, urdf: &Path) -> Result<Model, ModelError> {
+        let mut model = load_urdf_file(urdf, self.base.as_ref())?;
+        model.gravity = Vector3::from(self.gravity_m_per_s2);
+        for name in [
+            &self.frames.end_effector,
+            &self.frames.ft_sensor,
+            &self.frames.arm_base,
+        ] {
+            model.frame_id(name)?;
+        }
+        Ok(model)
+    }
 }

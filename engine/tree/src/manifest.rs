@@ -1,7 +1,8 @@
-//! Node manifests: what a leaf behaviour declares about itself (DESIGN principle 3).
+//! Node manifests: what a leaf behaviour declares about itself (docs/tree.md, "Leaves").
 //!
 //! The loader, the checker, the model checker and the generated node reference all read these
-//! static tables; nothing about a leaf is known anywhere else.
+//! static tables; nothing about a leaf is known anywhere else. The `const` constructors below
+//! keep a manifest to one line per parameter or port.
 
 use crate::blackboard::BbType;
 
@@ -89,6 +90,56 @@ pub struct ParamSpec {
     pub doc: &'static str,
 }
 
+impl ParamSpec {
+    /// A real number in `[range[0], range[1]]` `unit`.
+    pub const fn float(
+        name: &'static str,
+        unit: &'static str,
+        range: [f64; 2],
+        default: Default,
+        doc: &'static str,
+    ) -> Self {
+        Self {
+            name,
+            ty: ParamType::Float {
+                unit,
+                min: range[0],
+                max: range[1],
+            },
+            default,
+            doc,
+        }
+    }
+    /// One name of `names`.
+    pub const fn choice(
+        name: &'static str,
+        names: &'static [&'static str],
+        default: Default,
+        doc: &'static str,
+    ) -> Self {
+        Self {
+            name,
+            ty: ParamType::Enum(names),
+            default,
+            doc,
+        }
+    }
+    /// Any other type.
+    pub const fn of(
+        name: &'static str,
+        ty: ParamType,
+        default: Default,
+        doc: &'static str,
+    ) -> Self {
+        Self {
+            name,
+            ty,
+            default,
+            doc,
+        }
+    }
+}
+
 /// Whether a leaf reads or writes a blackboard key.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Direction {
@@ -113,6 +164,29 @@ pub struct PortSpec {
     pub doc: &'static str,
 }
 
+impl PortSpec {
+    /// A key the leaf reads; the task file must bind it.
+    pub const fn input(name: &'static str, ty: BbType, doc: &'static str) -> Self {
+        Self {
+            name,
+            dir: Direction::In,
+            ty,
+            required: true,
+            doc,
+        }
+    }
+    /// A key the leaf writes; the task file must bind it.
+    pub const fn output(name: &'static str, ty: BbType, doc: &'static str) -> Self {
+        Self {
+            name,
+            dir: Direction::Out,
+            ty,
+            required: true,
+            doc,
+        }
+    }
+}
+
 /// Which statuses a leaf's tick may return.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct Outcomes {
@@ -122,6 +196,33 @@ pub struct Outcomes {
     pub success: bool,
     /// May return Failure.
     pub failure: bool,
+}
+
+impl Outcomes {
+    /// Running, then success or failure.
+    pub const ANY: Self = Self {
+        running: true,
+        success: true,
+        failure: true,
+    };
+    /// Running until it succeeds; never fails.
+    pub const UNTIL_SUCCESS: Self = Self {
+        running: true,
+        success: true,
+        failure: false,
+    };
+    /// Instantaneous success or failure (a guard's condition).
+    pub const CONDITION: Self = Self {
+        running: false,
+        success: true,
+        failure: true,
+    };
+    /// Instantaneous success (an action that cannot fail).
+    pub const INSTANT: Self = Self {
+        running: false,
+        success: true,
+        failure: false,
+    };
 }
 
 /// Everything a leaf behaviour declares.
@@ -147,6 +248,19 @@ pub struct Manifest {
 }
 
 impl Manifest {
+    /// What a manifest leaves out when it writes `..Manifest::BLANK`: no parameters, ports,
+    /// failure reasons or resources, a halt done in its tick (its name, summary and outcomes are
+    /// always written).
+    pub const BLANK: Self = Self {
+        name: "",
+        summary: "",
+        params: &[],
+        ports: &[],
+        outcomes: Outcomes::INSTANT,
+        failure_reasons: &[],
+        resources: &[],
+        halt_ticks: 0,
+    };
     /// The parameter called `name`.
     pub fn param(&self, name: &str) -> Option<(usize, &ParamSpec)> {
         self.params.iter().enumerate().find(|(_, p)| p.name == name)

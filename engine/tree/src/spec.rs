@@ -281,13 +281,13 @@ impl TreeSpec {
             .position(|k| k.name == name)
             .map(|i| KeyId(i as u16))
     }
-    /// The types of the keys, for [`crate::Blackboard::new`].
+    /// The types of the keys, for [`crate::blackboard::Blackboard::new`].
     pub fn key_types(&self) -> Vec<BbType> {
         self.keys.iter().map(|k| k.ty).collect()
     }
     /// A blackboard with the initial values set.
-    pub fn blackboard(&self) -> crate::Blackboard {
-        let mut bb = crate::Blackboard::new(&self.key_types());
+    pub fn blackboard(&self) -> crate::blackboard::Blackboard {
+        let mut bb = crate::blackboard::Blackboard::new(&self.key_types());
         for (i, k) in self.keys.iter().enumerate() {
             if let Some(v) = k.init {
                 bb.set(KeyId(i as u16), v);

@@ -3,8 +3,8 @@
 //! runs for more than one tick. The memory sequence does not tick it again while the later
 //! siblings run, so it does not guard them (a guard under a memory sequence); a `Guard` does.
 
+use super::common::{Finding, Severity, leaf};
 use super::outcomes::{analyse, of};
-use super::{Finding, Severity, leaf};
 use mocaman_tree::{Kind, TreeSpec};
 
 /// The findings.

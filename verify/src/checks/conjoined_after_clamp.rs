@@ -2,7 +2,7 @@
 //! worker leads the hand to the object while clamped) needs a `Clamp` sequenced before it, or an
 //! `IsConjoined` guard above it.
 
-use super::{Finding, Severity, ancestors, leaf, sequenced_before};
+use super::common::{Finding, Severity, ancestors, leaf, sequenced_before};
 use mocaman_tree::{Kind, NodeId, TreeSpec};
 
 /// The findings.

@@ -3,7 +3,7 @@
 //! later). What happens when the task fails while holding is the runtime's safe stop; the model
 //! checker's `not_holding_at_success` decides the exact question.
 
-use super::{Finding, Severity, leaf, sequenced_before};
+use super::common::{Finding, Severity, leaf, sequenced_before};
 use mocaman_tree::{Kind, NodeId, TreeSpec};
 
 fn named(spec: &TreeSpec, name: &str) -> Vec<NodeId> {

@@ -3,14 +3,15 @@
 //! (can fail, e.g. `Conjoined` when the worker unclamps), or a documented reason (`untimed:
 //! "..."` on the leaf).
 
+use super::common::{Finding, Severity, ancestors, leaf, leaves_under};
 use super::outcomes::{Can, analyse, of};
-use super::{Finding, Severity, ancestors, leaf, leaves_under};
-use mocaman_behaviours::contract::{Fact, Rule, contract};
+use mocaman_behaviours::contract::{Fact, Rule};
+use mocaman_behaviours::contract_of;
 use mocaman_tree::{Kind, NodeId, TreeSpec};
 
 fn waits_on_human(spec: &TreeSpec, n: NodeId) -> bool {
     let Some(l) = leaf(spec, n) else { return false };
-    let Some(c) = contract(l.manifest.name) else {
+    let Some(c) = contract_of(l.manifest.name) else {
         return false;
     };
     let human = |f: &&Fact| {

@@ -1,7 +1,8 @@
 //! Which statuses each node can end a tick with, bottom up from the leaves' manifests and
 //! contracts: the basis of the unreachable-children and wait checks.
 
-use mocaman_behaviours::contract::{Fact, Rule, contract};
+use mocaman_behaviours::contract::{Fact, Rule};
+use mocaman_behaviours::contract_of;
 use mocaman_tree::spec::ParallelPolicy;
 use mocaman_tree::{Kind, NodeId, TreeSpec};
 
@@ -31,7 +32,7 @@ fn leaf_can(spec: &TreeSpec, l: u16) -> Can {
                 && (unclamp_ok || !f.contains(&Fact::UnclampAccepted))
         })
     };
-    match contract(leaf.manifest.name) {
+    match contract_of(leaf.manifest.name) {
         Some(c) => Can {
             run: o.running,
             success: o.success && possible(c.success),

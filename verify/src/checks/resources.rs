@@ -2,7 +2,7 @@
 //! priority, stiffness, hand, mode): the manifests' `resources`, over every pair of leaves under
 //! different children of a `Parallel`.
 
-use super::{Finding, concurrent_conflicts};
+use super::common::{Finding, concurrent_conflicts};
 use mocaman_tree::TreeSpec;
 
 /// The findings.

@@ -1,7 +1,7 @@
 //! No blackboard key written by leaves in two branches that can run at the same time (the
 //! leaves' output ports, over every pair under different children of a `Parallel`).
 
-use super::{Finding, concurrent_conflicts};
+use super::common::{Finding, concurrent_conflicts};
 use mocaman_tree::TreeSpec;
 use mocaman_tree::manifest::Direction;
 

@@ -1,8 +1,8 @@
 //! Unreachable children: a sequence's children after one that can never succeed, a fallback's
 //! after one that can never fail, a guard's child whose condition can never succeed.
 
+use super::common::{Finding, Severity};
 use super::outcomes::{analyse, of};
-use super::{Finding, Severity};
 use mocaman_tree::{Kind, NodeId, TreeSpec};
 
 /// The findings.
