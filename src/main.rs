@@ -8,6 +8,7 @@ mod tree_cmds;
 mod verify_cmd;
 
 use clap::{Parser, Subcommand, ValueEnum};
+use output::Failed;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -180,29 +181,6 @@ enum Command {
         #[arg(long = "include-dir", value_name = "DIR")]
         include_dirs: Vec<PathBuf>,
     },
-}
-
-/// How a verb ended, and so the exit code (README, "Exit codes").
-pub enum Failed {
-    /// `check` or `verify` read the files and found errors: exit 1.
-    Findings(String),
-    /// The verb could not do its job (bad input, options, files, output), or `run`'s task did
-    /// not succeed: exit 2. `report` (the run's summary) goes to standard output first.
-    Error {
-        /// What to print on standard output first (a run's summary), if anything.
-        report: Option<String>,
-        /// The message, on standard error.
-        message: String,
-    },
-}
-
-impl From<String> for Failed {
-    fn from(message: String) -> Self {
-        Failed::Error {
-            report: None,
-            message,
-        }
-    }
 }
 
 fn dispatch(cli: Cli) -> Result<String, Failed> {

@@ -116,7 +116,7 @@ pub fn run_ros2(
     out: Option<&Path>,
     duration_s: Option<f64>,
     no_stiffness_raise: bool,
-) -> Result<String, crate::Failed> {
+) -> Result<String, crate::output::Failed> {
     let cfg = match config {
         Some(p) => Ros2Config::load(p).map_err(|e| e.to_string())?,
         None => Ros2Config::default(),
@@ -156,7 +156,7 @@ pub fn run_ros2(
     if report.status == mocaman_tree::Status::Success {
         return Ok(t);
     }
-    Err(crate::Failed::Error {
+    Err(crate::output::Failed::Error {
         report: Some(t),
         message: match report.ended {
             Ended::Interrupted => {

@@ -22,11 +22,11 @@ pub fn run(
     scenario: Option<&Path>,
     out: Option<&Path>,
     no_stiffness_raise: bool,
-) -> Result<String, crate::Failed> {
+) -> Result<String, crate::output::Failed> {
     let (text, ended) = run_task(task, scenario, out, no_stiffness_raise)?;
     match ended {
         None => Ok(text),
-        Some(message) => Err(crate::Failed::Error {
+        Some(message) => Err(crate::output::Failed::Error {
             report: Some(text),
             message,
         }),
