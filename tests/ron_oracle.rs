@@ -1,4 +1,4 @@
-//! The task-file reader (engine/tree/src/ron_reader.rs) against the `ron` crate as an oracle: every
+//! The task-file reader (engine/input/src/ron_reader.rs) against the `ron` crate as an oracle: every
 //! file the reader accepts is valid RON for `ron`, and syntax errors are rejected by both.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 

@@ -3,7 +3,7 @@
 //!
 //! Errors name the file, line and column and quote the line, as the task loader's do: syntax and
 //! type errors at the `ron` crate's span, range errors at the value (located with the task
-//! reader's positions, `mocaman_tree::ron_reader`), with the field's path. A byte-order mark is
+//! reader's positions, `mocaman_input::ron_reader`), with the field's path. A byte-order mark is
 //! accepted; only a regular file of at most [`MAX_SCENARIO_BYTES`] is read.
 //!
 //! Validation has two parts: [`Scenario::parse`] checks what needs no robot (finite values, times
@@ -11,8 +11,8 @@
 //! horizontally and [`Z_RANGE_M`] high, angles in radians, masses, forces); and
 //! [`Scenario::check_robot`] checks the start against the robot (the arm's joint limits).
 
-use mocaman_tree::ron_reader::{self, Pos};
-use mocaman_tree::{Diagnostic, source};
+use mocaman_input::RonError;
+use mocaman_input::ron_file::{self, invalid};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -303,82 +303,8 @@ pub struct Scenario {
     pub plant: PlantSpec,
 }
 
-/// A scenario error: where and what.
-#[derive(Debug, thiserror::Error)]
-pub enum ScenarioError {
-    /// The file could not be read.
-    #[error("cannot read `{path}`: {message}")]
-    Io {
-        /// The file.
-        path: String,
-        /// The OS error.
-        message: String,
-    },
-    /// RON syntax or type error.
-    #[error("{path}:{line}:{col}: {message}{excerpt}")]
-    Parse {
-        /// The file.
-        path: String,
-        /// Line.
-        line: usize,
-        /// Column.
-        col: usize,
-        /// What.
-        message: String,
-        /// The quoted line with a caret (empty when there is none), starting with a line break.
-        excerpt: String,
-    },
-    /// A value out of its range.
-    #[error("{path}:{line}:{col}: `{field}`: {message}{excerpt}")]
-    Invalid {
-        /// The file.
-        path: String,
-        /// Line of the value (or of its nearest written parent, for a defaulted one).
-        line: usize,
-        /// Column.
-        col: usize,
-        /// The field, as a path (`human.path[1].t_s`).
-        field: String,
-        /// What.
-        message: String,
-        /// The quoted line with a caret, starting with a line break.
-        excerpt: String,
-    },
-}
-
-/// The quoted source line with a caret under `line:col`, as the task loader prints it.
-fn excerpt(path: &str, text: &str, line: usize, col: usize) -> String {
-    let pos = Pos {
-        line: line as u32,
-        col: col as u32,
-        offset: 0,
-    };
-    let rendered = Diagnostic::new(path, text, pos, "").to_string();
-    match rendered.split_once('\n') {
-        Some((_, rest)) => format!("\n{rest}"),
-        None => String::new(),
-    }
-}
-
-/// A range error, located in `text` (the file's own text) at `field`.
-fn invalid(path: &str, text: &str, field: &str, message: String) -> ScenarioError {
-    let pos = ron_reader::parse_positions(text)
-        .map(|v| v.locate(field))
-        .unwrap_or(Pos {
-            line: 1,
-            col: 1,
-            offset: 0,
-        });
-    let (line, col) = (pos.line as usize, pos.col as usize);
-    ScenarioError::Invalid {
-        path: path.to_string(),
-        line,
-        col,
-        field: field.to_string(),
-        message,
-        excerpt: excerpt(path, text, line, col),
-    }
-}
+/// A scenario error: where and what (the shared reader's, `mocaman_input::ron_file`).
+pub type ScenarioError = RonError;
 
 /// A number as written in messages: plain, or with an exponent when very large or small.
 fn num(x: f64) -> String {
@@ -395,39 +321,15 @@ type Bad = (String, String);
 impl Scenario {
     /// Read and validate a scenario file (without a robot; see [`Scenario::check_robot`]).
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
-        let p = path.display().to_string();
-        let text = source::read_text(path, MAX_SCENARIO_BYTES).map_err(|e| ScenarioError::Io {
-            path: p.clone(),
-            message: e.to_string(),
-        })?;
-        Self::parse(&p, &text)
+        let text = ron_file::read_text(path, MAX_SCENARIO_BYTES)?;
+        Self::parse(&path.display().to_string(), &text)
     }
 
     /// Parse and validate scenario text (`path` names it in errors; a byte-order mark is
     /// skipped).
     pub fn parse(path: &str, text: &str) -> Result<Self, ScenarioError> {
         let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-        let s: Scenario = ron::from_str(text).map_err(|e| {
-            let (line, col) = (e.span.start.line, e.span.start.col);
-            // A look-alike character where ron stopped (a typographic quote, a Cyrillic letter).
-            let hint = text
-                .lines()
-                .nth(line.saturating_sub(1))
-                .and_then(|l| {
-                    l.chars()
-                        .skip(col.saturating_sub(1))
-                        .find(|c| !c.is_ascii_whitespace())
-                })
-                .and_then(ron_reader::lookalike_hint)
-                .map_or(String::new(), |h| format!(" {h}"));
-            ScenarioError::Parse {
-                path: path.to_string(),
-                line,
-                col,
-                message: format!("{}{hint}", e.code),
-                excerpt: excerpt(path, text, line, col),
-            }
-        })?;
+        let s: Scenario = ron_file::parse(path, text)?;
         s.validate()
             .map_err(|(field, message)| invalid(path, text, &field, message))?;
         Ok(s)

@@ -1,7 +1,8 @@
 //! mocaman-tree: the behaviour-tree runtime.
 //!
-//! - [`ron_reader`]: RON with positions; [`source`]: bounded reads of regular files only; [`load`]: task files to a checked [`TreeSpec`], every error
-//!   a [`Diagnostic`] with `file:line:col`.
+//! - [`load`]: task files to a checked [`TreeSpec`], every error a [`Diagnostic`] with
+//!   `file:line:col`; [`ron_reader`] (RON with positions), [`source`] (bounded reads of regular
+//!   files) and [`diag`] are `mocaman-input`'s, re-exported.
 //! - [`spec`]: the immutable definition; [`tick`]: the run-time state and the allocation-free tick.
 //! - [`manifest`]: what leaves declare; [`blackboard`]: typed keys.
 //! - [`export`]: Graphviz DOT and BehaviorTree.CPP v4 XML; [`reference`]: the node reference text.
@@ -9,15 +10,14 @@
 //! The engine knows nothing of robots: leaves are run through [`LeafDriver`].
 
 pub mod blackboard;
-pub mod diag;
 pub mod export;
 pub mod load;
 pub mod manifest;
 pub mod reference;
-pub mod ron_reader;
-pub mod source;
 pub mod spec;
 pub mod tick;
+
+pub use mocaman_input::{diag, ron_reader, source};
 
 pub use blackboard::{BbType, Blackboard, KeyId, PoseValue, Value};
 pub use diag::Diagnostic;

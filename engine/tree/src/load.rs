@@ -2,14 +2,14 @@
 //! subtrees, and check the blackboard's data flow. Every error is collected, not only the first.
 
 use crate::blackboard::{BbType, KeyId, PoseValue, Value};
-use crate::diag::{Diagnostic, did_you_mean, unit_mismatch};
 use crate::manifest::{Catalogue, Default as PDefault, Direction, Manifest, ParamType};
-use crate::ron_reader::{self, Field, Pos, Spanned, Val};
-use crate::source::{self, ReadError};
 use crate::spec::{
     KeySpec, Kind, LeafSpec, NodeId, NodeSpec, Origin, ParallelPolicy, ParamValue, RunOncePolicy,
     ScriptStatus, TreeSpec,
 };
+use mocaman_input::diag::{Diagnostic, did_you_mean, unit_mismatch};
+use mocaman_input::ron_reader::{self, Field, Pos, Spanned, Val};
+use mocaman_input::source::{self, ReadError};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::rc::Rc;

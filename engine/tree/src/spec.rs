@@ -4,7 +4,7 @@
 
 use crate::blackboard::{BbType, KeyId, Value};
 use crate::manifest::Manifest;
-use crate::ron_reader::Pos;
+use mocaman_input::ron_reader::Pos;
 use std::path::PathBuf;
 
 /// Index of a node in [`TreeSpec::nodes`] (the root is node 0; nodes are in depth-first order).
