@@ -42,14 +42,14 @@ fn export_tick(
     c: &WholeBodyController,
     active: &mocaman_control::ActiveLimits,
 ) {
-    use mocaman_control::qp::{N_VARS, ROW_SLACK, SOCS};
     use std::fmt::Write;
-    let (p, g, a, b) = c.qp_dense();
-    let row = |r: usize| &a[r * N_VARS..(r + 1) * N_VARS];
-    let mut c_rows: Vec<(Vec<f64>, f64)> = (ROW_SLACK..SOCS[0].0)
-        .map(|r| (row(r).to_vec(), b[r]))
-        .collect();
-    for (start, rows) in SOCS {
+    let qp = c.qp_dense();
+    let n_vars = qp.n_vars;
+    let (p, g, a, b) = (qp.p, qp.q, qp.a, qp.b);
+    let row = |r: usize| &a[r * n_vars..(r + 1) * n_vars];
+    let mut c_rows: Vec<(Vec<f64>, f64)> =
+        qp.nonnegative.map(|r| (row(r).to_vec(), b[r])).collect();
+    for (start, rows) in qp.cones {
         let k = rows - 1;
         let s = (k as f64).sqrt();
         let (a0, b0) = (row(start), b[start]);
@@ -57,11 +57,11 @@ fn export_tick(
             let (ai, bi) = (row(start + i), b[start + i]);
             // b_i - a_i z <= (b0 - a0 z)/s  and  -(b_i - a_i z) <= (b0 - a0 z)/s.
             c_rows.push((
-                (0..N_VARS).map(|j| -ai[j] + a0[j] / s).collect(),
+                (0..n_vars).map(|j| -ai[j] + a0[j] / s).collect(),
                 b0 / s - bi,
             ));
             c_rows.push((
-                (0..N_VARS).map(|j| ai[j] + a0[j] / s).collect(),
+                (0..n_vars).map(|j| ai[j] + a0[j] / s).collect(),
                 b0 / s + bi,
             ));
         }
@@ -75,8 +75,8 @@ fn export_tick(
     let _ = writeln!(out, "tick {} {}", join(q), join(qd));
     let _ = writeln!(out, "H {}", join(&p));
     let _ = writeln!(out, "g {}", join(&g));
-    let _ = writeln!(out, "A {}", join(&a[..6 * N_VARS]));
-    let _ = writeln!(out, "b {}", join(&b[..6]));
+    let _ = writeln!(out, "A {}", join(&a[..qp.equalities.end * n_vars]));
+    let _ = writeln!(out, "b {}", join(&b[..qp.equalities.end]));
     let cm: Vec<f64> = c_rows.iter().flat_map(|(r, _)| r.iter().copied()).collect();
     let cu: Vec<f64> = c_rows.iter().map(|(_, u)| *u).collect();
     let _ = writeln!(out, "C {} {}", c_rows.len(), join(&cm));
@@ -102,14 +102,15 @@ fn run_with(
     let model = cfg
         .load_model(&root.join("robots/moca/moca.urdf"))
         .map_err(|e| e.to_string())?;
-    let settings = ControllerConfig::from_file(&root.join("robots/moca/controller.ron"))?;
+    let settings = ControllerConfig::from_file(&root.join("robots/moca/controller.ron"))
+        .map_err(|e| e.to_string())?;
     let mut data = Data::new(&model);
     let ee = model
         .frame_id(&cfg.frames.end_effector)
         .map_err(|e| e.to_string())?;
     mocaman_robot::forward_kinematics(&model, &mut data, &READY);
     let start = mocaman_robot::update_frame_placement(&model, &mut data, ee);
-    let mut c = WholeBodyController::new(model, &cfg, settings, 1e-3)?;
+    let mut c = WholeBodyController::new(model, &cfg, settings, 1e-3).map_err(|e| e.to_string())?;
     c.set_force_qp(force_qp);
     let (mut q, mut qd) = (READY, [0.0; 10]);
     let mut times = Vec::with_capacity(4000);

@@ -1,8 +1,13 @@
 //! Controller settings (RON, `robots/moca/controller.ron`), with units in the field names.
 
+use crate::error::ControlError;
 use crate::weighted::{NA, NV};
+use mocaman_input::ron_file;
 use serde::Deserialize;
 use std::path::Path;
+
+/// The largest settings file read (bytes).
+pub const MAX_SETTINGS_BYTES: usize = 1 << 20;
 
 /// A named priority preset: the weights W and the Cartesian impedance that go with it.
 #[derive(Clone, Debug, Deserialize, PartialEq)]
@@ -99,23 +104,24 @@ pub struct ControllerConfig {
 }
 
 impl ControllerConfig {
-    /// Read and check a settings file; errors name `file:line:col` or the field.
-    pub fn from_file(path: &Path) -> Result<Self, String> {
-        let label = path.display().to_string();
-        let text =
-            std::fs::read_to_string(path).map_err(|e| format!("{label}: cannot read: {e}"))?;
-        let cfg: ControllerConfig = ron::from_str(&text).map_err(|e| {
-            format!(
-                "{label}:{}:{}: {}",
-                e.span.start.line, e.span.start.col, e.code
-            )
+    /// Read and check a settings file; every error is at `file:line:col` with the quoted line
+    /// (a value out of range at the value itself).
+    pub fn from_file(path: &Path) -> Result<Self, ControlError> {
+        let (cfg, text): (ControllerConfig, String) = ron_file::read(path, MAX_SETTINGS_BYTES)?;
+        cfg.check().map_err(|(field, message)| {
+            ron_file::invalid(&path.display().to_string(), &text, &field, message)
         })?;
-        cfg.validate().map_err(|e| format!("{label}: {e}"))?;
         Ok(cfg)
     }
 
-    /// Check every value.
-    pub fn validate(&self) -> Result<(), String> {
+    /// Check every value; an error names the field.
+    pub fn validate(&self) -> Result<(), ControlError> {
+        self.check()
+            .map_err(|(field, message)| ControlError::Field { field, message })
+    }
+
+    /// The first value out of range: (field, what is wrong).
+    fn check(&self) -> Result<(), (String, String)> {
         let presets = [
             ("autonomous", &self.presets.autonomous),
             ("arm_priority", &self.presets.arm_priority),
@@ -125,21 +131,24 @@ impl ControllerConfig {
         for (name, p) in presets {
             let positive_weights = |w: &[f64; NV]| w.iter().all(|w| w.is_finite() && *w > 0.0);
             if !positive_weights(&p.weights) {
-                return Err(format!(
-                    "field `presets.{name}.weights`: every weight must be finite and > 0"
+                return Err((
+                    format!("presets.{name}.weights"),
+                    "every weight must be finite and > 0".into(),
                 ));
             }
             if !p.correction_weights.as_ref().is_none_or(positive_weights) {
-                return Err(format!(
-                    "field `presets.{name}.correction_weights`: every weight must be finite and > 0"
+                return Err((
+                    format!("presets.{name}.correction_weights"),
+                    "every weight must be finite and > 0".into(),
                 ));
             }
             if !p
                 .base_follows_ee
                 .is_none_or(|k| k.iter().all(|k| k.is_finite() && *k > 0.0))
             {
-                return Err(format!(
-                    "field `presets.{name}.base_follows_ee`: every stiffness must be finite and > 0"
+                return Err((
+                    format!("presets.{name}.base_follows_ee"),
+                    "every stiffness must be finite and > 0".into(),
                 ));
             }
             if !p
@@ -148,8 +157,9 @@ impl ControllerConfig {
                 .chain(&p.stiffness_nm_per_rad)
                 .all(|k| k.is_finite() && *k >= 0.0)
             {
-                return Err(format!(
-                    "field `presets.{name}`: stiffness must be finite and >= 0"
+                return Err((
+                    format!("presets.{name}"),
+                    "stiffness must be finite and >= 0".into(),
                 ));
             }
         }
@@ -157,7 +167,7 @@ impl ControllerConfig {
             if v.iter().all(|x| x.is_finite() && *x >= 0.0) {
                 Ok(())
             } else {
-                Err(format!("field `{name}`: values must be finite and >= 0"))
+                Err((name.to_string(), "values must be finite and >= 0".into()))
             }
         };
         nonneg("null_space_stiffness", &self.null_space_stiffness)?;
@@ -167,7 +177,7 @@ impl ControllerConfig {
             &self.fallback_damping_nms_per_rad,
         )?;
         if !self.posture.iter().all(|x| x.is_finite()) {
-            return Err("field `posture`: values must be finite".into());
+            return Err(("posture".into(), "values must be finite".into()));
         }
         let positive = [
             ("damping_ratio", self.damping_ratio),
@@ -188,21 +198,21 @@ impl ControllerConfig {
         ];
         for (name, v) in positive {
             if !(v.is_finite() && v > 0.0) {
-                return Err(format!("field `{name}`: {v} must be finite and > 0"));
+                return Err((name.to_string(), format!("{v} must be finite and > 0")));
             }
         }
         if !(self.joint_limit_margin_rad.is_finite()
             && (0.0..=0.1).contains(&self.joint_limit_margin_rad))
         {
-            return Err(format!(
-                "field `joint_limit_margin_rad`: {} must be in [0, 0.1] rad",
-                self.joint_limit_margin_rad
+            return Err((
+                "joint_limit_margin_rad".into(),
+                format!("{} must be in [0, 0.1] rad", self.joint_limit_margin_rad),
             ));
         }
         if !(self.braking_fraction > 0.0 && self.braking_fraction <= 1.0) {
-            return Err(format!(
-                "field `braking_fraction`: {} must be in (0, 1]",
-                self.braking_fraction
+            return Err((
+                "braking_fraction".into(),
+                format!("{} must be in (0, 1]", self.braking_fraction),
             ));
         }
         Ok(())

@@ -27,42 +27,67 @@
 //! the same exact penalty, for the same reason (a state already above the cap). Only the torque,
 //! torque-rate and base limits are hard: the robot's own limits.
 
+use crate::limits::TickLimits;
+use crate::weighted::{Mat6N, MatN, NA, NB, NV, VecN};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
 
 /// Number of variables.
-pub const N_VARS: usize = 30;
+const N_VARS: usize = 30;
 /// The EE-speed slack variable.
-pub const VAR_EE_SLACK: usize = 29;
+const VAR_EE_SLACK: usize = 29;
 /// First joint-slack variable.
-pub const VAR_JOINT_SLACK: usize = 22;
+const VAR_JOINT_SLACK: usize = 22;
 /// Rows of each block.
-pub const ROW_TASK: usize = 0;
+const ROW_TASK: usize = 0;
 /// Slack sign rows.
-pub const ROW_SLACK: usize = 6;
+const ROW_SLACK: usize = 6;
 /// Torque upper rows (7), then lower (7).
-pub const ROW_TAU: usize = 18;
+const ROW_TAU: usize = 18;
 /// Joint box upper rows (7), then lower (7).
-pub const ROW_JOINT: usize = 32;
+const ROW_JOINT: usize = 32;
 /// Yaw rows: upper, lower.
-pub const ROW_YAW: usize = 46;
+const ROW_YAW: usize = 46;
 /// Joint slack sign rows (7).
-pub const ROW_JOINT_SLACK: usize = 48;
+const ROW_JOINT_SLACK: usize = 48;
 /// EE slack sign row.
-pub const ROW_EE_SLACK: usize = 55;
+const ROW_EE_SLACK: usize = 55;
 /// Base acceleration cone (3 rows).
-pub const ROW_BASE_ACC_SOC: usize = 56;
+const ROW_BASE_ACC_SOC: usize = 56;
 /// Base speed cone (3 rows).
-pub const ROW_BASE_SOC: usize = 59;
+const ROW_BASE_SOC: usize = 59;
 /// EE speed cone (4 rows).
-pub const ROW_EE_SOC: usize = 62;
+const ROW_EE_SOC: usize = 62;
 /// Number of rows.
-pub const N_ROWS: usize = 66;
+const N_ROWS: usize = 66;
 /// The second-order cones: (first row, rows).
-pub const SOCS: [(usize, usize); 3] = [(ROW_BASE_ACC_SOC, 3), (ROW_BASE_SOC, 3), (ROW_EE_SOC, 4)];
+const SOCS: [(usize, usize); 3] = [(ROW_BASE_ACC_SOC, 3), (ROW_BASE_SOC, 3), (ROW_EE_SOC, 4)];
 const N_NONNEG: usize = ROW_BASE_ACC_SOC - ROW_SLACK;
+
+/// The QP of a tick as dense row-major matrices (`TaskQp::dense`), with its row blocks: the
+/// layout a solver of another kind needs, and nothing the controller writes by.
+#[cfg(feature = "diagnostics")]
+#[derive(Clone, Debug)]
+pub struct DenseQp {
+    /// Variables (columns).
+    pub n_vars: usize,
+    /// The cost's `P` (full, symmetric) and `q`.
+    pub p: Vec<f64>,
+    /// See above.
+    pub q: Vec<f64>,
+    /// The rows `A z + s = b`.
+    pub a: Vec<f64>,
+    /// See above.
+    pub b: Vec<f64>,
+    /// The rows with `s = 0`.
+    pub equalities: std::ops::Range<usize>,
+    /// The rows with `s >= 0`.
+    pub nonnegative: std::ops::Range<usize>,
+    /// The second-order cones: (first row, rows), `s[0] >= |s[1..]|`.
+    pub cones: [(usize, usize); 3],
+}
 
 /// A CSC matrix with a fixed pattern and an index table to write values by (row, column).
 struct Pattern {
@@ -104,6 +129,41 @@ impl Pattern {
     }
 }
 
+/// The largest task penalty: near a singularity `Lambda_W`, and so the task multipliers, grow
+/// without bound and a huge `rho` makes the solver misread the problem as unbounded; there the
+/// task is relaxed rather than met at any cost.
+const RHO_MAX: f64 = 1e7;
+
+/// The task of one tick in the law's terms (docs/controller.md, "The QP").
+pub(crate) struct Task<'a> {
+    /// The whole-body inertia `M` (with the base's virtual admittance).
+    pub m: &'a MatN,
+    /// The correction weights: the metric is `A = S M S`, `S = W_C^(1/2)`.
+    pub w_c: &'a VecN,
+    /// The point the cost pulls towards (the plan).
+    pub x0: &'a VecN,
+    /// The task rows `J x = b`.
+    pub j: &'a Mat6N,
+    /// See above.
+    pub b: &'a nalgebra::Vector6<f64>,
+    /// The task multipliers of the unconstrained law, `Lambda_C (b - J x0)`: they set the exact
+    /// penalty `rho`.
+    pub nu: &'a nalgebra::Vector6<f64>,
+}
+
+/// What a solve gives the controller: `x` and the size of each slack.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Solution {
+    /// The generalised acceleration.
+    pub x: VecN,
+    /// The task slack's L1 norm.
+    pub task_slack: f64,
+    /// The joint slacks' L1 norm.
+    pub joint_slack: f64,
+    /// The EE-speed slack.
+    pub ee_slack: f64,
+}
+
 /// Most linear limits the active-set path keeps active at once (beyond it: clarabel).
 const MAX_ACTIVE: usize = 10;
 /// Rows of the equality systems of the active-set path: the task and the active limits.
@@ -120,10 +180,10 @@ pub struct TaskQp {
     cones: [SupportedConeT<f64>; 5],
     p: Pattern,
     a: Pattern,
-    /// Linear cost (22).
-    pub q: Vec<f64>,
-    /// Right-hand side (59).
-    pub b: Vec<f64>,
+    /// Linear cost (30).
+    q: Vec<f64>,
+    /// Right-hand side (66).
+    b: Vec<f64>,
 }
 
 /// The outcome of a solve.
@@ -249,19 +309,87 @@ impl TaskQp {
         })
     }
 
+    /// Write this tick's problem: the cost from `task`, the rows from `task` and `lim`. Returns
+    /// the exact penalty `rho` of the task slack (the joint and EE slacks cost `10 rho`): above
+    /// the task multipliers (by a factor 1000: with limits active they can far exceed the
+    /// unconstrained ones), at most [`RHO_MAX`].
+    pub(crate) fn fill(&mut self, task: &Task, lim: &TickLimits) -> f64 {
+        let (m, j, b, x0) = (task.m, task.j, task.b, task.x0);
+        let s = task.w_c.map(f64::sqrt);
+        let metric = MatN::from_fn(|r, c| s[r] * m[(r, c)] * s[c]);
+        let rho = (1e3 * (task.nu.amax() + 1.0) + 1e3).min(RHO_MAX);
+        let dt = lim.dt;
+        let (j_lin, m_r, d) = (&lim.j_lin, &lim.m_r, &lim.d);
+        self.set_metric(&metric);
+        let ax0 = metric * x0;
+        for i in 0..NV {
+            self.q[i] = -ax0[i];
+        }
+        for i in NV..VAR_JOINT_SLACK {
+            self.q[i] = rho;
+        }
+        for i in VAR_JOINT_SLACK..self.q.len() {
+            self.q[i] = 10.0 * rho;
+        }
+        for r in 0..6 {
+            for c in 0..NV {
+                self.a.set(ROW_TASK + r, c, j[(r, c)]);
+                if r < 3 {
+                    self.a.set(ROW_EE_SOC + 1 + r, c, -dt * j_lin[(r, c)]);
+                }
+            }
+            self.b[ROW_TASK + r] = b[r];
+        }
+        for i in 0..NA {
+            for c in 0..NA {
+                self.a.set(ROW_TAU + i, NB + c, m_r[(i, c)]);
+                self.a.set(ROW_TAU + NA + i, NB + c, -m_r[(i, c)]);
+            }
+            // tau_cmd = M_r x + c_r - gf g within [lo, hi].
+            let off = lim.c_r[i] - lim.gf * lim.g_r[i];
+            self.b[ROW_TAU + i] = lim.tau_hi[i] - off;
+            self.b[ROW_TAU + NA + i] = -(lim.tau_lo[i] - off);
+            self.b[ROW_JOINT + i] = lim.j_hi[i];
+            self.b[ROW_JOINT + NA + i] = -lim.j_lo[i];
+        }
+        for r2 in 0..2 {
+            self.b[ROW_BASE_ACC_SOC + 1 + r2] = d[r2];
+            self.a.set(ROW_BASE_SOC + 1 + r2, r2, -dt);
+            self.b[ROW_BASE_SOC + 1 + r2] = lim.base_velocity[r2] + dt * d[r2];
+        }
+        self.b[ROW_BASE_ACC_SOC] = lim.base_accel;
+        self.b[ROW_YAW] = lim.yaw_hi;
+        self.b[ROW_YAW + 1] = -lim.yaw_lo;
+        self.b[ROW_BASE_SOC] = lim.base_speed;
+        self.b[ROW_EE_SOC] = lim.ee_speed_cap;
+        let v_ee0 = j_lin * (lim.qd0 + d * dt);
+        for r3 in 0..3 {
+            self.b[ROW_EE_SOC + 1 + r3] = v_ee0[r3];
+        }
+        rho
+    }
+
+    /// The last solve's `x` and slacks.
+    pub(crate) fn read(&self) -> Solution {
+        let sol = self.solution();
+        Solution {
+            x: VecN::from_column_slice(&sol[..NV]),
+            task_slack: sol[NV..VAR_JOINT_SLACK].iter().map(|v| v.abs()).sum(),
+            joint_slack: sol[VAR_JOINT_SLACK..VAR_EE_SLACK]
+                .iter()
+                .map(|v| v.abs())
+                .sum(),
+            ee_slack: sol[VAR_EE_SLACK].abs(),
+        }
+    }
+
     /// Write the metric `A` (upper triangle of the 10 x 10 block).
-    pub fn set_metric(&mut self, metric: &crate::weighted::MatN) {
+    fn set_metric(&mut self, metric: &MatN) {
         for c in 0..10 {
             for r in 0..=c {
                 self.p.set(r, c, metric[(r, c)]);
             }
         }
-    }
-
-    /// Write a constraint-matrix entry (the pattern decides whether it exists).
-    #[inline]
-    pub fn set_a(&mut self, r: usize, c: usize, v: f64) {
-        self.a.set(r, c, v);
     }
 
     /// Solve with the data written since the last solve.
@@ -462,9 +590,10 @@ impl TaskQp {
         None
     }
 
-    /// The problem data as dense row-major matrices, for exporting it to another solver (allocates):
-    /// `(P (full, symmetric), q, A, b)` with `A z + s = b`, `s` in the cones of the module doc.
-    pub fn dense(&self) -> (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>) {
+    /// The problem data as dense row-major matrices, for exporting it to another solver
+    /// (allocates): `A z + s = b` with `s` in the cones of the module doc.
+    #[cfg(feature = "diagnostics")]
+    pub fn dense(&self) -> DenseQp {
         let dense_of = |pat: &Pattern, cols: usize| {
             let m = &pat.matrix;
             let mut out = vec![0.0; pat.rows * cols];
@@ -481,12 +610,22 @@ impl TaskQp {
                 p[r * N_VARS + c] = p[c * N_VARS + r];
             }
         }
-        (p, self.q.clone(), dense_of(&self.a, N_VARS), self.b.clone())
+        DenseQp {
+            n_vars: N_VARS,
+            p,
+            q: self.q.clone(),
+            a: dense_of(&self.a, N_VARS),
+            b: self.b.clone(),
+            equalities: ROW_TASK..ROW_SLACK,
+            nonnegative: ROW_SLACK..ROW_BASE_ACC_SOC,
+            cones: SOCS,
+        }
     }
 
     /// When the last solve took the active-set path: solve the same data with clarabel too and
     /// return the largest difference of the accelerations `x` (relative to `max(|x|, 1)`); the
     /// active-set solution stays the one in [`TaskQp::solution`]. For tests (allocates).
+    #[cfg(feature = "diagnostics")]
     pub fn cross_check(&mut self) -> Option<f64> {
         let fast = self.fast?;
         let it = self.fast_iterations;

@@ -5,7 +5,7 @@
 //! `log3(R_start^T R_goal)`. Peak speed `1.875 d / T`, peak acceleration `(10 / sqrt 3) d / T^2`
 //! (at `tau = (3 - sqrt 3) / 6`), so the duration is chosen from the speed and acceleration limits.
 
-use crate::controller::Reference;
+use crate::command::Reference;
 use mocaman_robot::spatial::{Se3, log3, rot_about_axis};
 use nalgebra::Vector3;
 

@@ -203,7 +203,8 @@ pub fn read_robot(opts: &RunOptions) -> Result<(RobotConfig, Model, ControllerCo
     let model = cfg
         .load_model(&opts.urdf)
         .map_err(|e| RunError::Robot(e.to_string()))?;
-    let settings = ControllerConfig::from_file(&opts.controller_config).map_err(RunError::Robot)?;
+    let settings = ControllerConfig::from_file(&opts.controller_config)
+        .map_err(|e| RunError::Robot(e.to_string()))?;
     Ok((cfg, model, settings))
 }
 

@@ -1,0 +1,83 @@
+//! Hooks for tests and benchmarks, compiled only with the `diagnostics` feature (the control
+//! crate's own tests, the workspace's benchmarks): never part of the robot's build.
+//!
+//! - [`WholeBodyController::set_force_qp`]: always call clarabel (skip the closed form and the
+//!   active-set path);
+//! - [`WholeBodyController::set_cross_check`] and [`WholeBodyController::active_set_error`]:
+//!   solve every active-set tick with clarabel too and keep the largest difference;
+//! - [`WholeBodyController::qp_dense`] and [`WholeBodyController::qp_solution`]: the last QP, to
+//!   export it to another solver (`benches/control_step.rs`, `benches/pinocchio/`);
+//! - [`WholeBodyController::closed_form_torque`]: the law with every limit lifted, for one call.
+
+use crate::command::{ControlInput, StepStatus};
+use crate::controller::WholeBodyController;
+use crate::qp::DenseQp;
+use crate::weighted::{NA, NV};
+
+impl WholeBodyController {
+    /// Cross-check every active-set solve against clarabel (allocates); the largest difference
+    /// seen is in [`WholeBodyController::active_set_error`].
+    pub fn set_cross_check(&mut self, on: bool) {
+        self.diag.cross_check = on.then_some(0.0);
+    }
+
+    /// The largest relative difference between the active-set path and clarabel since
+    /// [`WholeBodyController::set_cross_check`], if checking.
+    pub fn active_set_error(&self) -> Option<f64> {
+        self.diag.cross_check
+    }
+
+    /// Skip the closed-form and active-set paths and always call clarabel.
+    pub fn set_force_qp(&mut self, on: bool) {
+        self.diag.force_qp = on;
+    }
+
+    /// The QP data of the last QP tick, dense, with its row blocks.
+    pub fn qp_dense(&self) -> DenseQp {
+        self.qp.dense()
+    }
+
+    /// The last QP solution `z` (30: x, task slacks, joint slacks, EE slack).
+    pub fn qp_solution(&self) -> &[f64] {
+        self.qp.solution()
+    }
+
+    /// After an active-set solve (`fast`), solve the same data with clarabel and keep the
+    /// difference, when cross-checking.
+    pub(crate) fn cross_check(&mut self, fast: bool) {
+        if fast
+            && let Some(worst) = self.diag.cross_check
+            && let Some(e) = self.qp.cross_check()
+        {
+            self.diag.cross_check = Some(worst.max(e));
+        }
+    }
+
+    /// The closed-form law alone for the same inputs, without limits or state changes: the torque
+    /// `tau = M qdd + c` it would command (N m, all 10 rows, base rows `M_adm qdd_v`) and `qdd`.
+    /// For tests of the QP against the law.
+    pub fn closed_form_torque(&mut self, input: &ControlInput) -> Option<([f64; NA], [f64; NV])> {
+        let (state, gains, diag) = (self.state, self.gains, self.diag);
+        self.diag.force_qp = false;
+        // Relax every limit by using a copy of the limits that cannot bind.
+        let limits = self.limits.clone();
+        let cap = self.config.ee_speed_cap_m_per_s;
+        let l = &mut self.limits;
+        l.tau_max = [1e12; NA];
+        l.tau_step = 1e12;
+        l.qd_max = [1e12; NA];
+        l.qdd_max = [1e12; NA];
+        l.q_min = [-1e12; NA];
+        l.q_max = [1e12; NA];
+        l.base_speed = 1e12;
+        l.base_accel = 1e12;
+        l.yaw_rate = 1e12;
+        l.yaw_accel = 1e12;
+        self.config.ee_speed_cap_m_per_s = 1e12;
+        let c = self.step(input);
+        self.limits = limits;
+        self.config.ee_speed_cap_m_per_s = cap;
+        (self.state, self.gains, self.diag) = (state, gains, diag);
+        (c.status == StepStatus::ClosedForm).then_some((c.arm_torque_nm, c.qdd))
+    }
+}
