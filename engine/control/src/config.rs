@@ -218,3 +218,52 @@ impl ControllerConfig {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The robot's settings with `from` replaced by `to`, written to a file of its own.
+    fn edited(name: &str, from: &str, to: &str) -> std::path::PathBuf {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../robots/moca/controller.ron");
+        let text = std::fs::read_to_string(root).unwrap_or_default();
+        assert!(text.contains(from), "{from} is not in controller.ron");
+        let path = std::env::temp_dir().join(format!("mocaman-{}-{name}.ron", std::process::id()));
+        std::fs::write(&path, text.replacen(from, to, 1)).unwrap_or_default();
+        path
+    }
+
+    #[test]
+    fn a_value_out_of_range_is_placed_at_its_value_and_quoted() {
+        let path = edited("range", "braking_fraction: 0.3", "braking_fraction: 2.0");
+        let e = ControllerConfig::from_file(&path)
+            .map(|_| ())
+            .unwrap_err()
+            .to_string();
+        let at = format!(
+            "{}:68:23: `braking_fraction`: 2 must be in (0, 1]",
+            path.display()
+        );
+        assert!(e.starts_with(&at), "{e}");
+        assert!(e.contains("68 |     braking_fraction: 2.0,"), "{e}");
+        let _ = std::fs::remove_file(path);
+    }
+
+    #[test]
+    fn a_type_error_is_placed() {
+        let path = edited(
+            "type",
+            "braking_fraction: 0.3",
+            "braking_fraction: \"high\"",
+        );
+        let e = ControllerConfig::from_file(&path)
+            .map(|_| ())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with(&format!("{}:68:22: Expected float", path.display())),
+            "{e}"
+        );
+        let _ = std::fs::remove_file(path);
+    }
+}
