@@ -53,8 +53,11 @@ pub struct ControlInput {
     pub q: [f64; NV],
     /// Measured qd: base world-frame velocity (odometry), arm joint velocities.
     pub qd: [f64; NV],
-    /// Measured external wrench at the EE, world-aligned `[f; m]` (N, N m): enters the base
-    /// admittance as `Gamma_v_ext = J_v^T F` (paper eq. 1). Zero when unknown.
+    /// Measured external wrench at the EE, world-aligned `[f; m]` (N, N m): its own acceleration
+    /// `M^-1 J^T F` is taken out of the plan, so it moves the EE as the task's stiffness allows and
+    /// the rest as the correction weights distribute it; where the base follows the EE it enters the
+    /// base admittance as `Gamma_v_ext = J_v^T F` (paper eq. 1). The limits bound the motion it
+    /// causes. Zero when unknown (docs/controller.md, the law, step 8).
     pub external_wrench: [f64; 6],
     /// The goal.
     pub goal: Goal,

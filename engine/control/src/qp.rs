@@ -17,7 +17,7 @@
 //! ```
 //!
 //! With no limit active, the optimum is `x0 + A^-1 J^T Lambda_W (b - J x0)`, the closed-form law
-//! (`x0 = M^-1 Gamma_n`); the L1 slack is an exact penalty (rho above the task multipliers), so the
+//! (`x0 = x_plan`, the plan: docs/controller.md, the law, step 8); the L1 slack is an exact penalty (rho above the task multipliers), so the
 //! task holds exactly whenever the limits allow it and degrades to the least violation otherwise:
 //! the task first, the posture second. The joint box has its own exact penalty, `rho_j = 10 rho` (larger factors make the solver
 //! misjudge the problem as unbounded at some poses, a scaling effect):
