@@ -12,7 +12,7 @@ use mocaman_tree::{Blackboard, LeafSpec, LeafStatus, Manifest, Outcomes};
 pub const LEAF: Leaf = Leaf {
     manifest: Manifest {
         name: "Clamp",
-        summary: "Waits for the worker to clamp the interface to the forearm (the switch closes), then asks for the FT sensor to be tared and for conjoined mode with `priority`; succeeds when the supervisor has entered conjoined mode. The supervisor decides (debounce, force below the clamp capacity).",
+        summary: "Waits for the worker to clamp the interface to the forearm (the switch closes), then asks for the FT sensor to be tared (once) and for conjoined mode with `priority`; succeeds at the first tick the supervisor is in conjoined mode with the switch closed (at once when it already is: the request, priority included, is written in that tick too). The supervisor decides (debounce, force below the clamp capacity).",
         params: &[ParamSpec::choice(
             "priority",
             &["arm", "base"],
@@ -25,12 +25,14 @@ pub const LEAF: Leaf = Leaf {
         ..Manifest::BLANK
     },
     contract: Contract {
+        // The tare is asked once, at the first tick the switch reads closed (the model checker
+        // does not model the tare; `tests/contracts.rs` lets a `TareFt` be left out).
         on_tick: &[
-            Command::when(&[Fact::ClampClosed], Set::TareFt),
-            Command::when(&[Fact::ClampClosed], Set::ModeConjoined),
-            Command::when(&[Fact::ClampClosed], Set::PriorityFromParam),
+            Command::when(&[Fact::ClampClosed, Fact::NotFault], Set::TareFt),
+            Command::when(&[Fact::ClampClosed, Fact::NotFault], Set::ModeConjoined),
+            Command::when(&[Fact::ClampClosed, Fact::NotFault], Set::PriorityFromParam),
         ],
-        success: &[Rule::Must(&[Fact::Conjoined])],
+        success: &[Rule::Must(&[Fact::Conjoined, Fact::ClampClosed])],
         failure: &[Rule::Must(&[Fact::Fault])],
         ..Contract::NONE
     },
@@ -61,17 +63,23 @@ impl Behaviour for Clamp {
         if let Mode::Fault(_) = cx.snapshot.mode {
             return LeafStatus::Failure("supervisor fault");
         }
-        if cx.snapshot.mode.is_conjoined() && self.requested {
-            return LeafStatus::Success;
+        if !cx.snapshot.clamp_closed {
+            return LeafStatus::Running;
         }
-        if cx.snapshot.clamp_closed {
-            if !self.requested {
-                cx.goal.tare_ft = true;
-                self.requested = true;
-            }
-            cx.goal.mode = ModeRequest::Conjoined;
-            cx.goal.priority = self.priority;
+        // The request is written on every tick the switch reads closed, the success tick
+        // included: a Clamp that starts while the supervisor is already conjoined sets its
+        // priority and succeeds at once, as its contract says (issue 17: it used to return
+        // Running first).
+        if !self.requested {
+            cx.goal.tare_ft = true;
+            self.requested = true;
         }
-        LeafStatus::Running
+        cx.goal.mode = ModeRequest::Conjoined;
+        cx.goal.priority = self.priority;
+        if cx.snapshot.mode.is_conjoined() {
+            LeafStatus::Success
+        } else {
+            LeafStatus::Running
+        }
     }
 }

@@ -27,8 +27,12 @@ pub enum Fact {
     NotConjoined,
     /// The supervisor is autonomous.
     Autonomous,
+    /// It is neither autonomous nor in a fault (hold, or conjoined).
+    Waiting,
     /// It is in a fault.
     Fault,
+    /// It is not.
+    NotFault,
     /// The hand reports closed.
     HandClosed,
     /// The hand does not report closed.
@@ -227,6 +231,11 @@ pub fn holds(f: Fact, w: &World, l: &LeafFacts, bb: &mocaman_tree::Blackboard) -
         Fact::NotConjoined => !conj,
         Fact::Autonomous => w.mode == mocaman_safety::Mode::Autonomous,
         Fact::Fault => matches!(w.mode, mocaman_safety::Mode::Fault(_)),
+        Fact::Waiting => !matches!(
+            w.mode,
+            mocaman_safety::Mode::Autonomous | mocaman_safety::Mode::Fault(_)
+        ),
+        Fact::NotFault => !matches!(w.mode, mocaman_safety::Mode::Fault(_)),
         Fact::HandClosed => w.hand_closed,
         Fact::HandNotClosed => !w.hand_closed,
         Fact::HandOpen => w.hand_open,

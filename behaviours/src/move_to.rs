@@ -23,6 +23,9 @@ pub const LEAF: Leaf = Leaf {
         on_tick: &[
             Command::always(Set::ModeAutonomous),
             Command::when(&[Fact::Autonomous], Set::ReferenceTrajectory),
+            // Until it has planned: hold where it is while the supervisor has not granted
+            // autonomous mode.
+            Command::when(&[Fact::Waiting], Set::ReferenceHold),
         ],
         ..go_to::CONTRACT
     },

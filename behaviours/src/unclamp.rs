@@ -18,7 +18,10 @@ pub const LEAF: Leaf = Leaf {
         ..Manifest::BLANK
     },
     contract: Contract {
-        on_tick: &[Command::when(&[Fact::ClampOpen], Set::ModeAutonomous)],
+        on_tick: &[Command::when(
+            &[Fact::ClampOpen, Fact::NotFault],
+            Set::ModeAutonomous,
+        )],
         success: &[Rule::Must(&[Fact::ClampOpen, Fact::Autonomous])],
         failure: &[Rule::Must(&[Fact::Fault])],
         ..Contract::NONE
