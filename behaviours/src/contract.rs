@@ -6,8 +6,10 @@
 //!
 //! A contract over-approximates its behaviour: a `May` outcome can happen at any tick its facts
 //! hold (a trajectory's end, a hand's timeout), a `Must` outcome happens at the first tick its facts
-//! hold. `verify/tests/monitor_in_sim.rs` checks, over whole simulated runs of the shipped tasks,
-//! that every status the real behaviours return is one their contract allows in that world.
+//! hold. `behaviours/tests/contracts.rs` checks every status and every command of the real leaves
+//! on a table of worlds against their contracts; `verify/tests/monitor_in_sim.rs` checks, over
+//! whole simulated runs of the shipped tasks, that every status the real behaviours return is one
+//! their contract allows in that world.
 
 /// A discrete fact about the world at a tick, as the leaf sees it (its [`crate::goal::Snapshot`], its
 /// parameters and ports).
@@ -367,8 +369,9 @@ pub fn markdown<'a>(contracts: impl IntoIterator<Item = (&'a str, &'a Contract)>
         "## Contracts (the leaves of the model checker)\n\n\
          `mocaman verify` runs each leaf as its contract (`behaviours/src/contract.rs`, declared next\n\
          to the manifest): what it commands, and when it succeeds or fails, in discrete facts of the\n\
-         world. `verify/tests/monitor_in_sim.rs` checks every status the real behaviours return in\n\
-         simulated runs against these. See docs/verify.md.\n\n",
+         world. `behaviours/tests/contracts.rs` checks the real leaves' statuses and commands on a\n\
+         table of worlds against these, `verify/tests/monitor_in_sim.rs` every status the real\n\
+         behaviours return in simulated runs. See docs/verify.md.\n\n",
     );
     for (name, c) in contracts {
         s.push_str(&format!(
