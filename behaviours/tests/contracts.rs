@@ -227,26 +227,20 @@ fn goal_has(g: &TaskGoal, s: Set, priority: Priority) -> bool {
 }
 
 fn changed(before: &TaskGoal, after: &TaskGoal) -> Vec<Field> {
-    let mut out = Vec::new();
-    if before.mode != after.mode {
-        out.push(Field::Mode);
-    }
-    if before.priority != after.priority {
-        out.push(Field::Priority);
-    }
-    if before.motion != after.motion {
-        out.push(Field::Reference);
-    }
-    if before.stiffness_z_n_per_m != after.stiffness_z_n_per_m {
-        out.push(Field::Stiffness);
-    }
-    if before.hand != after.hand {
-        out.push(Field::Hand);
-    }
-    if before.tare_ft != after.tare_ft {
-        out.push(Field::Tare);
-    }
-    out
+    [
+        (before.mode != after.mode, Field::Mode),
+        (before.priority != after.priority, Field::Priority),
+        (before.motion != after.motion, Field::Reference),
+        (
+            before.stiffness_z_n_per_m != after.stiffness_z_n_per_m,
+            Field::Stiffness,
+        ),
+        (before.hand != after.hand, Field::Hand),
+        (before.tare_ft != after.tare_ft, Field::Tare),
+    ]
+    .into_iter()
+    .filter_map(|(c, f)| c.then_some(f))
+    .collect()
 }
 
 /// The commands the model acts on: the others (reference, stiffness, tare) it leaves out.
