@@ -5,7 +5,8 @@ The ROS 2 run's peer (sim_peer.py) runs the simulator's physics in lock-step, so
 of the summary (RunTracker, engine/runtime/src/track.rs) must tell the same story: the same
 phases in order, each started by the same gesture, at the same time (within 20 ms: the drivers'
 clock offsets) and with the same outcome; the same clamp events; the same supervisor events in
-order (their figures in parentheses aside: the FT's offsets and noise move a tare's force). The
+order, each within 20 ms (a tree tick's phase against the 1 kHz cycle can move a tare by one tick),
+their figures in parentheses aside (the FT's offsets and noise move a tare's force). The
 forces measured differ by the FT's noise and clock offsets, and are not compared.
 
 Usage: summary_match.py SIM_SUMMARY.txt ROS2_REPORT.txt
@@ -44,8 +45,20 @@ def main():
             bad.append(f"phase {s[0]}: starts at {s[1]} s in the simulator, {r[1]} s on ROS 2")
     if sim[2] != ros[2]:
         bad.append(f"clamp: simulator `{sim[2]}`, ROS 2 `{ros[2]}`")
-    if sim[3] != ros[3]:
+    def timed(events):
+        out = []
+        for e in events:
+            m = re.match(r"^(-?[0-9.]+) s (.*)$", e)
+            out.append((float(m.group(1)), m.group(2)) if m else (None, e))
+        return out
+
+    sim_ev, ros_ev = timed(sim[3]), timed(ros[3])
+    if [e[1] for e in sim_ev] != [e[1] for e in ros_ev]:
         bad.append(f"supervisor: simulator {sim[3]}, ROS 2 {ros[3]}")
+    else:
+        for (ts, name), (tr, _) in zip(sim_ev, ros_ev):
+            if ts is None or tr is None or abs(ts - tr) > 0.02:
+                bad.append(f"supervisor: {name} at {ts} s in the simulator, {tr} s on ROS 2")
     for b in bad:
         print(f"FAILED: summary: {b}")
     if bad:
