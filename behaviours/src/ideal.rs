@@ -243,8 +243,8 @@ impl IdealWorld {
     }
 }
 
-/// The worker of the co-carrying task (SPEC.md section 5): calls MOCA, clamps when it has reached
-/// the wrist, grasps, switches to base priority, releases, unclamps.
+/// The worker of the co-carrying task (docs/spec.md §Co-carrying): calls MOCA, clamps when it has
+/// reached the wrist, grasps, switches to base priority, releases, unclamps.
 pub fn co_carry_worker() -> Vec<Step> {
     vec![
         (When::At(500 * MS), 0, Act::Gesture(Gesture::DoubleTap)),

@@ -9,7 +9,7 @@
     Franka Control Interface documentation, "Robot and interface specifications".
     Joint i origin = RotX(alpha_{i-1}) TransX(a_{i-1}) TransZ(d_i), i.e. xyz = (a, -sin(alpha) d, cos(alpha) d),
     rpy = (alpha, 0, 0). Flange 0.107 m along z7.
-  - Limits: Franka datasheet (position, velocity, effort), as listed in SPEC.md section 1.
+  - Limits: Franka datasheet (position, velocity, effort), as listed in docs/spec.md §Panda.
   - Inertials of links 1-7: C. Gaz, M. Cognetti, A. Oliva, P. Robuffo Giordano, A. De Luca,
     "Dynamic Identification of the Franka Emika Panda Robot With Retrieval of Feasible Parameters
     Using Penalty-Based Optimization", IEEE RA-L 4(4), 2019, supplementary material Tables VIII-IX
@@ -182,7 +182,7 @@
     <child link="moca_ee"/>
   </joint>
   <!-- The ATI Mini-45 FT sensor frame: 210 mm from the EE frame along the EE's -y, axes parallel
-       (SPEC.md section 1; the offset is configuration in the admittance interface too). -->
+       (docs/spec.md §Interface; the offset is configuration in the admittance interface too). -->
   <link name="moca_ft_sensor"/>
   <joint name="moca_ft_sensor_joint" type="fixed">
     <origin xyz="0 -0.21 0" rpy="0 0 0"/>

@@ -1,4 +1,4 @@
-//! The fifth-order point-to-point trajectory of the autonomous approach (SPEC.md section 4).
+//! The fifth-order point-to-point trajectory of the autonomous approach (docs/spec.md §Modes).
 //!
 //! `s(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5`, `tau = t / T`, from `world_from_start` to
 //! `world_from_goal`: position on the straight line, orientation about the fixed axis of

@@ -1,5 +1,5 @@
 //! The weighted dynamically consistent pseudo-inverse and null-space projector (paper eq. 3-4, in the
-//! precise form of SPEC.md section 2).
+//! precise form of docs/spec.md §Controller).
 //!
 //! With `W = diag(w) > 0` and the metric `A = W^(1/2) M W^(1/2)`:
 //! `Lambda = (J M^-1 J^T)^-1`, `Lambda_W = (J A^-1 J^T)^-1`, `Jbar_W = A^-1 J^T Lambda_W`.

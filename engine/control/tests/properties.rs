@@ -1,4 +1,5 @@
-//! Property tests of the law and the QP (SPEC.md section 2), over random states within and at limits.
+//! Property tests of the law and the QP (docs/spec.md §Controller), over random states within and
+//! at limits.
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::needless_range_loop)] // tests
 

@@ -1,5 +1,5 @@
-//! The human-robot admittance interface (Kim et al. 2020, sec. III; SPEC.md section 3): the FT-sensor
-//! wrench turned into the desired end-effector motion of conjoined mode.
+//! The human-robot admittance interface (Kim et al. 2020, sec. III; docs/spec.md §Admittance): the
+//! FT-sensor wrench turned into the desired end-effector motion of conjoined mode.
 //!
 //! Each tick ([`AdmittanceInterface::step`]):
 //! 1. compensate: `w = w_raw - bias - w_weight(R)`, where `w_weight` is the weight of the payload the
@@ -40,11 +40,12 @@ use mocaman_robot::spatial::rot_about_axis;
 use nalgebra::{Matrix3, Vector3, Vector6};
 use serde::Deserialize;
 
-/// Settings of the admittance interface. Defaults: SPEC.md sections 1 and 3.
+/// Settings of the admittance interface. Defaults: docs/spec.md §Interface and §Admittance.
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct AdmittanceConfig {
-    /// Position of the FT-sensor frame in the EE frame (m). Default (0, -0.21, 0) (SPEC.md section 1).
+    /// Position of the FT-sensor frame in the EE frame (m). Default (0, -0.21, 0) (docs/spec.md
+    /// §Interface).
     pub ee_from_sensor_xyz_m: [f64; 3],
     /// Orientation of the FT-sensor frame in the EE frame, roll-pitch-yaw (rad). Default: parallel.
     pub ee_from_sensor_rpy_rad: [f64; 3],

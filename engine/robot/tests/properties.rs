@@ -195,7 +195,7 @@ proptest! {
     }
 }
 
-/// SPEC.md section 1: the flange (panda_link8) in the arm base at q = 0 and at the ready pose.
+/// docs/spec.md §Panda: the flange (panda_link8) in the arm base at q = 0 and at the ready pose.
 #[test]
 fn spec_fk_check_poses() {
     let model = arm_only();

@@ -1,4 +1,4 @@
-//! The trusted safety supervisor of MOCA-MAN (SPEC.md section 4): the mode machine (autonomous,
+//! The trusted safety supervisor of MOCA-MAN (docs/spec.md §Safety): the mode machine (autonomous,
 //! conjoined with arm or base priority, hold, fault), the clamp-capacity thresholds, the sensor
 //! watchdogs and the 3 s hold, and the same safety properties as a run-time [`monitor`].
 //!

@@ -8,7 +8,7 @@
 
 use serde::Deserialize;
 
-/// Settings, in SI units (seconds, newtons). Defaults: SPEC.md sections 1 and 4.
+/// Settings, in SI units (seconds, newtons). Defaults: docs/spec.md §Thresholds and §Safety.
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct SupervisorConfig {
@@ -16,7 +16,7 @@ pub struct SupervisorConfig {
     /// capacity (3 x 12.18 N, Kim et al. 2020 sec. III-A).
     pub clamp_force_limit_n: f64,
     /// Interaction moment above which conjoined mode ends (N m). Default 2.1 N m: the measured
-    /// detachment moment (SPEC.md section 1).
+    /// detachment moment (docs/spec.md §Clamp).
     pub clamp_moment_limit_nm: f64,
     /// Hold after conjoined mode ends, with zero base twist and a still arm (s). Default 3 s.
     pub hold_after_conjoined_s: f64,

@@ -4,8 +4,9 @@
 //!
 //! The arm: `M_rr qdd_r = tau_cmd + g_r + J_s,r^T F_c - (C qd + g)_r - M_rv qdd_v` with M, C and g
 //! of the plant (the robot plus a held object's mass and inertia), `g_r` the gravity the Panda
-//! compensates itself (its own links and the configured end-effector load, not the object: SPEC.md
-//! section 1), `F_c` the coupling wrench at the FT sensor frame, `qdd_v` the base's acceleration.
+//! compensates itself (its own links and the configured end-effector load, not the object:
+//! docs/spec.md §Panda), `F_c` the coupling wrench at the FT sensor frame, `qdd_v` the base's
+//! acceleration.
 //! The base is velocity-controlled, so its motion is prescribed (a first-order lag towards the
 //! commanded twist within the Robotnik limits) and the arm's accelerations follow from the
 //! CRBA/RNEA split above rather than from ABA of the whole chain. Semi-implicit Euler.
@@ -33,7 +34,7 @@ pub struct SimSettings {
     /// Base velocity lag, time constant (s): the SUMMIT-XL's wheel controllers (a documented
     /// choice: 0.1 s).
     pub base_lag_s: f64,
-    /// Base limits (SPEC.md section 1): 1.5 m/s, 3 m/s^2, 3 rad/s, 3 rad/s^2.
+    /// Base limits (docs/spec.md §Base): 1.5 m/s, 3 m/s^2, 3 rad/s, 3 rad/s^2.
     pub base_max_speed_m_per_s: f64,
     /// See above.
     pub base_max_accel_m_per_s2: f64,
@@ -45,12 +46,13 @@ pub struct SimSettings {
     pub hand_close_s: f64,
     /// A grasp succeeds when the object's grasp point is this close to the EE (m).
     pub grasp_radius_m: f64,
-    /// The magnets let go above this force (N): the measured detachment force, 39.06 N (SPEC.md:
-    /// "transmits up to 36.54 N; measured detachment 39.06 +- 2.39 N"). The supervisor's limit is the
-    /// transmitted capacity, 36.54 N, so it ends conjoined mode before the mechanical fuse goes.
+    /// The magnets let go above this force (N): the measured detachment force, 39.06 N
+    /// (docs/spec.md §Clamp: the clamp transmits up to 36.54 N, its measured detachment is
+    /// 39.06 +- 2.39 N). The supervisor's limit is the transmitted capacity, 36.54 N, so it ends
+    /// conjoined mode before the mechanical fuse goes.
     pub clamp_force_limit_n: f64,
-    /// ... or this moment (N m) (SPEC.md: measured 2.1 N m; a small margin above the supervisor's
-    /// 2.1 N m for the same reason).
+    /// ... or this moment (N m) (docs/spec.md §Clamp: measured 2.1 N m; a small margin above the
+    /// supervisor's 2.1 N m for the same reason).
     pub clamp_moment_limit_nm: f64,
     /// The interface's mass outboard of the FT sensor (kg), its centre of mass in the sensor frame (m).
     pub interface_mass_kg: f64,
