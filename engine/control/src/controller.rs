@@ -21,7 +21,7 @@ use crate::weighted::{Mat6N, MatN, NA, NB, NV, VecN, WeightedInverse, weighted_i
 use mocaman_robot::spatial::log3;
 use mocaman_robot::{
     Data, Model, RobotConfig, Se3, crba, forward_kinematics_second_order, frame_jacobian,
-    frame_jdot_qd, generalized_gravity, nonlinear_effects,
+    frame_jdot_qd, generalized_gravity, nonlinear_effects, update_frame_placement,
 };
 use mocaman_safety::MotionPermission;
 use nalgebra::{Matrix6, Vector3, Vector6};
@@ -36,6 +36,9 @@ pub struct WholeBodyController {
     pub(crate) qp: TaskQp,
     pub(crate) state: MotionState,
     pub(crate) gains: GainState,
+    /// The (q, qd) of the cycle's forward kinematics in `data`, when [`Self::forward_kinematics`]
+    /// ran it and no step has used it yet: the next step at the same (q, qd) uses it.
+    kinematics_at: Option<([f64; NV], [f64; NV])>,
     #[cfg(feature = "diagnostics")]
     pub(crate) diag: Diagnostics,
 }
@@ -167,6 +170,7 @@ impl WholeBodyController {
             qp,
             state: MotionState::still([0.0; NA]),
             gains: GainState::at(&config.presets.autonomous),
+            kinematics_at: None,
             config,
             #[cfg(feature = "diagnostics")]
             diag: Default::default(),
@@ -181,6 +185,22 @@ impl WholeBodyController {
     /// The EE frame index.
     pub fn ee_frame(&self) -> usize {
         self.ee
+    }
+
+    /// The cycle's forward kinematics at `q`, `qd` (placements, velocities and the acceleration
+    /// drift): the one pass of a cycle, so that what reads the robot's pose before the step (the
+    /// admittance interface, the supervisor) and the step itself see the same kinematics. The
+    /// next [`Self::step`] at the same (q, qd) uses it instead of running its own. Read the frames
+    /// with [`Self::world_from_frame`].
+    pub fn forward_kinematics(&mut self, q: &[f64; NV], qd: &[f64; NV]) {
+        forward_kinematics_second_order(&self.model, &mut self.data, q, qd, None);
+        self.kinematics_at = Some((*q, *qd));
+    }
+
+    /// `world_from_frame` of the model's frame `frame` at the configuration of the latest
+    /// [`Self::forward_kinematics`] or step.
+    pub fn world_from_frame(&mut self, frame: usize) -> Se3 {
+        update_frame_placement(&self.model, &mut self.data, frame)
     }
 
     /// Reset the state to a still robot: base velocity zero, previous torque `prev_tau` (what the
@@ -310,7 +330,11 @@ impl WholeBodyController {
 
     /// The dynamics at (q, qd).
     fn dynamics(&mut self, q: &[f64; NV], qd: &[f64; NV]) -> Dynamics {
-        forward_kinematics_second_order(&self.model, &mut self.data, q, qd, None);
+        // The cycle's pass, unless `forward_kinematics` ran it at this (q, qd); taken, since the
+        // algorithms below overwrite the velocities and accelerations in `data`.
+        if self.kinematics_at.take() != Some((*q, *qd)) {
+            forward_kinematics_second_order(&self.model, &mut self.data, q, qd, None);
+        }
         let (model, data) = (&self.model, &mut self.data);
         frame_jacobian(model, data, self.ee);
         let jdot_qd = frame_jdot_qd(model, data, self.ee);

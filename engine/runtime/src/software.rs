@@ -22,7 +22,7 @@ use mocaman_control::{
 use mocaman_human::{
     AdmittanceConfig, AdmittanceFault, AdmittanceInterface, Gesture, GestureDecoder,
 };
-use mocaman_robot::{Data, Model, RobotConfig, Se3, forward_kinematics, update_frame_placement};
+use mocaman_robot::{Model, RobotConfig, Se3};
 use mocaman_safety::{
     EndReason, Event, Mode, MotionPermission, Priority, Request, SensorSample, SupervisorConfig,
     SupervisorInput, SupervisorParams, SupervisorState, Verdict,
@@ -158,14 +158,15 @@ pub struct SoftwareOptions {
 }
 
 /// The 1 kHz part: admittance interface, supervisor, controller. Owns no world and no clock.
+/// The robot's model and the cycle's one forward-kinematics pass are the controller's:
+/// [`ControlLoop::sense`] runs the pass and reads the frames it needs from it, the controller's
+/// step uses it.
 pub struct ControlLoop {
     controller: WholeBodyController,
     admittance: AdmittanceInterface,
     sup: SupervisorState,
     /// The supervisor's parameters.
     pub params: SupervisorParams,
-    model: Model,
-    data: Data,
     ee: usize,
     sensor: usize,
     arm_base: usize,
@@ -201,20 +202,17 @@ impl ControlLoop {
         let arm_base = model
             .frame_id(&cfg.frames.arm_base)
             .map_err(|e| e.to_string())?;
-        let controller = WholeBodyController::new(model.clone(), cfg, settings, 1e-3)
-            .map_err(|e| e.to_string())?;
+        let mut controller =
+            WholeBodyController::new(model, cfg, settings, 1e-3).map_err(|e| e.to_string())?;
         let params = SupervisorParams::new(&SupervisorConfig::default())?;
-        let mut data = Data::new(&model);
-        forward_kinematics(&model, &mut data, q0);
-        let world_from_ee = update_frame_placement(&model, &mut data, ee);
-        let world_from_sensor = update_frame_placement(&model, &mut data, sensor);
+        controller.forward_kinematics(q0, &[0.0; 10]);
+        let world_from_ee = controller.world_from_frame(ee);
+        let world_from_sensor = controller.world_from_frame(sensor);
         Ok(Self {
             controller,
             admittance: AdmittanceInterface::new(AdmittanceConfig::default()),
             sup: SupervisorState::new(),
             params,
-            model,
-            data,
             ee,
             sensor,
             arm_base,
@@ -233,8 +231,8 @@ impl ControlLoop {
 
     /// The EE pose at `q` (forward kinematics), for the first snapshot.
     pub fn world_from_ee(&mut self, q: &[f64; 10]) -> Se3 {
-        forward_kinematics(&self.model, &mut self.data, q);
-        update_frame_placement(&self.model, &mut self.data, self.ee)
+        self.controller.forward_kinematics(q, &[0.0; 10]);
+        self.controller.world_from_frame(self.ee)
     }
 
     /// The gains in effect (the controller's).
@@ -247,9 +245,9 @@ impl ControlLoop {
         self.controller.stiffness()[2]
     }
 
-    /// The robot model.
+    /// The robot model (the controller's).
     pub fn model(&self) -> &Model {
-        &self.model
+        self.controller.model()
     }
 
     /// The supervisor's state.
@@ -273,11 +271,11 @@ impl ControlLoop {
             self.gesture_seq = self.gesture_seq.wrapping_add(1);
             self.last_gesture = Some(g);
         }
-        forward_kinematics(&self.model, &mut self.data, &m.q);
-        let world_from_ee = update_frame_placement(&self.model, &mut self.data, self.ee);
-        let world_from_sensor = update_frame_placement(&self.model, &mut self.data, self.sensor);
-        let world_from_arm_base =
-            update_frame_placement(&self.model, &mut self.data, self.arm_base);
+        // The cycle's one forward-kinematics pass, the controller's: `act`'s step uses it.
+        self.controller.forward_kinematics(&m.q, &m.qd);
+        let world_from_ee = self.controller.world_from_frame(self.ee);
+        let world_from_sensor = self.controller.world_from_frame(self.sensor);
+        let world_from_arm_base = self.controller.world_from_frame(self.arm_base);
         if out.tare_seq != self.tare_seen {
             self.tare_seen = out.tare_seq;
             self.tare_pending = true;
