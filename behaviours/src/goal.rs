@@ -82,42 +82,8 @@ pub enum MotionGoal {
     Follow,
 }
 
-/// A linear ramp of a value over time.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Ramp {
-    /// Value at the start.
-    pub from: f64,
-    /// Value at the end.
-    pub to: f64,
-    /// Start (ns).
-    pub start_ns: u64,
-    /// Duration (ns).
-    pub duration_ns: u64,
-}
-
-impl Ramp {
-    /// A constant.
-    pub fn constant(v: f64) -> Self {
-        Self {
-            from: v,
-            to: v,
-            start_ns: 0,
-            duration_ns: 0,
-        }
-    }
-    /// The value at `now_ns`.
-    pub fn at(&self, now_ns: u64) -> f64 {
-        if self.duration_ns == 0 || now_ns >= self.start_ns.saturating_add(self.duration_ns) {
-            return self.to;
-        }
-        let s = now_ns.saturating_sub(self.start_ns) as f64 / self.duration_ns as f64;
-        self.from + (self.to - self.from) * s
-    }
-    /// Whether the ramp has ended at `now_ns`.
-    pub fn done(&self, now_ns: u64) -> bool {
-        now_ns >= self.start_ns.saturating_add(self.duration_ns)
-    }
-}
+/// The task's ramp of a gain: the controller's gains own it (`mocaman_control::Ramp`).
+pub use mocaman_control::Ramp;
 
 /// The hand command.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]

@@ -6,6 +6,7 @@
 use crate::driver::Driver;
 use crate::goal::{Ctx, HandCommand, MotionGoal, Snapshot, TaskGoal};
 use crate::pose::pose_from_se3;
+use mocaman_control::{ControllerConfig, preset_for, preset_of};
 use mocaman_human::Gesture;
 use mocaman_robot::Se3;
 use mocaman_safety::{
@@ -15,8 +16,14 @@ use mocaman_safety::{
 use mocaman_tree::{KeyId, Status, TreeSpec, TreeState, Value};
 use nalgebra::Vector3;
 
-/// The ideal world's K_z without a task's ramp (N/m): the conjoined presets' value.
-const IDEAL_PRESET_KZ_N_PER_M: f64 = 300.0;
+/// The controller settings whose presets give the ideal controller's K_z without a task's ramp:
+/// the shipped ones (`robots/moca/controller.ron`).
+const SETTINGS: &str = include_str!("../../robots/moca/controller.ron");
+/// K_z of the preset that runs in `mode` (N/m), asked of the controller's gains.
+fn preset_kz(settings: &ControllerConfig, mode: Mode) -> f64 {
+    preset_of(settings, preset_for(mode)).stiffness()[2]
+}
+
 /// One millisecond (ns).
 pub const MS: u64 = 1_000_000;
 
@@ -74,12 +81,16 @@ pub struct IdealWorld {
     pub now: u64,
     /// See the type.
     pub log: Vec<String>,
+    /// The controller settings (the presets).
+    settings: ControllerConfig,
 }
 
 impl IdealWorld {
     /// The robot at its start pose, the worker's wrist 0.6 m ahead.
     pub fn new(spec: TreeSpec) -> Result<Self, String> {
         let leaves = crate::build(&spec).map_err(|e| e.join("\n"))?;
+        let settings = ControllerConfig::from_text("robots/moca/controller.ron", SETTINGS)
+            .map_err(|e| e.to_string())?;
         let state = TreeState::new(&spec);
         let bb = spec.blackboard();
         let ee = Se3::from_xyz_rpy(
@@ -96,7 +107,7 @@ impl IdealWorld {
             bb,
             leaves,
             cx: Ctx {
-                snapshot: Snapshot::at_rest(ee, IDEAL_PRESET_KZ_N_PER_M),
+                snapshot: Snapshot::at_rest(ee, preset_kz(&settings, Mode::Autonomous)),
                 goal: TaskGoal::initial(ee),
             },
             sup: SupervisorState::new(),
@@ -105,6 +116,7 @@ impl IdealWorld {
             clamp: false,
             now: 0,
             log: Vec::new(),
+            settings,
         })
     }
 
@@ -178,12 +190,12 @@ impl IdealWorld {
                 self.cx.snapshot.conjoined_end = Some(r);
             }
             self.cx.snapshot.mode = v.mode;
-            // The ideal controller's K_z follows the task's exactly.
+            // The ideal controller's K_z follows the task's exactly, else its mode's preset's at once.
             self.cx.snapshot.stiffness_z_n_per_m = self
                 .cx
                 .goal
                 .stiffness_z_n_per_m
-                .map_or(IDEAL_PRESET_KZ_N_PER_M, |r| r.at(self.now));
+                .map_or(preset_kz(&self.settings, v.mode), |r| r.at(self.now));
             self.cx.snapshot.clamp_closed = self.sup.switch_closed;
             // The ideal robot: the EE is where the goal says (when the supervisor lets it move).
             if matches!(

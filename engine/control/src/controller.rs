@@ -169,7 +169,7 @@ impl WholeBodyController {
             limits,
             qp,
             state: MotionState::still([0.0; NA]),
-            gains: GainState::at(&config.presets.autonomous),
+            gains: GainState::at(preset_of(&config, Preset::Autonomous)),
             kinematics_at: None,
             config,
             #[cfg(feature = "diagnostics")]

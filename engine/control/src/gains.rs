@@ -1,12 +1,55 @@
 //! The gains in effect: one owner of the presets and of their ramps. A preset names the weights
-//! W, the correction weights and the Cartesian stiffness K; the goal may override them (and the
-//! task's K_z ramp, sampled at the control rate, overrides K's z). The gains in effect follow
-//! their targets at the configured rates ([`crate::config::GainRate`]): a target that moves
-//! slower (a task's ramp) is followed exactly, a step (a preset switch) becomes a ramp.
+//! W, the correction weights and the Cartesian stiffness K ([`preset_of`]); which preset runs
+//! follows the supervisor's mode ([`preset_for`]). The goal may override them, and a task's
+//! [`Ramp`] of K_z (the tree writes it, the control loop samples it at the control rate)
+//! overrides K's z. The gains in effect follow their targets at the configured rates
+//! ([`crate::config::GainRate`]): a target that moves slower (a task's ramp) is followed exactly,
+//! a step (a preset switch) becomes a ramp. Everything else (the control loop, the leaves, the
+//! ideal world of the tests) asks this module.
 
 use crate::command::{Gains, Goal, Preset};
 use crate::config::{ControllerConfig, PriorityPreset};
 use crate::weighted::{NB, NV, VecN};
+use mocaman_safety::{Mode, Priority};
+
+/// A task's linear ramp of a gain over time (K_z in N/m: Grasp's and Release's), a function of
+/// time so that a 100 Hz tree gives a smooth 1 kHz target; the gains in effect follow it within
+/// their rate limit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Ramp {
+    /// Value at the start.
+    pub from: f64,
+    /// Value at the end.
+    pub to: f64,
+    /// Start (ns).
+    pub start_ns: u64,
+    /// Duration (ns).
+    pub duration_ns: u64,
+}
+
+impl Ramp {
+    /// A constant.
+    pub fn constant(v: f64) -> Self {
+        Self {
+            from: v,
+            to: v,
+            start_ns: 0,
+            duration_ns: 0,
+        }
+    }
+    /// The value at `now_ns`.
+    pub fn at(&self, now_ns: u64) -> f64 {
+        if self.duration_ns == 0 || now_ns >= self.start_ns.saturating_add(self.duration_ns) {
+            return self.to;
+        }
+        let s = now_ns.saturating_sub(self.start_ns) as f64 / self.duration_ns as f64;
+        self.from + (self.to - self.from) * s
+    }
+    /// Whether the ramp has ended at `now_ns`.
+    pub fn done(&self, now_ns: u64) -> bool {
+        now_ns >= self.start_ns.saturating_add(self.duration_ns)
+    }
+}
 
 /// A vector that follows its target continuously, each entry at most `max_step` per tick: a
 /// target that moves slower is followed exactly, a step becomes a ramp.
@@ -29,6 +72,17 @@ impl<const N: usize> Slew<N> {
 
 /// The hold's factor on the base's weights (ln 1e4).
 const HOLD_BASE_LOG_WEIGHT: f64 = 9.210_340_371_976_184;
+
+/// The preset that runs in the supervisor's `mode`: the priority's in conjoined mode, the
+/// compliant hold's in a hold, the autonomous one otherwise.
+pub fn preset_for(mode: Mode) -> Preset {
+    match mode {
+        Mode::Conjoined(Priority::Arm) => Preset::ArmPriority,
+        Mode::Conjoined(Priority::Base) => Preset::BasePriority,
+        Mode::Hold => Preset::Hold,
+        _ => Preset::Autonomous,
+    }
+}
 
 /// The preset's settings.
 pub fn preset_of(c: &ControllerConfig, p: Preset) -> &PriorityPreset {

@@ -32,7 +32,7 @@ pub use command::{
 pub use config::{ControllerConfig, GainRate, Presets, PriorityPreset};
 pub use controller::{WholeBodyController, inputs_finite};
 pub use error::ControlError;
-pub use gains::preset_of;
+pub use gains::{Ramp, preset_for, preset_of};
 #[cfg(feature = "diagnostics")]
 pub use qp::DenseQp;
 pub use trajectory::{QuinticLimits, QuinticPose};

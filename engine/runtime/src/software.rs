@@ -18,13 +18,14 @@ use mocaman_behaviours::{
 };
 use mocaman_control::{
     Command, ControlInput, ControllerConfig, Gains, Goal, Preset, Reference, WholeBodyController,
+    preset_for,
 };
 use mocaman_human::{
     AdmittanceConfig, AdmittanceFault, AdmittanceInterface, Gesture, GestureDecoder,
 };
 use mocaman_robot::{Model, RobotConfig, Se3};
 use mocaman_safety::{
-    EndReason, Event, Mode, MotionPermission, Priority, Request, SensorSample, SupervisorConfig,
+    EndReason, Event, Mode, MotionPermission, Request, SensorSample, SupervisorConfig,
     SupervisorInput, SupervisorParams, SupervisorState, Verdict,
 };
 use mocaman_tree::{Blackboard, KeyId, Kind, Status, TreeSpec, TreeState, Value};
@@ -386,12 +387,7 @@ impl ControlLoop {
     pub fn act(&mut self, m: &Measurements, s: &Sensed, out: &TreeOutput) -> Acted {
         let now = m.now_ns;
         let v = s.verdict;
-        let preset = match v.mode {
-            Mode::Conjoined(Priority::Arm) => Preset::ArmPriority,
-            Mode::Conjoined(Priority::Base) => Preset::BasePriority,
-            Mode::Hold => Preset::Hold,
-            _ => Preset::Autonomous,
-        };
+        let preset = preset_for(v.mode);
         let reference = match out.goal.motion {
             MotionGoal::Hold(p) => Reference {
                 world_from_ee: p,
