@@ -6,7 +6,7 @@ use mocaman_input::diag::did_you_mean;
 use mocaman_input::ron_reader::{Pos, Spanned, Val};
 use std::path::PathBuf;
 
-use super::{Fields, IncludeArgs, Loader, ParamBinding, Scope, fields_pos, fmt_num};
+use super::{At, Fields, IncludeArgs, Loader, ParamBinding, Scope, fields_pos, fmt_num};
 
 impl<'c> Loader<'c> {
     #[allow(clippy::too_many_arguments)]
@@ -57,15 +57,8 @@ impl<'c> Loader<'c> {
         Some(x)
     }
 
-    pub(super) fn decorator(
-        &mut self,
-        kind: &str,
-        f: &mut Fields,
-        scope: &Scope,
-        parent: Option<NodeId>,
-        origin: Origin,
-        name: String,
-    ) -> Option<NodeId> {
+    pub(super) fn decorator(&mut self, kind: &str, f: &mut Fields, at: At) -> Option<NodeId> {
+        let (scope, parent, origin, name) = at.parts();
         let k = match kind {
             "Inverter" => Some(Kind::Inverter),
             "ForceSuccess" => Some(Kind::ForceSuccess),
@@ -143,26 +136,16 @@ impl<'c> Loader<'c> {
         let id = self.push_node(k.unwrap_or(Kind::Inverter), name, parent, origin);
         let child = self.one_child(f, scope, origin, kind, "child", id);
         let (id, k, child) = (id?, k?, child?);
-        let n = &mut self.nodes[id.0 as usize];
-        n.kind = k;
-        n.children = vec![child];
-        Some(id)
+        self.complete(id, k, vec![child])
     }
 
-    pub(super) fn guard(
-        &mut self,
-        f: &mut Fields,
-        scope: &Scope,
-        parent: Option<NodeId>,
-        origin: Origin,
-        name: String,
-    ) -> Option<NodeId> {
+    pub(super) fn guard(&mut self, f: &mut Fields, at: At) -> Option<NodeId> {
+        let (scope, parent, origin, name) = at.parts();
         let id = self.push_node(Kind::Guard, name, parent, origin);
         let cond = self.one_child(f, scope, origin, "Guard", "condition", id);
         let child = self.one_child(f, scope, origin, "Guard", "child", id);
         let (id, cond, child) = (id?, cond?, child?);
-        self.nodes[id.0 as usize].children = vec![cond, child];
-        Some(id)
+        self.complete(id, Kind::Guard, vec![cond, child])
     }
 
     pub(super) fn subtree(

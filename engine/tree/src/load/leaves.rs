@@ -2,22 +2,15 @@
 //! parameter value checked against its declared type, range and unit.
 
 use crate::manifest::{Default as PDefault, Direction, Manifest, ParamType};
-use crate::spec::{Kind, LeafSpec, NodeId, Origin, ParamValue, ScriptStatus};
+use crate::spec::{Kind, LeafSpec, NodeId, ParamValue, ScriptStatus};
 use mocaman_input::diag::did_you_mean;
 use mocaman_input::ron_reader::{Spanned, Val};
 
-use super::{Fields, Loader, Scope, fmt_num};
+use super::{At, Fields, Loader, fmt_num};
 
 impl<'c> Loader<'c> {
-    pub(super) fn leaf(
-        &mut self,
-        m: &'static Manifest,
-        f: &mut Fields,
-        scope: &Scope,
-        parent: Option<NodeId>,
-        origin: Origin,
-        name: String,
-    ) -> Option<NodeId> {
+    pub(super) fn leaf(&mut self, m: &'static Manifest, f: &mut Fields, at: At) -> Option<NodeId> {
+        let (scope, parent, origin, name) = at.parts();
         let file = origin.file;
         let mut ok = true;
         let untimed = match f.take("untimed") {

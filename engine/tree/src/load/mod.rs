@@ -169,6 +169,22 @@ struct Scope {
     keys: HashMap<String, KeyId>,
 }
 
+/// Where a node being built stands, what every node builder takes: the scope of its file, its
+/// parent, where it was written and its name.
+struct At<'s> {
+    scope: &'s Scope,
+    parent: Option<NodeId>,
+    origin: crate::spec::Origin,
+    name: String,
+}
+
+impl<'s> At<'s> {
+    /// (scope, parent, origin, name).
+    fn parts(self) -> (&'s Scope, Option<NodeId>, crate::spec::Origin, String) {
+        (self.scope, self.parent, self.origin, self.name)
+    }
+}
+
 /// What an include passes to the included file.
 struct IncludeArgs {
     params: Vec<(String, ParamBinding, Pos)>,

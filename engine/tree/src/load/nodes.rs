@@ -6,7 +6,8 @@ use mocaman_input::diag::{did_you_mean, unit_mismatch};
 use mocaman_input::ron_reader::{Field, Spanned, Val};
 
 use super::{
-    CONTROL_NODES, Fields, Loader, MAX_NODES, MAX_TREE_DEPTH, SYNONYMS, Scope, fields_pos, fmt_num,
+    At, CONTROL_NODES, Fields, Loader, MAX_NODES, MAX_TREE_DEPTH, SYNONYMS, Scope, fields_pos,
+    fmt_num,
 };
 
 impl<'c> Loader<'c> {
@@ -30,6 +31,19 @@ impl<'c> Loader<'c> {
             origin,
         });
         Some(NodeId((self.nodes.len() - 1) as u16))
+    }
+
+    /// Give the node `id`, pushed as a placeholder before its children, its kind and children.
+    pub(super) fn complete(
+        &mut self,
+        id: NodeId,
+        kind: Kind,
+        children: Vec<NodeId>,
+    ) -> Option<NodeId> {
+        let n = &mut self.nodes[id.0 as usize];
+        n.kind = kind;
+        n.children = children;
+        Some(id)
     }
 
     /// Resolve `Param("x")` to the value bound in this scope.
@@ -166,16 +180,21 @@ impl<'c> Loader<'c> {
                 }
             }
         }
-        let display = given_name.unwrap_or_else(|| kind.to_string());
+        let at = At {
+            scope,
+            parent,
+            origin,
+            name: given_name.unwrap_or_else(|| kind.to_string()),
+        };
         let r = match kind {
-            "Sequence" | "Fallback" => self.composite(kind, &mut f, scope, parent, origin, display),
-            "Parallel" => self.parallel(&mut f, scope, parent, origin, display),
+            "Sequence" | "Fallback" => self.composite(kind, &mut f, at),
+            "Parallel" => self.parallel(&mut f, at),
             "Inverter" | "ForceSuccess" | "ForceFailure" | "Retry" | "Repeat" | "Timeout"
-            | "Delay" | "RunOnce" => self.decorator(kind, &mut f, scope, parent, origin, display),
-            "Guard" => self.guard(&mut f, scope, parent, origin, display),
+            | "Delay" | "RunOnce" => self.decorator(kind, &mut f, at),
+            "Guard" => self.guard(&mut f, at),
             "Subtree" => return self.subtree(&mut f, scope, parent, origin),
             _ => match self.cat.manifest(kind) {
-                Some(m) => self.leaf(m, &mut f, scope, parent, origin, display),
+                Some(m) => self.leaf(m, &mut f, at),
                 None => {
                     let help = match SYNONYMS.iter().find(|s| s.0 == kind) {
                         Some((_, instead)) => Some(format!("here that is `{instead}`")),
@@ -338,15 +357,8 @@ impl<'c> Loader<'c> {
         ok.then_some(out)
     }
 
-    pub(super) fn composite(
-        &mut self,
-        kind: &str,
-        f: &mut Fields,
-        scope: &Scope,
-        parent: Option<NodeId>,
-        origin: Origin,
-        name: String,
-    ) -> Option<NodeId> {
+    pub(super) fn composite(&mut self, kind: &str, f: &mut Fields, at: At) -> Option<NodeId> {
+        let (scope, parent, origin, name) = at.parts();
         let memory = self.required_bool(
             f,
             scope,
@@ -363,24 +375,16 @@ impl<'c> Loader<'c> {
         let id = self.push_node(placeholder, name, parent, origin);
         let children = self.children(f, scope, origin, kind, id);
         let (id, memory, children) = (id?, memory?, children?);
-        let n = &mut self.nodes[id.0 as usize];
-        n.kind = if kind == "Sequence" {
+        let k = if kind == "Sequence" {
             Kind::Sequence { memory }
         } else {
             Kind::Fallback { memory }
         };
-        n.children = children;
-        Some(id)
+        self.complete(id, k, children)
     }
 
-    pub(super) fn parallel(
-        &mut self,
-        f: &mut Fields,
-        scope: &Scope,
-        parent: Option<NodeId>,
-        origin: Origin,
-        name: String,
-    ) -> Option<NodeId> {
+    pub(super) fn parallel(&mut self, f: &mut Fields, at: At) -> Option<NodeId> {
+        let (scope, parent, origin, name) = at.parts();
         let file = origin.file;
         let policy_v = f.take("policy").cloned();
         let sync_v = f.take("synchronise").cloned();
@@ -486,10 +490,7 @@ impl<'c> Loader<'c> {
             },
         };
         let (id, policy, children) = (id?, policy?, children?);
-        let node = &mut self.nodes[id.0 as usize];
-        node.kind = Kind::Parallel(policy);
-        node.children = children;
-        Some(id)
+        self.complete(id, Kind::Parallel(policy), children)
     }
 
     pub(super) fn one_child(
