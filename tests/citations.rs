@@ -146,7 +146,7 @@ fn every_cited_section_is_a_heading_of_its_document() {
                     .unwrap_or_default()
             });
             checked += 1;
-            if !heads.iter().any(|h| *h == section) {
+            if !heads.contains(&section) {
                 wrong.push(format!(
                     "{}:{line}: {doc} §{section}: no such heading (its headings: {})",
                     rel(path),
