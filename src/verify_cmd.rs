@@ -87,9 +87,7 @@ pub fn verify(
             }
         );
         for p in Property::ALL {
-            let verdict = if report.truncated
-                && matches!(p, Property::CanComplete | Property::CanAlwaysFinish)
-            {
+            let verdict = if report.truncated && p.is_reachability() {
                 "not decided (search truncated)"
             } else if report.holds(p) {
                 "holds"

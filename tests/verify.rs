@@ -6,7 +6,7 @@
 
 use mocaman_behaviours::Registry;
 use mocaman_safety::{SupervisorConfig, SupervisorParams};
-use mocaman_tree::{TreeSpec, load_file};
+use mocaman_tree::{Status, TreeSpec, load_file};
 use mocaman_verify::checks::{self, Severity};
 use mocaman_verify::{Model, Property, explore, trace};
 use std::path::{Path, PathBuf};
@@ -109,12 +109,24 @@ fn every_seeded_bug_is_caught_with_a_counterexample() {
         assert_eq!(got, want_model, "{}: violated properties", f.display());
         for cex in &r.violations {
             match cex.property {
-                Property::CanComplete => assert!(cex.steps.is_empty()),
-                Property::CanAlwaysFinish => {
-                    // The state it leads to cannot reach the end: exploring from it finds no
-                    // finished state.
+                Property::CanComplete => {
+                    // A run that does not succeed: it fails, or ends where the task cannot finish.
+                    assert!(!cex.steps.is_empty(), "{}", f.display());
+                    let end = trace::stuck_state(&model, cex);
+                    assert_ne!(end.root, Status::Success, "{}", f.display());
+                }
+                Property::CanAlwaysFinish | Property::CanFinishWithoutFault => {
+                    // The state it leads to cannot reach the end (without a fault): not finished,
+                    // and for the second, not faulted.
                     let stuck = trace::stuck_state(&model, cex);
                     assert!(!stuck.finished(), "{}", f.display());
+                    if cex.property == Property::CanFinishWithoutFault {
+                        assert!(
+                            !matches!(stuck.sup.mode, mocaman_safety::Mode::Fault(_)),
+                            "{}",
+                            f.display()
+                        );
+                    }
                 }
                 _ => {
                     assert!(!cex.steps.is_empty());
@@ -159,4 +171,22 @@ fn a_shortest_counterexample_for_the_missing_release() {
     let text = trace::render(&model, cex);
     assert!(text.contains("task SUCCESS"), "{text}");
     assert!(text.contains("t=    3.020 s"), "{text}");
+}
+
+#[test]
+fn the_hold_longer_than_its_timeout_fails_at_the_timeout() {
+    let spec = load(&root().join("tests/verify_mutants/hold_longer_than_its_timeout.ron"));
+    let model = Model::new(&spec, params()).unwrap_or_else(|e| panic!("{e}"));
+    let r = explore(&model, 2_000_000);
+    let cex = r
+        .violations
+        .iter()
+        .find(|c| c.property == Property::CanComplete)
+        .unwrap_or_else(|| panic!("not found"));
+    // The run that gets furthest: the call, the approach, then the 5 s hold under its 1 s
+    // timeout, which fires at the first tick after 1 s with the hold still running.
+    let text = trace::render(&model, cex);
+    assert!(text.contains("settle_hold RUNNING, settle_hold halted; task FAILURE"), "{text}");
+    assert!(text.contains("t=    1.010 s"), "{text}");
+    assert_eq!(cex.steps.len(), 3, "{text}");
 }

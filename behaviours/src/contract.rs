@@ -51,6 +51,13 @@ pub enum Fact {
     KeyIsNotExpected,
     /// The leaf's optional `duration_s` parameter is given.
     HasDuration,
+    /// The leaf's `duration_s` has passed since it started (false when it has none).
+    DurationElapsed,
+    /// The leaf's `ramp_s` has passed since it started (true when it has none).
+    RampElapsed,
+    /// The leaf's timeout (`close_timeout_s`, `open_timeout_s`) has passed since it started
+    /// (false when it has none).
+    TimedOut,
 }
 
 /// A rule for one outcome: `Must` when every fact holds, or `May` when every fact holds.
@@ -177,11 +184,15 @@ pub struct World {
     pub hand_open: bool,
     /// Why conjoined mode last ended.
     pub conjoined_end: Option<mocaman_safety::EndReason>,
+    /// Time since the leaf started (ns): 0 at the tick it starts in. Read by the facts of its
+    /// timers ([`Fact::DurationElapsed`], [`Fact::RampElapsed`], [`Fact::TimedOut`]).
+    pub elapsed_ns: u64,
 }
 
 impl World {
-    /// From a leaf's snapshot (the hand's thresholds are Grasp's and Release's).
-    pub fn of(s: &crate::goal::Snapshot) -> Self {
+    /// From a leaf's snapshot (the hand's thresholds are Grasp's and Release's), `elapsed_ns`
+    /// after the leaf started.
+    pub fn of(s: &crate::goal::Snapshot, elapsed_ns: u64) -> Self {
         Self {
             gesture: s.gesture,
             clamp_closed: s.clamp_closed,
@@ -189,6 +200,7 @@ impl World {
             hand_closed: s.hand_closed(),
             hand_open: s.hand_open(),
             conjoined_end: s.conjoined_end,
+            elapsed_ns,
         }
     }
 }
@@ -206,6 +218,12 @@ pub struct LeafFacts {
     pub expect: bool,
     /// `duration_s` is given.
     pub has_duration: bool,
+    /// `duration_s` (ns), if given.
+    pub duration_ns: Option<u64>,
+    /// `ramp_s` (ns), if the leaf has it.
+    pub ramp_ns: Option<u64>,
+    /// The timeout (`close_timeout_s` or `open_timeout_s`, ns), if the leaf has one.
+    pub timeout_ns: Option<u64>,
 }
 
 impl LeafFacts {
@@ -217,6 +235,31 @@ impl LeafFacts {
             key: l.port("key"),
             expect: l.bool("expect").unwrap_or(true),
             has_duration: l.float("duration_s").is_some(),
+            duration_ns: l.float("duration_s").map(crate::leaf::secs_to_ns),
+            ramp_ns: l.float("ramp_s").map(crate::leaf::secs_to_ns),
+            timeout_ns: l
+                .float("close_timeout_s")
+                .or_else(|| l.float("open_timeout_s"))
+                .map(crate::leaf::secs_to_ns),
+        }
+    }
+
+    /// The leaf's timers (ns after its start at which a fact of its contract may change): its
+    /// duration, ramp and timeout, those it has.
+    pub fn timers_ns(&self) -> impl Iterator<Item = u64> + '_ {
+        [self.duration_ns, self.ramp_ns, self.timeout_ns]
+            .into_iter()
+            .flatten()
+    }
+
+    /// Whether fact `f` can ever hold for this leaf (its parameters allow it): a rule that needs
+    /// one that cannot never fires.
+    pub fn can_hold(&self, f: Fact) -> bool {
+        match f {
+            Fact::HasDuration | Fact::DurationElapsed => self.duration_ns.is_some(),
+            Fact::UnclampAccepted => self.unclamp_ok,
+            Fact::TimedOut => self.timeout_ns.is_some(),
+            _ => true,
         }
     }
 }
@@ -248,6 +291,9 @@ pub fn holds(f: Fact, w: &World, l: &LeafFacts, bb: &mocaman_tree::Blackboard) -
         Fact::KeyIsExpected => l.key.and_then(|k| bb.bool(k)) == Some(l.expect),
         Fact::KeyIsNotExpected => l.key.and_then(|k| bb.bool(k)) != Some(l.expect),
         Fact::HasDuration => l.has_duration,
+        Fact::DurationElapsed => l.duration_ns.is_some_and(|d| w.elapsed_ns >= d),
+        Fact::RampElapsed => l.ramp_ns.is_none_or(|d| w.elapsed_ns >= d),
+        Fact::TimedOut => l.timeout_ns.is_some_and(|d| w.elapsed_ns >= d),
     }
 }
 

@@ -85,7 +85,9 @@ pub struct LeafCall {
     pub leaf: u16,
     /// The snapshot it was given.
     pub snapshot: Snapshot,
-    /// What it returned (`None` for a start or a halt).
+    /// The tick's time (ns).
+    pub now_ns: u64,
+    /// What it returned (`None` for a start).
     pub status: Option<LeafStatus>,
 }
 
@@ -118,6 +120,12 @@ impl<D: LeafDriver> LeafDriver for Recorder<'_, D> {
     fn start(&mut self, leaf: u16, bb: &Blackboard, now_ns: u64) {
         self.gate.start(leaf);
         self.inner.start(leaf, bb, now_ns);
+        self.calls.push(LeafCall {
+            leaf,
+            snapshot: self.snapshot,
+            now_ns,
+            status: None,
+        });
     }
     fn tick(&mut self, leaf: u16, bb: &mut Blackboard, now_ns: u64) -> LeafStatus {
         let status = self.inner.tick(leaf, bb, now_ns);
@@ -126,6 +134,7 @@ impl<D: LeafDriver> LeafDriver for Recorder<'_, D> {
         self.calls.push(LeafCall {
             leaf,
             snapshot,
+            now_ns,
             status: Some(status),
         });
         status

@@ -40,14 +40,16 @@ pub(crate) const fn contract(
     }
 }
 
-/// Facts of the contracts: closed or not, open or not.
-pub(crate) const CLOSED: &[Rule] = &[Rule::May(&[Fact::HandClosed])];
+/// The outcomes of the contracts, as [`HandAction::tick`] decides them: success at the first tick
+/// the hand has reached its command and the ramp has ended; failure at the first tick the timeout
+/// has passed with the hand not there.
+pub(crate) const CLOSED: &[Rule] = &[Rule::Must(&[Fact::HandClosed, Fact::RampElapsed])];
 /// See above.
-pub(crate) const NOT_CLOSED: &[Rule] = &[Rule::May(&[Fact::HandNotClosed])];
+pub(crate) const NOT_CLOSED: &[Rule] = &[Rule::Must(&[Fact::HandNotClosed, Fact::TimedOut])];
 /// See above.
-pub(crate) const OPEN: &[Rule] = &[Rule::May(&[Fact::HandOpen])];
+pub(crate) const OPEN: &[Rule] = &[Rule::Must(&[Fact::HandOpen, Fact::RampElapsed])];
 /// See above.
-pub(crate) const NOT_OPEN: &[Rule] = &[Rule::May(&[Fact::HandNotOpen])];
+pub(crate) const NOT_OPEN: &[Rule] = &[Rule::Must(&[Fact::HandNotOpen, Fact::TimedOut])];
 
 /// Grasp and Release: move the hand, ramp the stiffness.
 pub struct HandAction {

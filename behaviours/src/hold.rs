@@ -25,7 +25,7 @@ pub const LEAF: Leaf = Leaf {
     },
     contract: Contract {
         on_start: &[Command::always(Set::ReferenceHold)],
-        success: &[Rule::May(&[Fact::HasDuration])],
+        success: &[Rule::Must(&[Fact::DurationElapsed])],
         ..Contract::NONE
     },
     make: |leaf| Ok(Box::new(Hold::new(leaf))),

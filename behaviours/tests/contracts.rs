@@ -333,7 +333,8 @@ fn run(
     let entry = leaf(c.spec.manifest.name).ok_or("no entry")?;
     let mut b: Box<dyn Behaviour> = (entry.make)(c.spec)?;
     let mut bb = bb0.clone();
-    let mut now_ns = 1_000_000_000u64;
+    let start_ns = 1_000_000_000u64;
+    let mut now_ns = start_ns;
     let mut statuses = Vec::new();
     for (i, (w, dt_s)) in seq.iter().enumerate() {
         let mut snap = snapshot(w);
@@ -341,7 +342,7 @@ fn run(
         if i == 0 {
             snap.gesture = None;
         }
-        let world = World::of(&snap);
+        let world = World::of(&snap, now_ns - start_ns);
         let mut cx = Ctx {
             snapshot: snap,
             goal: *goal0,

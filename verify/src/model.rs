@@ -102,6 +102,9 @@ pub struct State {
     pub goal: GoalState,
     /// The property monitor's memory.
     pub monitor: Monitor,
+    /// Per leaf: when it started (ns), for a running leaf with timers (its `duration_s`, `ramp_s`,
+    /// timeout: [`LeafFacts::timers_ns`]); 0 otherwise.
+    pub clocks: Vec<u64>,
     /// The root's status after the last step.
     pub root: Status,
 }
@@ -328,6 +331,7 @@ impl<'a> Model<'a> {
                 hand: HandCommand::Open,
             },
             monitor: Monitor::default(),
+            clocks: vec![0; self.leaves.len()],
             root: Status::Idle,
         }
     }
@@ -378,6 +382,16 @@ impl<'a> Model<'a> {
                 // A timeout fires at the first tick after its deadline: one period after it.
                 Kind::Timeout { .. } => put(ns.time_ns.saturating_add(self.period_ns), false),
                 Kind::Delay { delay_ns } => put(ns.time_ns.saturating_add(delay_ns), false),
+                // A leaf's timers: its facts change when they pass.
+                Kind::Leaf(l) => {
+                    if let (Some(info), Some(&c)) =
+                        (self.leaves.get(l as usize), s.clocks.get(l as usize))
+                    {
+                        for t in info.facts.timers_ns() {
+                            put(c.saturating_add(t), false);
+                        }
+                    }
+                }
                 _ => {}
             }
         }
@@ -390,7 +404,10 @@ impl<'a> Model<'a> {
         {
             put(t.saturating_add(self.params.debounce_ns), true);
         }
+        // In a fault (which stays) the watchdog changes nothing: not a deadline, or it would be
+        // the earliest for ever and no long timer would ever be reached.
         if s.world.ft_silent
+            && !matches!(s.sup.mode, Mode::Fault(_))
             && let Some(t) = s.sup.ft_stamp_ns
         {
             // The watchdog trips at the first tick after its timeout.
@@ -515,8 +532,10 @@ impl<'a> Model<'a> {
                     hand_closed: st.world.hand == Hand::Closed,
                     hand_open: st.world.hand == Hand::Open,
                     conjoined_end: st.world.conjoined_end,
+                    elapsed_ns: 0,
                 },
                 goal: &mut st.goal,
+                clocks: &mut st.clocks,
                 gate: GestureGate::default(),
             };
             let r = st.tree.tick(self.spec, &mut bb, &mut driver, now, sink);
@@ -560,9 +579,26 @@ impl<'a> Model<'a> {
         let back_long = |t: u64| t.saturating_sub(dt_long);
         for (i, n) in self.spec.nodes.iter().enumerate() {
             let ns = &mut s.tree.nodes[i];
+            if let Kind::Leaf(l) = n.kind
+                && let (Some(info), Some(c)) = (self.leaves.get(l as usize), s.clocks.get_mut(l as usize))
+            {
+                // A clock older than the leaf's longest timer reads as that old: its facts are the
+                // same.
+                *c = match info.facts.timers_ns().max() {
+                    Some(longest) if ns.status == Status::Running => {
+                        back_long(*c).max(BASE_NS - longest)
+                    }
+                    _ => 0,
+                };
+            }
             if ns.status == Status::Running {
-                if matches!(n.kind, Kind::Timeout { .. } | Kind::Delay { .. }) {
-                    ns.time_ns = back_long(ns.time_ns);
+                match n.kind {
+                    Kind::Timeout { .. } => ns.time_ns = back_long(ns.time_ns),
+                    // A delay that has passed reads the same however long ago it passed.
+                    Kind::Delay { delay_ns } => {
+                        ns.time_ns = back_long(ns.time_ns).max(BASE_NS - delay_ns)
+                    }
+                    _ => {}
                 }
             } else {
                 // Read again only after a restart, which resets them (engine/tree/src/tick.rs).
@@ -570,6 +606,10 @@ impl<'a> Model<'a> {
                 if matches!(n.kind, Kind::Retry { .. } | Kind::Repeat { .. }) {
                     ns.count = 0;
                 }
+            }
+            // A count nothing compares with: a `Repeat` forever never reads its own.
+            if matches!(n.kind, Kind::Repeat { times: None }) {
+                ns.count = 0;
                 if matches!(n.kind, Kind::Sequence { .. } | Kind::Fallback { .. }) {
                     ns.current = 0;
                 }
@@ -614,6 +654,7 @@ fn timeless(s: &State) -> State {
     t.sup.joint_stamp_ns = t.sup.joint_stamp_ns.map(|_| 0);
     t.sup.human_stamp_ns = t.sup.human_stamp_ns.map(|_| 0);
     t.monitor.conjoined_ended_ns = t.monitor.conjoined_ended_ns.map(|_| 0);
+    t.clocks.iter_mut().for_each(|c| *c = 0);
     t
 }
 
@@ -623,6 +664,8 @@ struct AbstractLeaves<'m, 'a, 'c> {
     ch: &'c mut Chooser,
     world: contract_mod::World,
     goal: &'c mut GoalState,
+    /// The leaves' start times ([`State::clocks`]).
+    clocks: &'c mut Vec<u64>,
     /// The real drivers' rule: the leaf that starts in a tick does not see its gesture.
     gate: GestureGate,
 }
@@ -687,20 +730,27 @@ impl AbstractLeaves<'_, '_, '_> {
 }
 
 impl LeafDriver for AbstractLeaves<'_, '_, '_> {
-    fn start(&mut self, leaf: u16, bb: &Blackboard, _now_ns: u64) {
+    fn start(&mut self, leaf: u16, bb: &Blackboard, now_ns: u64) {
         let Some(info) = self.model.leaves.get(leaf as usize).cloned() else {
             return;
         };
         self.gate.start(leaf);
+        if info.facts.timers_ns().next().is_some()
+            && let Some(c) = self.clocks.get_mut(leaf as usize)
+        {
+            *c = now_ns;
+        }
         let mut b = bb.clone();
         let world = self.world;
         self.apply(&world, &info, &mut b, info.contract.on_start);
     }
-    fn tick(&mut self, leaf: u16, bb: &mut Blackboard, _now_ns: u64) -> LeafStatus {
+    fn tick(&mut self, leaf: u16, bb: &mut Blackboard, now_ns: u64) -> LeafStatus {
         let Some(info) = self.model.leaves.get(leaf as usize).cloned() else {
             return LeafStatus::Failure("no contract");
         };
         let mut world = self.world;
+        world.elapsed_ns =
+            now_ns.saturating_sub(self.clocks.get(leaf as usize).copied().unwrap_or(now_ns));
         world.gesture = self.gate.visible(leaf, world.gesture);
         self.apply(&world, &info, bb, info.contract.on_tick);
         let a = contract_mod::allowed(info.contract, info.outcomes, &world, &info.facts, bb);

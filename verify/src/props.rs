@@ -48,11 +48,14 @@ pub enum Property {
     /// Reachability: from every reachable state the task can still finish (succeed or fail, after
     /// which the runtime holds the robot still).
     CanAlwaysFinish,
+    /// Reachability: from every reachable state without a fault the task can finish without one
+    /// (a fault ends most tasks, so `CanAlwaysFinish` alone is met by a sensor dropout).
+    CanFinishWithoutFault,
 }
 
 impl Property {
     /// Every property, in report order.
-    pub const ALL: [Property; 7] = [
+    pub const ALL: [Property; 8] = [
         Property::NeverConjoinedUnclamped,
         Property::ForceEndsConjoined,
         Property::NoMotionAfterUnclamp,
@@ -60,7 +63,16 @@ impl Property {
         Property::OneCommanderPerResource,
         Property::CanComplete,
         Property::CanAlwaysFinish,
+        Property::CanFinishWithoutFault,
     ];
+    /// Whether it is decided on the whole explored graph (not on single steps): not decided when
+    /// the search was stopped.
+    pub fn is_reachability(self) -> bool {
+        matches!(
+            self,
+            Property::CanComplete | Property::CanAlwaysFinish | Property::CanFinishWithoutFault
+        )
+    }
     /// Short name, as printed.
     pub fn name(self) -> &'static str {
         match self {
@@ -71,6 +83,7 @@ impl Property {
             Property::OneCommanderPerResource => "one_commander_per_resource",
             Property::CanComplete => "can_complete",
             Property::CanAlwaysFinish => "can_always_finish",
+            Property::CanFinishWithoutFault => "can_finish_without_fault",
         }
     }
     /// What it says.
@@ -89,6 +102,9 @@ impl Property {
             }
             Property::CanComplete => "the task can complete with success",
             Property::CanAlwaysFinish => "from every reachable state the task can still finish",
+            Property::CanFinishWithoutFault => {
+                "from every reachable state without a fault the task can finish without one"
+            }
         }
     }
 }

@@ -10,6 +10,8 @@
 
 use crate::model::{Chooser, Model, State};
 use crate::props::Property;
+use mocaman_safety::Mode;
+use mocaman_tree::Status;
 use rustc_hash::FxHashMap as HashMap;
 use std::collections::hash_map::Entry;
 use std::time::Instant;
@@ -148,18 +150,20 @@ pub fn explore(model: &Model, max_states: usize) -> Report {
                 pred[j as usize].push(i as u32);
             }
         }
-        let back = |targets: &dyn Fn(&State) -> bool| {
+        // The states from which some path, through states where `through` holds, reaches one
+        // where `target` holds.
+        let back = |target: &dyn Fn(&State) -> bool, through: &dyn Fn(&State) -> bool| {
             let mut can = vec![false; n];
             let mut stack: Vec<u32> = Vec::new();
             for (i, s) in states.iter().enumerate() {
-                if targets(s) {
+                if target(s) {
                     can[i] = true;
                     stack.push(i as u32);
                 }
             }
             while let Some(j) = stack.pop() {
                 for &i in &pred[j as usize] {
-                    if !can[i as usize] {
+                    if !can[i as usize] && through(&states[i as usize]) {
                         can[i as usize] = true;
                         stack.push(i);
                     }
@@ -167,17 +171,45 @@ pub fn explore(model: &Model, max_states: usize) -> Report {
             }
             can
         };
-        let success = back(&|s: &State| s.root == mocaman_tree::Status::Success);
+        let any = |_: &State| true;
+        let unfaulted = |s: &State| !faulted(s);
+        let success = back(&|s: &State| s.root == Status::Success, &any);
+        let finish = back(&|s: &State| s.finished(), &any);
+        // States are numbered in breadth-first order: the first stuck one has a shortest path.
+        let stuck = finish.iter().position(|c| !c);
         if !success[0] {
+            // No single run shows that none succeeds; the trace is one run that does not, the
+            // most telling found: the one that gets furthest (most nodes succeeded when the task
+            // fails; the shortest of those) without a fault, else with one, else the shortest to a
+            // state from which the task cannot finish.
+            let furthest = |through: &dyn Fn(&State) -> bool| {
+                let t = bfs(&succ, &states, through);
+                (0..n)
+                    .filter(|&i| states[i].root == Status::Failure && through(&states[i]))
+                    .filter_map(|i| t[i].map(|(depth, _)| (i, depth)))
+                    .max_by_key(|&(i, depth)| {
+                        (progress(&states[i]), std::cmp::Reverse(depth), std::cmp::Reverse(i))
+                    })
+                    .map(|(i, _)| path_of(&t, i as u32))
+            };
+            let (what, ids) = if let Some(p) = furthest(&unfaulted) {
+                ("the one that gets furthest before it fails, without a fault", p)
+            } else if let Some(p) = furthest(&any) {
+                ("the one that gets furthest before it fails (every failure comes after a fault)", p)
+            } else {
+                let at = stuck.unwrap_or(0) as u32;
+                (
+                    "none finishes: one to a state from which it cannot",
+                    path_of(&bfs(&succ, &states, &any), at),
+                )
+            };
             violations.push(Counterexample {
                 property: Property::CanComplete,
-                detail: "no reachable state has the task succeed".into(),
-                steps: Vec::new(),
+                detail: format!("no reachable state has the task succeed; of the runs, {what}"),
+                steps: choices_of(model, &states, &ids),
             });
         }
-        let finish = back(&|s: &State| s.finished());
-        // States are numbered in breadth-first order: the first stuck one has a shortest path.
-        if let Some(stuck) = finish.iter().position(|c| !c) {
+        if let Some(stuck) = stuck {
             violations.push(Counterexample {
                 property: Property::CanAlwaysFinish,
                 detail: format!(
@@ -185,6 +217,23 @@ pub fn explore(model: &Model, max_states: usize) -> Report {
                     finish.iter().filter(|c| !**c).count()
                 ),
                 steps: path(stuck as u32),
+            });
+        }
+        // A fault stays, so a state without one is reached only through states without one: its
+        // breadth-first path has no fault either.
+        let clean = back(&|s: &State| s.finished() && !faulted(s), &unfaulted);
+        let stuck_clean: Vec<usize> = (0..n)
+            .filter(|&i| !clean[i] && !faulted(&states[i]))
+            .collect();
+        if let Some(&first) = stuck_clean.first() {
+            violations.push(Counterexample {
+                property: Property::CanFinishWithoutFault,
+                detail: format!(
+                    "from this state (no fault) only a fault lets the task finish, or nothing does \
+                     ({} such states)",
+                    stuck_clean.len()
+                ),
+                steps: path(first as u32),
             });
         }
     }
@@ -203,4 +252,78 @@ pub fn explore(model: &Model, max_states: usize) -> Report {
             .map(|(i, _)| i as u16)
             .collect(),
     }
+}
+
+fn faulted(s: &State) -> bool {
+    matches!(s.sup.mode, Mode::Fault(_))
+}
+
+/// Breadth first from the initial state 0 over the successor graph, expanding only states where
+/// `through` holds: for each state reached, its depth and the state it was reached from.
+fn bfs(
+    succ: &[Vec<u32>],
+    states: &[State],
+    through: &dyn Fn(&State) -> bool,
+) -> Vec<Option<(u32, u32)>> {
+    let mut t: Vec<Option<(u32, u32)>> = vec![None; states.len()];
+    t[0] = Some((0, 0));
+    let mut queue = std::collections::VecDeque::from([0u32]);
+    while let Some(i) = queue.pop_front() {
+        let Some((depth, _)) = t[i as usize] else {
+            continue;
+        };
+        if !through(&states[i as usize]) {
+            continue;
+        }
+        for &j in &succ[i as usize] {
+            if t[j as usize].is_none() {
+                t[j as usize] = Some((depth + 1, i));
+                queue.push_back(j);
+            }
+        }
+    }
+    t
+}
+
+/// The path of state ids from 0 to `at` in a [`bfs`] tree (`at` alone if not reached).
+fn path_of(t: &[Option<(u32, u32)>], mut at: u32) -> Vec<u32> {
+    let mut p = vec![at];
+    while at != 0 {
+        let Some((_, from)) = t[at as usize] else {
+            break;
+        };
+        p.push(from);
+        at = from;
+    }
+    p.reverse();
+    p
+}
+
+/// How far a run has got: the nodes that have succeeded (a failed sequence keeps its succeeded
+/// children's statuses).
+fn progress(s: &State) -> usize {
+    s.tree
+        .nodes
+        .iter()
+        .filter(|n| n.status == Status::Success)
+        .count()
+}
+
+/// The choices of each step along a path of state ids (found again: the graph keeps no choices).
+fn choices_of(model: &Model, states: &[State], ids: &[u32]) -> Vec<Vec<u8>> {
+    let mut out = Vec::with_capacity(ids.len().saturating_sub(1));
+    for w in ids.windows(2) {
+        let (a, b) = (&states[w[0] as usize], &states[w[1] as usize]);
+        let mut prefix = Some(Vec::new());
+        while let Some(p) = prefix {
+            let mut ch = Chooser::new(p);
+            let step = model.step(a, &mut ch, &mut ());
+            if !step.idle && step.next == *b {
+                out.push(ch.taken.clone());
+                break;
+            }
+            prefix = ch.next();
+        }
+    }
+    out
 }

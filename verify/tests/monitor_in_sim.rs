@@ -54,6 +54,8 @@ fn run(ev: &Events) -> Result<(usize, usize), TestCaseError> {
         .map_err(|e| TestCaseError::fail(e.to_string()))?;
     r.tree.leaf_calls = Some(Vec::new());
     let facts: Vec<LeafFacts> = r.tree.spec.leaves.iter().map(LeafFacts::of).collect();
+    // When each leaf last started (its timers' facts read the time since).
+    let mut started_ns = vec![0u64; facts.len()];
     let mut monitor = Monitor::default();
     let (mut steps, mut calls) = (0usize, 0usize);
     while !r.done() {
@@ -85,8 +87,19 @@ fn run(ev: &Events) -> Result<(usize, usize), TestCaseError> {
             .map(std::mem::take)
             .unwrap_or_default()
         {
+            let Some(status) = c.status else {
+                if let Some(s) = started_ns.get_mut(c.leaf as usize) {
+                    *s = c.now_ns;
+                }
+                continue;
+            };
             calls += 1;
             let leaf = &r.tree.spec.leaves[c.leaf as usize];
+            let world = World::of(
+                &c.snapshot,
+                c.now_ns
+                    .saturating_sub(started_ns.get(c.leaf as usize).copied().unwrap_or(0)),
+            );
             let Some(k) = contract_of(leaf.manifest.name) else {
                 return Err(TestCaseError::fail(format!(
                     "no contract for {}",
@@ -98,11 +111,10 @@ fn run(ev: &Events) -> Result<(usize, usize), TestCaseError> {
             let a = allowed(
                 k,
                 leaf.manifest.outcomes,
-                &World::of(&c.snapshot),
+                &world,
                 &facts[c.leaf as usize],
                 &r.tree.bb,
             );
-            let Some(status) = c.status else { continue };
             prop_assert!(
                 a.allows(status),
                 "{:.3} s: `{}` returned {:?}, its contract allows {:?} in {:?}",
@@ -110,7 +122,7 @@ fn run(ev: &Events) -> Result<(usize, usize), TestCaseError> {
                 r.tree.spec.node(leaf.node).name,
                 status,
                 a,
-                World::of(&c.snapshot)
+                world
             );
         }
     }

@@ -1,7 +1,7 @@
 //! Which statuses each node can end a tick with, bottom up from the leaves' manifests and
 //! contracts: the basis of the unreachable-children and wait checks.
 
-use mocaman_behaviours::contract::{Fact, Rule};
+use mocaman_behaviours::contract::{LeafFacts, Rule};
 use mocaman_behaviours::contract_of;
 use mocaman_tree::spec::ParallelPolicy;
 use mocaman_tree::{Kind, NodeId, TreeSpec};
@@ -22,14 +22,12 @@ fn leaf_can(spec: &TreeSpec, l: u16) -> Can {
         return Can::default();
     };
     let o = leaf.manifest.outcomes;
-    let has_duration = leaf.float("duration_s").is_some();
-    let unclamp_ok = leaf.choice("on_unclamp") == Some("success");
+    let facts = LeafFacts::of(leaf);
     // A rule can fire unless it needs a parameter the leaf does not have.
     let possible = |rules: &[Rule]| {
         rules.iter().any(|r| {
             let (Rule::Must(f) | Rule::May(f)) = r;
-            (has_duration || !f.contains(&Fact::HasDuration))
-                && (unclamp_ok || !f.contains(&Fact::UnclampAccepted))
+            f.iter().all(|x| facts.can_hold(*x))
         })
     };
     match contract_of(leaf.manifest.name) {
