@@ -336,6 +336,11 @@ fn run(
     let start_ns = 1_000_000_000u64;
     let mut now_ns = start_ns;
     let mut statuses = Vec::new();
+    // Each tick starts from `goal0` (what the leaf must write is then seen), but for the
+    // stiffness ramp: the leaf's own stays in the goal from one tick to the next, as in the
+    // runtime (the leaf owns its resources: `one_commander_per_resource`), and Grasp's and
+    // Release's success reads its end there.
+    let mut ramp = goal0.stiffness_z_n_per_m;
     for (i, (w, dt_s)) in seq.iter().enumerate() {
         let mut snap = snapshot(w);
         // The drivers' gesture rule: the leaf that starts in a tick does not see its gesture.
@@ -345,7 +350,10 @@ fn run(
         let world = World::of(&snap, now_ns - start_ns);
         let mut cx = Ctx {
             snapshot: snap,
-            goal: *goal0,
+            goal: TaskGoal {
+                stiffness_z_n_per_m: ramp,
+                ..*goal0
+            },
         };
         let at = |what: &str, e: String, st: &[LeafStatus]| {
             format!(
@@ -385,6 +393,7 @@ fn run(
             ));
         }
         statuses.push(status);
+        ramp = cx.goal.stiffness_z_n_per_m;
         if status != LeafStatus::Running {
             break;
         }
