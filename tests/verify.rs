@@ -164,13 +164,15 @@ fn a_shortest_counterexample_for_the_missing_release() {
         .find(|c| c.property == Property::NotHoldingAtSuccess)
         .unwrap_or_else(|| panic!("not found"));
     // The shortest: the switch closes (its debounce), the call, the clamp, the grasp cue, the
-    // hand closing, the carry cue, the release cue, the unclamp, the 3 s hold: 9 steps. A gesture
+    // hand closing (with the end of the grasp's ramp), the carry cue, the release cue, the unclamp, the 3 s hold: 9 steps. A gesture
     // counts only for the leaves already waiting when it comes, so each cue is a step of its own:
     // the clamp and the grasp cue cannot share one, nor the hand closing and the carry cue.
     assert_eq!(cex.steps.len(), 9, "{}", trace::render(&model, cex));
     let text = trace::render(&model, cex);
     assert!(text.contains("task SUCCESS"), "{text}");
-    assert!(text.contains("t=    3.020 s"), "{text}");
+    // The grasp's 1 s ramp takes its time (it succeeds at 1.02 s), then the 3 s hold.
+    assert!(text.contains("t=    1.020 s (waited to a deadline)"), "{text}");
+    assert!(text.contains("t=    4.020 s"), "{text}");
 }
 
 #[test]

@@ -15,6 +15,7 @@ pub mod outcomes;
 pub mod resources;
 pub mod shared_keys;
 pub mod unreachable;
+pub mod written_before_read;
 
 pub use common::{
     Finding, Severity, ancestors, concurrent_conflicts, concurrent_pairs, leaf, leaves_under,
@@ -32,6 +33,7 @@ pub fn run(spec: &TreeSpec) -> Vec<Finding> {
     out.extend(human_waits::check(spec));
     out.extend(unreachable::check(spec));
     out.extend(condition_checked_once::check(spec));
+    out.extend(written_before_read::check(spec));
     out.sort_by_key(|f| (std::cmp::Reverse(f.severity), f.node));
     out
 }
