@@ -143,3 +143,25 @@ fn only_a_fault_ends_a_repeated_clamp() {
     let (_, r) = verify(timed);
     assert_eq!(violated(&r), vec![Property::CanComplete]);
 }
+
+#[test]
+fn counters_that_change_nothing_do_not_multiply_the_states() {
+    // A Repeat forever never reads its count: an instant leaf repeated beside a wait is a few
+    // states, not one per repetition.
+    let src = r#"Tree(name: "t", blackboard: { "b": Bool(init: false, doc: "a flag") },
+        root: Parallel(name: "par", policy: SuccessOnAll, children: [
+            Repeat(name: "again", times: Forever, child: SetBool(name: "set", key: "b", value: true)),
+            Timeout(name: "limit", timeout_s: 10.0, child: WaitGesture(name: "w", gesture: fist)),
+        ]))"#;
+    let (_, r) = verify(src);
+    assert!(r.states < 100, "{} states", r.states);
+    // Once the gesture has come, the repeat never lets the parallel succeed, nor fail.
+    assert_eq!(
+        violated(&r),
+        vec![
+            Property::CanComplete,
+            Property::CanAlwaysFinish,
+            Property::CanFinishWithoutFault
+        ]
+    );
+}
