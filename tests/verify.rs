@@ -171,7 +171,10 @@ fn a_shortest_counterexample_for_the_missing_release() {
     let text = trace::render(&model, cex);
     assert!(text.contains("task SUCCESS"), "{text}");
     // The grasp's 1 s ramp takes its time (it succeeds at 1.02 s), then the 3 s hold.
-    assert!(text.contains("t=    1.020 s (waited to a deadline)"), "{text}");
+    assert!(
+        text.contains("t=    1.020 s (waited to a deadline)"),
+        "{text}"
+    );
     assert!(text.contains("t=    4.020 s"), "{text}");
 }
 
@@ -188,7 +191,10 @@ fn the_hold_longer_than_its_timeout_fails_at_the_timeout() {
     // The run that gets furthest: the call, the approach, then the 5 s hold under its 1 s
     // timeout, which fires at the first tick after 1 s with the hold still running.
     let text = trace::render(&model, cex);
-    assert!(text.contains("settle_hold RUNNING, settle_hold halted; task FAILURE"), "{text}");
+    assert!(
+        text.contains("settle_hold RUNNING, settle_hold halted; task FAILURE"),
+        "{text}"
+    );
     assert!(text.contains("t=    1.010 s"), "{text}");
     assert_eq!(cex.steps.len(), 3, "{text}");
 }

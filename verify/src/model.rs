@@ -580,7 +580,8 @@ impl<'a> Model<'a> {
         for (i, n) in self.spec.nodes.iter().enumerate() {
             let ns = &mut s.tree.nodes[i];
             if let Kind::Leaf(l) = n.kind
-                && let (Some(info), Some(c)) = (self.leaves.get(l as usize), s.clocks.get_mut(l as usize))
+                && let (Some(info), Some(c)) =
+                    (self.leaves.get(l as usize), s.clocks.get_mut(l as usize))
             {
                 // A clock older than the leaf's longest timer reads as that old: its facts are the
                 // same.

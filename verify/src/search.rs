@@ -188,14 +188,24 @@ pub fn explore(model: &Model, max_states: usize) -> Report {
                     .filter(|&i| states[i].root == Status::Failure && through(&states[i]))
                     .filter_map(|i| t[i].map(|(depth, _)| (i, depth)))
                     .max_by_key(|&(i, depth)| {
-                        (progress(&states[i]), std::cmp::Reverse(depth), std::cmp::Reverse(i))
+                        (
+                            progress(&states[i]),
+                            std::cmp::Reverse(depth),
+                            std::cmp::Reverse(i),
+                        )
                     })
                     .map(|(i, _)| path_of(&t, i as u32))
             };
             let (what, ids) = if let Some(p) = furthest(&unfaulted) {
-                ("the one that gets furthest before it fails, without a fault", p)
+                (
+                    "the one that gets furthest before it fails, without a fault",
+                    p,
+                )
             } else if let Some(p) = furthest(&any) {
-                ("the one that gets furthest before it fails (every failure comes after a fault)", p)
+                (
+                    "the one that gets furthest before it fails (every failure comes after a fault)",
+                    p,
+                )
             } else {
                 let at = stuck.unwrap_or(0) as u32;
                 (

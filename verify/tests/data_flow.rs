@@ -8,9 +8,8 @@ use std::path::Path;
 
 /// The names of the nodes flagged in a tree whose `root` is given, with a key `p` (a pose).
 fn flagged(root: &str) -> Vec<String> {
-    let src = format!(
-        r#"Tree(name: "t", blackboard: {{ "p": Pose(doc: "a pose") }}, root: {root})"#
-    );
+    let src =
+        format!(r#"Tree(name: "t", blackboard: {{ "p": Pose(doc: "a pose") }}, root: {root})"#);
     let spec = load_str("t.ron", &src, Path::new("."), &Registry)
         .unwrap_or_else(|d| panic!("{root}: {d:?}"));
     written_before_read::check(&spec)

@@ -45,7 +45,10 @@ fn a_hold_longer_than_its_timeout_cannot_complete_and_the_trace_shows_the_timeou
     assert_eq!(violated(&r), vec![Property::CanComplete]);
     let m = Model::new(&s, params()).unwrap_or_else(|e| panic!("{e}"));
     let cex = &r.violations[0];
-    assert!(!cex.steps.is_empty(), "a can_complete violation has a trace");
+    assert!(
+        !cex.steps.is_empty(),
+        "a can_complete violation has a trace"
+    );
     let text = trace::render(&m, cex);
     // The timeout fires at the first tick after 1 s, with the hold still running.
     assert!(text.contains("t=    1.010 s"), "{text}");
