@@ -235,12 +235,12 @@ impl LeafFacts {
             key: l.port("key"),
             expect: l.bool("expect").unwrap_or(true),
             has_duration: l.float("duration_s").is_some(),
-            duration_ns: l.float("duration_s").map(crate::leaf::secs_to_ns),
-            ramp_ns: l.float("ramp_s").map(crate::leaf::secs_to_ns),
+            duration_ns: l.float("duration_s").map(secs_to_ns),
+            ramp_ns: l.float("ramp_s").map(secs_to_ns),
             timeout_ns: l
                 .float("close_timeout_s")
                 .or_else(|| l.float("open_timeout_s"))
-                .map(crate::leaf::secs_to_ns),
+                .map(secs_to_ns),
         }
     }
 
@@ -262,6 +262,11 @@ impl LeafFacts {
             _ => true,
         }
     }
+}
+
+/// Seconds to nanoseconds (negative: zero).
+pub(crate) fn secs_to_ns(s: f64) -> u64 {
+    (s.max(0.0) * 1e9).round() as u64
 }
 
 /// Whether fact `f` holds.

@@ -42,10 +42,8 @@ pub(crate) fn priority_of(name: &str) -> mocaman_safety::Priority {
     }
 }
 
-/// Seconds to nanoseconds (negative: zero).
-pub(crate) fn secs_to_ns(s: f64) -> u64 {
-    (s.max(0.0) * 1e9).round() as u64
-}
+/// Seconds to nanoseconds (negative: zero); in `contract.rs`, which reads the timers too.
+pub(crate) use crate::contract::secs_to_ns;
 
 /// A float parameter the manifest gives a default for (so the loader has set it).
 pub(crate) fn need_f(leaf: &LeafSpec, name: &str) -> Result<f64, String> {

@@ -10,7 +10,7 @@
 //! that can succeed writes; `Inverter` and `ForceSuccess`, nothing (the child may have failed);
 //! `Guard`, the condition's and the body's; the other decorators, their child's.
 
-use super::common::Finding;
+use super::common::{Finding, Severity};
 use super::outcomes::{Can, analyse, of};
 use mocaman_tree::manifest::Direction;
 use mocaman_tree::spec::ParallelPolicy;
@@ -51,7 +51,7 @@ impl Flow<'_> {
                             let key = spec.keys.get(i).map_or("?", |k| k.name.as_str());
                             self.out.push(Finding {
                                 check: "written_before_read",
-                                severity: super::Severity::Error,
+                                severity: Severity::Error,
                                 node: n,
                                 message: format!(
                                     "`{}` reads `{key}` (port `{}`), which is not written on every path to it: \
