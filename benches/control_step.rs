@@ -75,13 +75,106 @@ fn export_tick(
     let _ = writeln!(out, "x {cone} {}", join(c.qp_solution()));
 }
 
+/// What one sequence's ticks measured.
+#[derive(Default)]
+struct Stats {
+    times: Vec<f64>,
+    limited: Vec<f64>,
+    active_set: Vec<f64>,
+    extended: Vec<f64>,
+    /// Clarabel alone (the solve, not the step) on the same data as each limited tick.
+    clarabel: Vec<f64>,
+    /// The largest relative difference of x between our answer and clarabel's, and the ticks
+    /// whose active limits differ.
+    worst_diff: f64,
+    active_differ: usize,
+    counts: Counts,
+    /// Ticks on which each limit was active: torque, joint, base acceleration, base speed, EE
+    /// speed, task relaxed.
+    limits: [usize; 6],
+}
+
+impl Stats {
+    fn tick(&mut self, c: &mut WholeBodyController, cmd: &mocaman_control::Command, ns: f64, reference: bool) {
+        self.times.push(ns);
+        self.counts.add(&cmd.status);
+        let a = cmd.active;
+        for (i, on) in [a.torque, a.joint, a.base_accel, a.base_speed, a.ee_speed, a.task_relaxed]
+            .into_iter()
+            .enumerate()
+        {
+            self.limits[i] += usize::from(on);
+        }
+        match cmd.status {
+            StepStatus::ActiveSet { .. } => self.active_set.push(ns),
+            StepStatus::Extended { .. } => self.extended.push(ns),
+            _ => {}
+        }
+        if !a.any() {
+            return;
+        }
+        self.limited.push(ns);
+        if !reference || matches!(cmd.status, StepStatus::ClosedForm | StepStatus::Fallback(_)) {
+            return;
+        }
+        let t0 = Instant::now();
+        let reference = c.reference_solve();
+        self.clarabel.push(t0.elapsed().as_nanos() as f64);
+        match reference {
+            Some((x, active)) => {
+                let d = (0..10)
+                    .map(|i| (x[i] - cmd.qdd[i]).abs() / x[i].abs().max(1.0))
+                    .fold(0.0, f64::max);
+                self.worst_diff = self.worst_diff.max(d);
+                self.active_differ += usize::from(active != cmd.active);
+            }
+            None => self.worst_diff = f64::INFINITY,
+        }
+    }
+
+    fn print(mut self, name: &str) {
+        let stats = |v: &mut Vec<f64>| -> (f64, f64, f64) {
+            if v.is_empty() {
+                return (0.0, 0.0, 0.0);
+            }
+            v.sort_by(f64::total_cmp);
+            let n = v.len();
+            (v[n / 2], v[(n * 999 / 1000).min(n - 1)], v[n - 1])
+        };
+        let (median, p999, _) = stats(&mut self.times);
+        let (lm, lp, lmax) = stats(&mut self.limited);
+        let (am, ap, _) = stats(&mut self.active_set);
+        let (em, ep, emax) = stats(&mut self.extended);
+        let (cm, cp, cmax) = stats(&mut self.clarabel);
+        let Counts {
+            closed_form,
+            active_set,
+            extended,
+            qp,
+            fallback,
+        } = self.counts;
+        let ratio = |a: f64, b: f64| if b > 0.0 { a / b } else { 0.0 };
+        println!(
+            "{{\"sequence\": \"{name}\", \"ticks\": {}, \"median_ns\": {median:.0}, \"p99_9_ns\": {p999:.0}, \"closed_form\": {closed_form}, \"active_set\": {active_set}, \"extended\": {extended}, \"qp\": {qp}, \"fallback\": {fallback}, \"limits_torque_joint_baseacc_basespeed_ee_relaxed\": {:?}, \"limited_ticks\": {}, \"limited_median_ns\": {lm:.0}, \"limited_p99_9_ns\": {lp:.0}, \"limited_max_ns\": {lmax:.0}, \"active_set_median_ns\": {am:.0}, \"active_set_p99_9_ns\": {ap:.0}, \"extended_median_ns\": {em:.0}, \"extended_p99_9_ns\": {ep:.0}, \"extended_max_ns\": {emax:.0}, \"clarabel_same_ticks\": {}, \"clarabel_median_ns\": {cm:.0}, \"clarabel_p99_9_ns\": {cp:.0}, \"clarabel_max_ns\": {cmax:.0}, \"ratio_limited_step_over_clarabel_solve_median\": {:.3}, \"ratio_p99_9\": {:.3}, \"ratio_max\": {:.3}, \"worst_rel_diff_vs_clarabel\": {:e}, \"active_limits_differ\": {}}}",
+            self.times.len(),
+            self.limits,
+            self.limited.len(),
+            self.clarabel.len(),
+            ratio(lm, cm),
+            ratio(lp, cp),
+            ratio(lmax, cmax),
+            self.worst_diff,
+            self.active_differ,
+        );
+    }
+}
+
 fn run(seq: &Sequence, mut dump: Option<&mut String>) -> Result<(), String> {
-    let mut times = Vec::with_capacity(sequences::TICKS);
-    let mut limited = Vec::with_capacity(sequences::TICKS);
-    let mut as_times: Vec<f64> = Vec::new();
+    let mut stats = Stats::default();
     // The step's time, from the timed closure to the recording one.
     let last_ns = std::cell::Cell::new(0.0);
-    let counts = sequences::run(
+    let reference = !seq.force_qp && dump.is_none();
+    sequences::run(
         seq,
         None,
         |c, input| {
@@ -91,41 +184,34 @@ fn run(seq: &Sequence, mut dump: Option<&mut String>) -> Result<(), String> {
             cmd
         },
         |_, plant, c, cmd| {
-            let last_ns = last_ns.get();
-            times.push(last_ns);
-            if cmd.active.any() {
-                limited.push(last_ns);
-            }
-            if matches!(cmd.status, StepStatus::ActiveSet { .. }) {
-                as_times.push(last_ns);
-            }
             if let Some(out) = dump.as_deref_mut() {
                 export_tick(out, &plant.q, &plant.qd, c, &cmd.active);
             }
+            stats.tick(c, cmd, last_ns.get(), reference);
         },
     )?;
-    let stats = |v: &mut Vec<f64>| -> (f64, f64) {
-        if v.is_empty() {
-            return (0.0, 0.0);
-        }
-        v.sort_by(f64::total_cmp);
-        (v[v.len() / 2], v[(v.len() * 999 / 1000).min(v.len() - 1)])
-    };
-    let (median, p999) = stats(&mut times);
-    let (lim_median, lim_p999) = stats(&mut limited);
-    let (as_median, as_p999) = stats(&mut as_times);
-    let name = seq.name;
-    let Counts {
-        closed_form: closed,
-        active_set,
-        qp,
-        fallback,
-    } = counts;
-    println!(
-        "{{\"sequence\": \"{name}\", \"ticks\": {}, \"median_ns\": {median:.0}, \"p99_9_ns\": {p999:.0}, \"closed_form\": {closed}, \"qp\": {qp}, \"active_set\": {active_set}, \"fallback\": {fallback}, \"limited_ticks\": {}, \"limited_median_ns\": {lim_median:.0}, \"limited_p99_9_ns\": {lim_p999:.0}, \"active_set_median_ns\": {as_median:.0}, \"active_set_p99_9_ns\": {as_p999:.0}}}",
-        times.len(),
-        limited.len()
-    );
+    stats.print(seq.name);
+    Ok(())
+}
+
+/// A shipped task's simulated run replayed: its controller's inputs recorded, then fed to a fresh
+/// controller and timed; every command must equal the run's (the replay is the run).
+fn replay(task: &str) -> Result<(), String> {
+    let ticks = sequences::recorded(task)?;
+    let mut c = sequences::controller()?;
+    let mut stats = Stats::default();
+    let mut differ = 0usize;
+    for (input, recorded) in &ticks {
+        let t0 = Instant::now();
+        let cmd = c.step(std::hint::black_box(input));
+        let ns = t0.elapsed().as_nanos() as f64;
+        differ += usize::from(cmd.arm_torque_nm != recorded.arm_torque_nm || cmd.base_twist != recorded.base_twist);
+        stats.tick(&mut c, &cmd, ns, true);
+    }
+    if differ > 0 {
+        eprintln!("{task}: the replay's command differs from the run's on {differ} ticks");
+    }
+    stats.print(&format!("recorded_{task}"));
     Ok(())
 }
 
@@ -135,7 +221,7 @@ fn main() {
         // Export the active-limits sequence's QPs (solver forced on every tick) for the C++ reference.
         let seq = Sequence {
             name: "active_limits_forced",
-            step_goal: true,
+            kind: sequences::Kind::Step,
             force_qp: true,
         };
         let mut out = String::new();
@@ -149,9 +235,21 @@ fn main() {
         }
         return;
     }
+    // `cargo bench --bench control_step -- NAME...`: only the sequences named.
+    let only: Vec<&String> = args.iter().skip(1).filter(|a| !a.starts_with('-')).collect();
+    let wanted = |name: &str| only.is_empty() || only.iter().any(|o| name.contains(o.as_str()));
     for seq in &sequences::SEQUENCES {
-        if let Err(e) = run(seq, None) {
+        if wanted(seq.name)
+            && let Err(e) = run(seq, None)
+        {
             eprintln!("{}: {e}", seq.name);
+        }
+    }
+    for task in sequences::RECORDED_TASKS {
+        if wanted(&format!("recorded_{task}"))
+            && let Err(e) = replay(task)
+        {
+            eprintln!("recorded_{task}: {e}");
         }
     }
 }

@@ -14,6 +14,7 @@ use std::ops::RangeInclusive;
 struct Bands {
     closed_form: RangeInclusive<usize>,
     active_set: RangeInclusive<usize>,
+    extended: RangeInclusive<usize>,
     qp: RangeInclusive<usize>,
 }
 

@@ -39,44 +39,122 @@ pub const READY: [f64; 10] = [
     std::f64::consts::FRAC_PI_4,
 ];
 
+/// What a sequence drives (its goal, the measured wrench, its settings).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    /// A 0.1 m quintic EE motion over 2 s, autonomous preset.
+    Quintic,
+    /// A 0.3 m step of the goal in x, arm priority.
+    Step,
+    /// Stress: a brisk carry in base priority, the EE's reference 3 m along x in 2 s (peak 2.8
+    /// m/s, 4.3 m/s^2), with the EE cap at the robot's 1.7 m/s: the base's speed and acceleration
+    /// limits (the cones) and the EE cap.
+    BriskCarry,
+    /// Stress: the EE's speed cap (1 m/s, the worker near), the reference 0.6 m along y in 0.8 s
+    /// and back (peak 1.4 m/s), arm priority.
+    EeCap,
+    /// Stress: a joint at its position limit while the torque rate binds: a goal step 0.45 m out
+    /// and 0.25 m down (the elbow, joint 4, stretches to its limit), arm priority.
+    JointLimit,
+    /// Stress: a push against the torque limit: the goal turned 1 rad about x (the wrist's
+    /// torques at their 12 N m) and a measured push of 40 N and 4 N m at the EE, arm priority.
+    Push,
+    /// Stress: all at once: the brisk carry (3 m in 2.5 s, base priority, default EE cap), the
+    /// goal turned 0.8 rad and stepped 0.3 m out, a 30 N sideways push.
+    AllAtOnce,
+}
+
 /// A benchmark sequence.
 #[derive(Clone, Copy, Debug)]
 pub struct Sequence {
     /// Its name in the benchmark's output and in BENCHMARKS.md.
     pub name: &'static str,
-    /// A 0.3 m step of the goal in x, arm priority (else a 0.1 m quintic over 2 s, autonomous).
-    pub step_goal: bool,
+    /// What it drives.
+    pub kind: Kind,
     /// The QP solved on every tick (`WholeBodyController::set_force_qp`).
     pub force_qp: bool,
 }
 
 /// The benchmark's sequences, in the order it prints them.
-pub const SEQUENCES: [Sequence; 3] = [
+pub const SEQUENCES: [Sequence; 8] = [
     // A 0.1 m quintic EE motion over 2 s: no limit binds, the closed form is the QP's optimum.
     Sequence {
         name: "no_limit",
-        step_goal: false,
+        kind: Kind::Quintic,
         force_qp: false,
     },
     // The same ticks with the solver forced: the QP's own cost with nothing active.
     Sequence {
         name: "qp_no_limit",
-        step_goal: false,
+        kind: Kind::Quintic,
         force_qp: true,
     },
     // A 0.3 m step of the goal (arm priority): torque rate and joint limits bind.
     Sequence {
         name: "active_limits",
-        step_goal: true,
+        kind: Kind::Step,
+        force_qp: false,
+    },
+    Sequence {
+        name: "stress_brisk_carry",
+        kind: Kind::BriskCarry,
+        force_qp: false,
+    },
+    Sequence {
+        name: "stress_ee_cap",
+        kind: Kind::EeCap,
+        force_qp: false,
+    },
+    Sequence {
+        name: "stress_joint_limit",
+        kind: Kind::JointLimit,
+        force_qp: false,
+    },
+    Sequence {
+        name: "stress_push",
+        kind: Kind::Push,
+        force_qp: false,
+    },
+    Sequence {
+        name: "stress_all_at_once",
+        kind: Kind::AllAtOnce,
         force_qp: false,
     },
 ];
+
+/// The shipped tasks whose simulated runs the benchmark replays (`recorded`).
+pub const RECORDED_TASKS: [&str; 2] = ["co_carry", "co_drill"];
+
+/// The quintic's position, speed and acceleration shares at `t` of `duration` (s).
+fn quintic(t: f64, duration: f64) -> (f64, f64, f64) {
+    let u = (t / duration).clamp(0.0, 1.0);
+    let s = 10.0 * u.powi(3) - 15.0 * u.powi(4) + 6.0 * u.powi(5);
+    if u >= 1.0 {
+        return (1.0, 0.0, 0.0);
+    }
+    let sd = (30.0 * u.powi(2) - 60.0 * u.powi(3) + 30.0 * u.powi(4)) / duration;
+    let sdd = (60.0 * u - 180.0 * u.powi(2) + 120.0 * u.powi(3)) / (duration * duration);
+    (s, sd, sdd)
+}
+
+/// The measured wrench at the EE at tick `k` (world-aligned, N and N m).
+pub fn wrench(seq: &Sequence, k: usize) -> [f64; 6] {
+    let ramp = ((k as f64 * DT_S - 0.5) / 0.5).clamp(0.0, 1.0);
+    match seq.kind {
+        Kind::Push => [-40.0 * ramp, 0.0, 0.0, 4.0 * ramp, 0.0, 0.0],
+        Kind::AllAtOnce => [0.0, 30.0 * ramp, 0.0, 0.0, 0.0, 0.0],
+        _ => [0.0; 6],
+    }
+}
 
 /// The count of ticks per solver path ([`StepStatus`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Counts {
     pub closed_form: usize,
     pub active_set: usize,
+    /// The extended active-set path (cones, many limits, relaxed rows).
+    pub extended: usize,
+    /// Clarabel.
     pub qp: usize,
     pub fallback: usize,
 }
@@ -87,6 +165,7 @@ impl Counts {
         match status {
             StepStatus::ClosedForm => self.closed_form += 1,
             StepStatus::ActiveSet { .. } => self.active_set += 1,
+            StepStatus::Extended { .. } => self.extended += 1,
             StepStatus::Qp { .. } => self.qp += 1,
             StepStatus::Fallback(_) => self.fallback += 1,
         }
@@ -156,29 +235,55 @@ impl Plant {
 
 /// The goal of tick `k` of a sequence that starts with the EE at `world_from_ee_start`.
 pub fn goal(seq: &Sequence, k: usize, world_from_ee_start: Se3) -> Goal {
-    let t = (k as f64 * DT_S / 2.0).min(1.0);
+    let t_s = k as f64 * DT_S;
+    let preset = match seq.kind {
+        Kind::Quintic => Preset::Autonomous,
+        Kind::BriskCarry | Kind::AllAtOnce => Preset::BasePriority,
+        _ => Preset::ArmPriority,
+    };
     let mut goal = Goal {
         reference: Reference {
             world_from_ee: world_from_ee_start,
             twist: [0.0; 6],
             accel: [0.0; 6],
         },
-        preset: if seq.step_goal {
-            Preset::ArmPriority
-        } else {
-            Preset::Autonomous
-        },
+        preset,
         weights: None,
         stiffness: None,
         stiffness_z_n_per_m: None,
     };
-    if seq.step_goal {
-        goal.reference.world_from_ee.trans.x += 0.3;
-    } else {
-        let s = 10.0 * t.powi(3) - 15.0 * t.powi(4) + 6.0 * t.powi(5);
-        let sd = (30.0 * t.powi(2) - 60.0 * t.powi(3) + 30.0 * t.powi(4)) / 2.0;
-        goal.reference.world_from_ee.trans.x += 0.1 * s;
-        goal.reference.twist[0] = if t < 1.0 { 0.1 * sd } else { 0.0 };
+    let r = &mut goal.reference;
+    let turn = |r: &mut Reference, axis: [f64; 3], angle: f64| {
+        let axis = nalgebra::Vector3::new(axis[0], axis[1], axis[2]);
+        r.world_from_ee.rot = mocaman_robot::spatial::rot_about_axis(&axis, angle) * r.world_from_ee.rot;
+    };
+    // A quintic move of `dist` (m) along world axis `axis` over `dur` (s), from `t0` (s).
+    let along = |r: &mut Reference, axis: usize, dist: f64, dur: f64, t0: f64| {
+        let (s, sd, sdd) = quintic(t_s - t0, dur);
+        if t_s >= t0 {
+            r.world_from_ee.trans[axis] += dist * s;
+            r.twist[axis] += dist * sd;
+            r.accel[axis] += dist * sdd;
+        }
+    };
+    match seq.kind {
+        Kind::Quintic => along(r, 0, 0.1, 2.0, 0.0),
+        Kind::Step => r.world_from_ee.trans.x += 0.3,
+        Kind::BriskCarry => along(r, 0, 3.0, 2.0, 0.2),
+        Kind::EeCap => {
+            along(r, 1, 0.6, 0.8, 0.2);
+            along(r, 1, -0.6, 0.8, 1.5);
+        }
+        Kind::JointLimit => {
+            r.world_from_ee.trans.x += 0.45;
+            r.world_from_ee.trans.z -= 0.25;
+        }
+        Kind::Push => turn(r, [1.0, 0.0, 0.0], 1.0),
+        Kind::AllAtOnce => {
+            along(r, 0, 3.0, 2.5, 0.2);
+            r.world_from_ee.trans.x += 0.3;
+            turn(r, [1.0, 0.0, 0.0], 0.8);
+        }
     }
     goal
 }
@@ -191,7 +296,7 @@ pub fn run(
     seq: &Sequence,
     plant_base_lag_s: Option<f64>,
     mut step: impl FnMut(&mut WholeBodyController, &ControlInput) -> Command,
-    mut after: impl FnMut(usize, &Plant, &WholeBodyController, &Command),
+    mut after: impl FnMut(usize, &Plant, &mut WholeBodyController, &Command),
 ) -> Result<Counts, String> {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let cfg =
@@ -199,8 +304,11 @@ pub fn run(
     let model = cfg
         .load_model(&root.join("robots/moca/moca.urdf"))
         .map_err(|e| e.to_string())?;
-    let settings = ControllerConfig::from_file(&root.join("robots/moca/controller.ron"))
+    let mut settings = ControllerConfig::from_file(&root.join("robots/moca/controller.ron"))
         .map_err(|e| e.to_string())?;
+    if seq.kind == Kind::BriskCarry {
+        settings.ee_speed_cap_m_per_s = 1.7;
+    }
     let base = cfg
         .base
         .clone()
@@ -222,14 +330,45 @@ pub fn run(
         let input = ControlInput {
             q: plant.q,
             qd: plant.qd,
-            external_wrench: [0.0; 6],
+            external_wrench: wrench(seq, k),
             goal: goal(seq, k, start),
             permission: MotionPermission::Free,
         };
         let cmd = step(&mut c, &input);
         counts.add(&cmd.status);
-        after(k, &plant, &c, &cmd);
+        after(k, &plant, &mut c, &cmd);
         plant.step(&cmd);
     }
     Ok(counts)
+}
+
+/// The controller's inputs and commands, tick by tick, of a simulated run of the shipped task
+/// `tasks/{task}.ron` with its scenario (as `mocaman run` runs it), recorded through the
+/// control crate's diagnostics (`record_inputs`).
+pub fn recorded(task: &str) -> Result<Vec<(ControlInput, Command)>, String> {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let task_path = root.join(format!("tasks/{task}.ron"));
+    let scen_path = root.join(format!("tasks/{task}.scenario.ron"));
+    let text = std::fs::read_to_string(&scen_path).map_err(|e| format!("{}: {e}", scen_path.display()))?;
+    let scen = mocaman_sim::Scenario::parse(&scen_path.display().to_string(), &text)
+        .map_err(|e| e.to_string())?;
+    let opts = mocaman_runtime::sim_run::RunOptions::moca(&root);
+    let mut run =
+        mocaman_runtime::sim_run::SimRun::new(&task_path, scen, &opts).map_err(|e| e.to_string())?;
+    let _ = mocaman_control::take_recorded_inputs();
+    mocaman_control::record_inputs(true);
+    while !run.done() {
+        run.step();
+    }
+    mocaman_control::record_inputs(false);
+    Ok(mocaman_control::take_recorded_inputs())
+}
+
+/// A fresh controller as the simulated run builds it, for replaying [`recorded`] inputs.
+pub fn controller() -> Result<WholeBodyController, String> {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let opts = mocaman_runtime::sim_run::RunOptions::moca(&root);
+    let (cfg, model, settings) =
+        mocaman_runtime::sim_run::read_robot(&opts).map_err(|e| e.to_string())?;
+    WholeBodyController::new(model, &cfg, settings, DT_S).map_err(|e| e.to_string())
 }

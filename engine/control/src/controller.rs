@@ -16,7 +16,7 @@ use crate::config::ControllerConfig;
 use crate::error::ControlError;
 use crate::gains::{GainState, preset_of};
 use crate::limits::{Limits, TickLimits, linear_rows};
-use crate::qp::{QpOutcome, Task, TaskQp};
+use crate::qp::{QpOutcome, Solution, Task, TaskQp};
 use crate::weighted::{Mat6N, MatN, NA, NB, NV, VecN, WeightedInverse, weighted_inverse};
 use mocaman_robot::spatial::log3;
 use mocaman_robot::{
@@ -51,6 +51,8 @@ pub(crate) struct Diagnostics {
     pub force_qp: bool,
     /// Cross-check the active-set path: the largest difference so far.
     pub cross_check: Option<f64>,
+    /// The last QP tick's limits, task and `rho` (for the reference solve).
+    pub last_qp: Option<(TickLimits, Vector6<f64>)>,
 }
 
 /// What the controller carries from tick to tick, besides the gains.
@@ -59,7 +61,7 @@ pub(crate) struct MotionState {
     /// The base-follows-EE task's relative pose, while a preset with it runs.
     follow: Option<BaseFollow>,
     /// The base's commanded velocity, world frame (the admittance's state).
-    base_velocity: Vector3<f64>,
+    pub(crate) base_velocity: Vector3<f64>,
     /// The torque commanded on the previous tick (the torque-rate limit starts from it).
     prev_tau: [f64; NA],
     /// The pose held since a `Hold` began.
@@ -285,6 +287,14 @@ impl WholeBodyController {
 
     /// One control tick.
     pub fn step(&mut self, input: &ControlInput) -> Command {
+        let command = self.step_once(input);
+        #[cfg(feature = "diagnostics")]
+        crate::diagnostics::record(input, &command);
+        command
+    }
+
+    /// [`WholeBodyController::step`]'s stages.
+    fn step_once(&mut self, input: &ControlInput) -> Command {
         let (q, qd) = (&input.q, &input.qd);
         let goal = &input.goal;
         if !inputs_finite(input) {
@@ -562,13 +572,24 @@ impl WholeBodyController {
             nu: &nu,
         };
         let rho = self.qp.fill(&task, lim);
+        // The active-set path, then the extended one (cones, many limits, relaxed rows), then
+        // clarabel, the last resort.
         let fast = if self.force_qp() {
             None
         } else {
-            self.qp.solve_active_set(rho)
+            match self.qp.solve_active_set(rho) {
+                Some(iterations) => Some(StepStatus::ActiveSet { iterations }),
+                None => self
+                    .qp
+                    .solve_cone_set(rho)
+                    .map(|(solves, _)| StepStatus::Extended { solves }),
+            }
         };
         #[cfg(feature = "diagnostics")]
-        self.cross_check(fast.is_some());
+        {
+            self.diag.last_qp = Some((*lim, *b));
+            self.cross_check(fast.is_some());
+        }
         let outcome = match fast {
             Some(_) => QpOutcome::Solved,
             None => self.qp.solve(),
@@ -577,12 +598,9 @@ impl WholeBodyController {
             QpOutcome::Solved => {
                 let sol = self.qp.read();
                 let x = sol.x;
-                let mut active = lim.active(&x, 1e-6);
-                active.task_relaxed = sol.task_slack > 1e-6 * (1.0 + b.amax());
-                active.joint |= sol.joint_slack > 1e-6;
-                active.ee_speed |= sol.ee_slack > 1e-6;
+                let active = active_of(&sol, lim, b);
                 let status = match fast {
-                    Some(iterations) => StepStatus::ActiveSet { iterations },
+                    Some(status) => status,
                     None => StepStatus::Qp {
                         iterations: self.qp.iterations(),
                     },
@@ -639,4 +657,13 @@ impl WholeBodyController {
             qdd,
         }
     }
+}
+
+/// The limits a QP solution reaches, its relaxed task and slacks included.
+pub(crate) fn active_of(sol: &Solution, lim: &TickLimits, b: &Vector6<f64>) -> ActiveLimits {
+    let mut active = lim.active(&sol.x, 1e-6);
+    active.task_relaxed = sol.task_slack > 1e-6 * (1.0 + b.amax());
+    active.joint |= sol.joint_slack > 1e-6;
+    active.ee_speed |= sol.ee_slack > 1e-6;
+    active
 }

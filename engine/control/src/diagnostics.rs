@@ -7,11 +7,16 @@
 //!   solve every active-set tick with clarabel too and keep the largest difference;
 //! - [`WholeBodyController::qp_dense`] and [`WholeBodyController::qp_solution`]: the last QP, to
 //!   export it to another solver (`benches/control_step.rs`, `benches/pinocchio/`);
-//! - [`WholeBodyController::closed_form_torque`]: the law with every limit lifted, for one call.
+//! - [`WholeBodyController::reference_solve`]: the last QP tick solved again by clarabel;
+//! - [`WholeBodyController::closed_form_torque`]: the law with every limit lifted, for one call;
+//! - [`record_inputs`] and [`take_recorded_inputs`]: every controller's inputs, tick by tick, so
+//!   that a benchmark replays the ticks of a simulated run (`benches/control_step.rs`).
 
-use crate::command::{ControlInput, StepStatus};
+use crate::command::{ActiveLimits, Command, ControlInput, StepStatus};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, Ordering};
 use crate::controller::WholeBodyController;
-use crate::qp::DenseQp;
+use crate::qp::{DenseQp, Solution};
 use crate::weighted::{NA, NV};
 
 impl WholeBodyController {
@@ -27,6 +32,12 @@ impl WholeBodyController {
         self.diag.cross_check
     }
 
+    /// Set the base's commanded velocity (world frame, m/s, m/s, rad/s): the state the base's
+    /// speed limit starts from.
+    pub fn set_base_velocity(&mut self, v: [f64; 3]) {
+        self.state.base_velocity = nalgebra::Vector3::new(v[0], v[1], v[2]);
+    }
+
     /// Skip the closed-form and active-set paths and always call clarabel.
     pub fn set_force_qp(&mut self, on: bool) {
         self.diag.force_qp = on;
@@ -40,6 +51,24 @@ impl WholeBodyController {
     /// The last QP solution `z` (30: x, task slacks, joint slacks, EE slack).
     pub fn qp_solution(&self) -> &[f64] {
         self.qp.solution()
+    }
+
+    /// The last QP tick's data solved again by clarabel, the reference, at tight tolerances
+    /// (1e-12; the step's own answer is left as it was): clarabel's `x` and the limits it reaches. `None` before a QP tick or
+    /// when clarabel fails. Allocates.
+    pub fn reference_solve(&mut self) -> Option<([f64; NV], ActiveLimits)> {
+        let (lim, b) = self.diag.last_qp?;
+        let z = self.qp.reference_solve()?;
+        let sol = Solution::of(&z);
+        let mut x = [0.0; NV];
+        x.copy_from_slice(sol.x.as_slice());
+        Some((x, crate::controller::active_of(&sol, &lim, &b)))
+    }
+
+    /// The last QP tick's data solved again by clarabel as the controller runs it (for timing it
+    /// beside the fast paths on the same problem): whether it solved.
+    pub fn clarabel_again(&mut self) -> bool {
+        self.qp.clarabel_again()
     }
 
     /// After an active-set solve (`fast`), solve the same data with clarabel and keep the
@@ -80,4 +109,38 @@ impl WholeBodyController {
         (self.state, self.gains, self.diag) = (state, gains, diag);
         (c.status == StepStatus::ClosedForm).then_some((c.arm_torque_nm, c.qdd))
     }
+}
+
+static RECORDING: AtomicBool = AtomicBool::new(false);
+static RECORDED: Mutex<Vec<(ControlInput, Command)>> = Mutex::new(Vec::new());
+
+/// Record the input of every step of every controller from now on (allocates), or stop.
+pub fn record_inputs(on: bool) {
+    RECORDING.store(on, Ordering::SeqCst);
+}
+
+/// The inputs recorded since the last call and the commands they gave, in the order of the steps.
+pub fn take_recorded_inputs() -> Vec<(ControlInput, Command)> {
+    RECORDED
+        .lock()
+        .map(|mut v| std::mem::take(&mut *v))
+        .unwrap_or_default()
+}
+
+/// Called by `step`: keep `input` and its command while recording.
+pub(crate) fn record(input: &ControlInput, command: &Command) {
+    if RECORDING.load(Ordering::Relaxed)
+        && let Ok(mut v) = RECORDED.lock()
+    {
+        v.push((*input, *command));
+    }
+}
+
+/// How often the extended path gave up, by reason (source line of `cone_set.rs`), since the
+/// last call.
+pub fn cone_set_failures() -> Vec<(u32, u32)> {
+    let lines = [233, 246, 267, 313, 329, 359, 600, 0];
+    (0..8)
+        .map(|i| (lines[i], crate::cone_set::FAILURES[i].swap(0, std::sync::atomic::Ordering::Relaxed)))
+        .collect()
 }

@@ -14,6 +14,7 @@
 #![allow(clippy::needless_range_loop)]
 
 mod base;
+mod cone_set;
 pub mod command;
 pub mod config;
 pub mod controller;
@@ -33,6 +34,8 @@ pub use config::{ControllerConfig, GainRate, Presets, PriorityPreset};
 pub use controller::{WholeBodyController, inputs_finite};
 pub use error::ControlError;
 pub use gains::{Ramp, preset_for, preset_of};
+#[cfg(feature = "diagnostics")]
+pub use diagnostics::{cone_set_failures, record_inputs, take_recorded_inputs};
 #[cfg(feature = "diagnostics")]
 pub use qp::DenseQp;
 pub use trajectory::{QuinticLimits, QuinticPose};

@@ -27,6 +27,7 @@
 //! the same exact penalty, for the same reason (a state already above the cap). Only the torque,
 //! torque-rate and base limits are hard: the robot's own limits.
 
+use crate::cone_set::{self, Cone, Problem, WorkingSet};
 use crate::limits::TickLimits;
 use crate::weighted::{Mat6N, MatN, NA, NB, NV, VecN};
 use clarabel::algebra::CscMatrix;
@@ -164,6 +165,29 @@ pub(crate) struct Solution {
     pub ee_slack: f64,
 }
 
+impl Solution {
+    /// From a solution vector `z` (30).
+    pub(crate) fn of(sol: &[f64]) -> Self {
+        if sol.len() < N_VARS {
+            return Self {
+                x: VecN::zeros(),
+                task_slack: 0.0,
+                joint_slack: 0.0,
+                ee_slack: 0.0,
+            };
+        }
+        Solution {
+            x: VecN::from_column_slice(&sol[..NV]),
+            task_slack: sol[NV..VAR_JOINT_SLACK].iter().map(|v| v.abs()).sum(),
+            joint_slack: sol[VAR_JOINT_SLACK..VAR_EE_SLACK]
+                .iter()
+                .map(|v| v.abs())
+                .sum(),
+            ee_slack: sol[VAR_EE_SLACK].abs(),
+        }
+    }
+}
+
 /// Most linear limits the active-set path keeps active at once (beyond it: clarabel).
 const MAX_ACTIVE: usize = 10;
 /// Rows of the equality systems of the active-set path: the task and the active limits.
@@ -176,6 +200,8 @@ pub struct TaskQp {
     /// The active-set path's solution, when the last solve took it.
     fast: Option<[f64; N_VARS]>,
     fast_iterations: u32,
+    /// The extended path's working set, the warm start of the next tick.
+    working_set: WorkingSet,
     solver: Option<DefaultSolver<f64>>,
     cones: [SupportedConeT<f64>; 5],
     p: Pattern,
@@ -300,6 +326,7 @@ impl TaskQp {
         Some(Self {
             fast: None,
             fast_iterations: 0,
+            working_set: WorkingSet::default(),
             solver: None,
             cones,
             p,
@@ -371,16 +398,7 @@ impl TaskQp {
 
     /// The last solve's `x` and slacks.
     pub(crate) fn read(&self) -> Solution {
-        let sol = self.solution();
-        Solution {
-            x: VecN::from_column_slice(&sol[..NV]),
-            task_slack: sol[NV..VAR_JOINT_SLACK].iter().map(|v| v.abs()).sum(),
-            joint_slack: sol[VAR_JOINT_SLACK..VAR_EE_SLACK]
-                .iter()
-                .map(|v| v.abs())
-                .sum(),
-            ee_slack: sol[VAR_EE_SLACK].abs(),
-        }
+        Solution::of(self.solution())
     }
 
     /// Write the metric `A` (upper triangle of the 10 x 10 block).
@@ -590,6 +608,88 @@ impl TaskQp {
         None
     }
 
+    /// The entry of `A` at (row, column), zero outside the pattern.
+    fn a_at(&self, r: usize, c: usize) -> f64 {
+        self.a.index[c * self.a.rows + r].map_or(0.0, |i| self.a.matrix.nzval[i])
+    }
+
+    /// The QP in the reduced variables `x` (`cone_set.rs`): the slacks eliminated as the exact
+    /// penalties they are (task `rho`, joint box and EE cone `10 rho`).
+    fn reduced(&self, rho: f64) -> Problem {
+        let mut pm = nalgebra::SMatrix::<f64, 10, 10>::zeros();
+        for c in 0..10 {
+            for r in 0..=c {
+                let v = self.p.index[c * self.p.rows + r].map_or(0.0, |i| self.p.matrix.nzval[i]);
+                pm[(r, c)] = v;
+                pm[(c, r)] = v;
+            }
+        }
+        let row = |r: usize| -> [f64; 10] { std::array::from_fn(|c| self.a_at(r, c)) };
+        let mut cap = [f64::INFINITY; cone_set::N_LIN];
+        for (k, v) in cap.iter_mut().enumerate() {
+            if (ROW_JOINT..ROW_YAW).contains(&(ROW_TAU + k)) {
+                *v = 10.0 * rho;
+            }
+        }
+        let cone = |i: usize| -> Cone {
+            let (r0, n) = SOCS[i];
+            let dim = n - 1;
+            let mut g = [[0.0; 10]; 3];
+            let mut h = [0.0; 3];
+            for k in 0..dim {
+                // s = b - A z: y = b[r] - A[r] x.
+                g[k] = row(r0 + 1 + k).map(|v| -v);
+                h[k] = self.b[r0 + 1 + k];
+            }
+            Cone {
+                g,
+                h,
+                dim,
+                r: self.b[r0],
+                cap: if r0 == ROW_EE_SOC { 10.0 * rho } else { f64::INFINITY },
+            }
+        };
+        Problem {
+            p: pm,
+            q: nalgebra::SVector::<f64, 10>::from_fn(|i, _| self.q[i]),
+            task: std::array::from_fn(|i| row(ROW_TASK + i)),
+            b: std::array::from_fn(|i| self.b[ROW_TASK + i]),
+            rho,
+            g: std::array::from_fn(|k| row(ROW_TAU + k)),
+            h: std::array::from_fn(|k| self.b[ROW_TAU + k]),
+            cap,
+            cones: [cone(0), cone(1), cone(2)],
+        }
+    }
+
+    /// The extended active-set path (`cone_set.rs`): the same QP solved exactly with the cones,
+    /// many limits at once and the relaxed task or joint rows, in at most
+    /// [`cone_set::MAX_SOLVES`] linear solves, warm-started from the previous tick's working set.
+    /// `Some((solves, a cone held))` when its answer is certified optimal (then in
+    /// [`TaskQp::solution`], the slacks filled in), `None`: call [`TaskQp::solve`]. Allocates
+    /// nothing.
+    pub fn solve_cone_set(&mut self, rho: f64) -> Option<(u32, bool)> {
+        self.fast = None;
+        let prob = self.reduced(rho);
+        let answer = cone_set::solve(&prob, &mut self.working_set)?;
+        let x = answer.x;
+        let mut z = [0.0; N_VARS];
+        z[..10].copy_from_slice(x.as_slice());
+        for i in 0..6 {
+            let r: f64 = (0..10).map(|c| prob.task[i][c] * x[c]).sum::<f64>() - prob.b[i];
+            z[10 + i] = r.max(0.0);
+            z[16 + i] = (-r).max(0.0);
+        }
+        for i in 0..NA {
+            let over = |k: usize| (0..10).map(|c| prob.g[k][c] * x[c]).sum::<f64>() - prob.h[k];
+            let (up, down) = (ROW_JOINT - ROW_TAU + i, ROW_JOINT - ROW_TAU + NA + i);
+            z[VAR_JOINT_SLACK + i] = over(up).max(over(down)).max(0.0);
+        }
+        self.fast = Some(z);
+        self.fast_iterations = answer.solves;
+        Some((answer.solves, answer.cone_held))
+    }
+
     /// The problem data as dense row-major matrices, for exporting it to another solver
     /// (allocates): `A z + s = b` with `s` in the cones of the module doc.
     #[cfg(feature = "diagnostics")]
@@ -628,19 +728,54 @@ impl TaskQp {
     #[cfg(feature = "diagnostics")]
     pub fn cross_check(&mut self) -> Option<f64> {
         let fast = self.fast?;
-        let it = self.fast_iterations;
-        if self.solve() != QpOutcome::Solved {
-            self.fast = Some(fast);
+        let Some(slow) = self.reference_solve() else {
             return Some(f64::INFINITY);
-        }
-        let slow = self.solution().to_vec();
-        self.fast = Some(fast);
-        self.fast_iterations = it;
+        };
         Some(
             (0..10)
                 .map(|i| (fast[i] - slow[i]).abs() / slow[i].abs().max(1.0))
                 .fold(0.0, f64::max),
         )
+    }
+
+    /// Solve the data of the last solve again with clarabel, the reference, and return its
+    /// solution (30); the last solve's own answer stays the one in [`TaskQp::solution`]. For
+    /// tests and benchmarks (allocates).
+    #[cfg(feature = "diagnostics")]
+    pub fn reference_solve(&mut self) -> Option<Vec<f64>> {
+        // A solver of its own, at tight tolerances (the controller's is tuned for speed).
+        let settings = DefaultSettingsBuilder::default()
+            .verbose(false)
+            .presolve_enable(false)
+            .input_sparse_dropzeros(false)
+            .max_iter(400)
+            .tol_gap_abs(1e-12)
+            .tol_gap_rel(1e-12)
+            .tol_feas(1e-12)
+            .tol_ktratio(1e-10)
+            .build()
+            .ok()?;
+        let mut solver =
+            DefaultSolver::new(&self.p.matrix, &self.q, &self.a.matrix, &self.b, &self.cones, settings)
+                .ok()?;
+        solver.solve();
+        matches!(
+            solver.solution.status,
+            SolverStatus::Solved | SolverStatus::AlmostSolved
+        )
+        .then(|| solver.solution.x.clone())
+    }
+
+    /// Clarabel as the controller runs it, on the data of the last solve (its time is the
+    /// benchmark's reference); the last solve's own answer stays. Allocates nothing but
+    /// clarabel's own.
+    #[cfg(feature = "diagnostics")]
+    pub fn clarabel_again(&mut self) -> bool {
+        let (fast, it) = (self.fast, self.fast_iterations);
+        let solved = self.solve() == QpOutcome::Solved;
+        self.fast = fast;
+        self.fast_iterations = it;
+        solved
     }
 
     /// Iterations of the last solve.

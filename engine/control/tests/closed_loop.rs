@@ -178,7 +178,7 @@ fn the_active_set_path_equals_clarabel_on_the_ticks_it_answers() {
     target.rot =
         mocaman_robot::spatial::rot_about_axis(&Vector3::new(0.0, 0.0, 1.0), 0.4) * target.rot;
     let goal = goal_at(target, Preset::ArmPriority);
-    let (mut fast, mut qp) = (0, 0);
+    let (mut fast, mut extended, mut qp) = (0, 0, 0);
     for k in 0..4000 {
         if k % 500 == 250 {
             // A torque jump: the rate limit binds for a few ticks.
@@ -187,6 +187,7 @@ fn the_active_set_path_equals_clarabel_on_the_ticks_it_answers() {
         let cmd = c.step(&input(plant.q, plant.qd, goal));
         match cmd.status {
             StepStatus::ActiveSet { .. } => fast += 1,
+            StepStatus::Extended { .. } => extended += 1,
             StepStatus::Qp { .. } => qp += 1,
             StepStatus::Fallback(f) => panic!("fallback {f:?}"),
             StepStatus::ClosedForm => {}
@@ -194,7 +195,10 @@ fn the_active_set_path_equals_clarabel_on_the_ticks_it_answers() {
         plant.step(&cmd, ee, &[0.0; 6]);
     }
     let err = c.active_set_error().unwrap_or(f64::INFINITY);
-    println!("active set {fast} ticks, clarabel {qp}, largest difference {err:e}");
+    println!("{:?}", mocaman_control::cone_set_failures());
+    println!(
+        "active set {fast} ticks, extended {extended}, clarabel {qp}, largest difference {err:e}"
+    );
     assert!(
         err < 1e-4,
         "the active-set path differs from clarabel by {err:e}"

@@ -74,7 +74,7 @@ fn the_active_set_path_allocates_nothing() {
         allocations += allocations_during(|| cmd = Some(c.step(&inp))) as u64;
         let Some(cmd) = cmd else { continue };
         match cmd.status {
-            StepStatus::ActiveSet { .. } => fast += 1,
+            StepStatus::ActiveSet { .. } | StepStatus::Extended { .. } => fast += 1,
             StepStatus::Qp { .. } => qp += 1,
             _ => {}
         }

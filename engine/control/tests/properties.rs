@@ -548,3 +548,91 @@ proptest! {
         prop_assert_eq!(re.lambda, fresh.lambda);
     }
 }
+
+/// A small deterministic generator (xorshift64*) for the seeded random states below.
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64
+    }
+    fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.next()
+    }
+}
+
+/// Over random states (arm anywhere within and near its limits, fast joints, the base already
+/// moving up to past its speed limit, far goals in every preset, any previous torque, pushes up to
+/// 60 N and 8 N m), three ticks each: on every tick the active-set or extended path answers,
+/// clarabel solves the same data, and the two agree to 1e-5 relative (clarabel's accuracy) in
+/// every acceleration, with the same active limits. The cones must be among what it covers.
+#[test]
+fn the_fast_paths_agree_with_clarabel_over_random_states() {
+    let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+    let lo = [-2.95, -1.8, -2.95, -3.1, -2.95, -0.05, -2.95];
+    let hi = [2.95, 1.8, 2.95, -0.03, 2.95, 3.8, 2.95];
+    let (mut compared, mut extended, mut cones) = (0usize, 0usize, 0usize);
+    let mut failures = Vec::new();
+    let mut statuses = std::collections::BTreeMap::new();
+    for case in 0..400 {
+        let mut c = controller();
+        let mut q = [0.3, -0.2, 0.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+        let mut qd = [0.0; 10];
+        for i in 0..7 {
+            q[3 + i] = rng.range(lo[i], hi[i]);
+            qd[3 + i] = rng.range(-2.0, 2.0);
+        }
+        let v = [rng.range(-1.1, 1.1), rng.range(-1.1, 1.1), rng.range(-1.0, 1.0)];
+        qd[..3].copy_from_slice(&v);
+        let mut pose = ee_pose(&c, &q);
+        let reach = [0.05, 0.3, 1.0][case % 3];
+        pose.trans += nalgebra::Vector3::new(
+            rng.range(-reach, reach),
+            rng.range(-reach, reach),
+            rng.range(-reach, reach),
+        );
+        let preset = [Preset::Autonomous, Preset::ArmPriority, Preset::BasePriority][case % 3];
+        let mut goal = goal_at(pose, preset);
+        goal.reference.twist = [rng.range(-1.5, 1.5), rng.range(-1.5, 1.5), 0.0, 0.0, 0.0, 0.0];
+        c.set_base_velocity(v);
+        let mut inp = input(q, qd, goal);
+        // The previous torque near what the law commands now (the robot's torque is continuous),
+        // a few N m off on some joints: the torque rate binds there.
+        let Some((tau_cf, _)) = c.closed_form_torque(&inp) else { continue };
+        let prev: [f64; 7] = std::array::from_fn(|i| {
+            let off = if rng.next() < 0.3 { rng.range(-4.0, 4.0) } else { 0.0 };
+            (tau_cf[i] + off).clamp(-80.0, 80.0)
+        });
+        c.set_previous_torque(prev);
+        if case % 2 == 1 {
+            inp.external_wrench = std::array::from_fn(|i| rng.range(-1.0, 1.0) * if i < 3 { 60.0 } else { 8.0 });
+        }
+        for tick in 0..3 {
+            let cmd = c.step(&inp);
+            *statuses.entry(format!("{:?}", cmd.status).split(' ').next().unwrap_or("").to_string()).or_insert(0usize) += 1;
+            if !matches!(cmd.status, StepStatus::ActiveSet { .. } | StepStatus::Extended { .. }) {
+                continue;
+            }
+            let Some((x, active)) = c.reference_solve() else { continue };
+            compared += 1;
+            extended += usize::from(matches!(cmd.status, StepStatus::Extended { .. }));
+            cones += usize::from(cmd.active.base_accel || cmd.active.base_speed || cmd.active.ee_speed);
+            let d = (0..10)
+                .map(|i| (x[i] - cmd.qdd[i]).abs() / x[i].abs().max(1.0))
+                .fold(0.0, f64::max);
+            if d > 1e-5 || active != cmd.active {
+                failures.push(format!(
+                    "case {case} tick {tick} ({:?}): relative difference {d:e}, active {:?} vs clarabel's {active:?}",
+                    cmd.status, cmd.active
+                ));
+            }
+        }
+    }
+    println!("{statuses:?} {:?}", mocaman_control::cone_set_failures());
+    println!("compared {compared} ticks ({extended} extended, {cones} with a cone active); {} differ", failures.len());
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+    assert!(compared >= 300 && extended >= 100 && cones >= 50, "coverage: {compared} compared, {extended} extended, {cones} with a cone");
+}

@@ -1,0 +1,837 @@
+//! The extended active-set path: the safety QP (`qp.rs`) solved exactly, allocation-free and in a
+//! bounded number of linear solves, when cones bind, when many limits bind together, or when the
+//! task or a joint row must be relaxed (its exact penalty reached).
+//!
+//! The QP in the reduced variables `x` (10): minimise `1/2 x^T P x + q^T x + rho sum |t_i x - b_i|
+//! + sum c_k max(g_k x - h_k, 0)` subject to the hard linear rows `g_k x <= h_k` (`c_k` infinite:
+//! torque, torque rate, yaw) and the cones `|| h_c + G_c x || <= r_c` (the base's acceleration and
+//! speed, the EE's speed; the EE cone's slack costs `10 rho`). This is the QP of `qp.rs` with its
+//! slacks eliminated (an L1 slack is the exact penalty `max(., 0)` of its row).
+//!
+//! Working set: each task row held (`t_i x = b_i`, multiplier `|mu_i| <= rho`) or relaxed (its
+//! multiplier fixed at `sign * rho`, a linear cost); each linear row free, held (`mu >= 0`, at most
+//! `c_k`) or relaxed (multiplier fixed at `c_k`); each cone free or held on its surface. A held
+//! cone with multiplier `lambda = eta r` enters the stationarity condition as
+//! `eta G^T (h + G x)` (on the surface `y / |y| = y / r`), so for fixed `eta` the working set is an
+//! equality-constrained QP with Hessian `P + sum eta_c G_c^T G_c`, solved in closed form (Cholesky
+//! of `H` and of `E H^-1 E^T`, on the stack); the `eta` that puts every held cone on its surface
+//! is found by Newton's method on `1/r_c - 1/|y_c(eta)|` (the secular equation of trust-region
+//! methods, nearly linear in `eta`). Rows and cones enter and leave as in a primal-dual active-set
+//! method, warm-started from the previous tick's working set.
+//!
+//! Exactness: the answer is returned only when every optimality condition of the full QP holds at
+//! it (every hard row and cone met, every held cone on its surface, every multiplier within its
+//! sign and its cap, every relaxed row on its violated side): the problem is strictly convex in
+//! `x`, so that point is its unique optimum. Otherwise (the budget of [`MAX_SOLVES`] linear solves
+//! spent, dependent rows, the EE cone's slack needed) `None`, and clarabel solves.
+
+use nalgebra::{SMatrix, SVector};
+
+type V10 = SVector<f64, 10>;
+type M10 = SMatrix<f64, 10, 10>;
+
+/// Task rows.
+pub(crate) const N_TASK: usize = 6;
+/// Linear limit rows (torque 14, joint box 14, yaw 2).
+pub(crate) const N_LIN: usize = 30;
+/// Cones.
+pub(crate) const N_CONES: usize = 3;
+/// Equality rows at most (the variables).
+const MAX_EQ: usize = 10;
+/// The budget of linear solves (each a 10 x 10 Cholesky and at most a 10-row Schur complement)
+/// per tick: the bound of the path's time.
+pub(crate) const MAX_SOLVES: u32 = 60;
+/// Newton steps on the cones' multipliers per working set.
+const MAX_NEWTON: u32 = 12;
+/// Relative feasibility tolerance.
+const TOL: f64 = 1e-9;
+
+/// Why the path gave up, by source line (a diagnostic, read by `failures`).
+pub(crate) static FAILURES: [std::sync::atomic::AtomicU32; 8] = [const { std::sync::atomic::AtomicU32::new(0) }; 8];
+const FAIL_LINES: [u32; 8] = [233, 246, 267, 313, 329, 359, 600, 0];
+
+fn fail<T>(line: u32) -> Option<T> {
+    let i = FAIL_LINES.iter().position(|&l| l == line).unwrap_or(7);
+    FAILURES[i].fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    None
+}
+
+/// A second-order cone `|| h + G x || <= r` (at most 3 components).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Cone {
+    /// `G` by row.
+    pub g: [[f64; 10]; 3],
+    /// See above.
+    pub h: [f64; 3],
+    /// Components.
+    pub dim: usize,
+    /// The radius.
+    pub r: f64,
+    /// The largest multiplier (the price of its slack; infinite for a hard cone).
+    pub cap: f64,
+}
+
+/// The QP in the reduced variables (module doc).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Problem {
+    /// The metric `P` (SPD) and the linear cost `q`.
+    pub p: M10,
+    /// See above.
+    pub q: V10,
+    /// The task rows `t_i x = b_i` and their penalty `rho`.
+    pub task: [[f64; 10]; N_TASK],
+    /// See above.
+    pub b: [f64; N_TASK],
+    /// See above.
+    pub rho: f64,
+    /// The linear rows `g_k x <= h_k` and their penalties (infinite: hard).
+    pub g: [[f64; 10]; N_LIN],
+    /// See above.
+    pub h: [f64; N_LIN],
+    /// See above.
+    pub cap: [f64; N_LIN],
+    /// The cones.
+    pub cones: [Cone; N_CONES],
+}
+
+/// A row's state in the working set.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Row {
+    /// Not in the working set.
+    Free,
+    /// An equality.
+    Held,
+    /// Its multiplier fixed at `sign` times its cap.
+    Relaxed(f64),
+}
+
+/// The working set (kept from tick to tick: the warm start).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct WorkingSet {
+    task: [Row; N_TASK],
+    lin: [Row; N_LIN],
+    cone: [bool; N_CONES],
+    eta: [f64; N_CONES],
+}
+
+impl Default for WorkingSet {
+    fn default() -> Self {
+        Self {
+            task: [Row::Held; N_TASK],
+            lin: [Row::Free; N_LIN],
+            cone: [false; N_CONES],
+            eta: [0.0; N_CONES],
+        }
+    }
+}
+
+/// The answer: `x`, the linear solves it took, whether a cone is held.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Answer {
+    /// The optimum.
+    pub x: V10,
+    /// Linear solves.
+    pub solves: u32,
+    /// A cone on its surface at the optimum.
+    pub cone_held: bool,
+}
+
+/// One equality-constrained solve's result.
+struct EqSolution {
+    x: V10,
+    /// Multipliers by equality row, in the order of `rows`.
+    mu: [f64; MAX_EQ],
+    rows: [usize; MAX_EQ],
+    n_rows: usize,
+}
+
+fn dot(a: &[f64; 10], x: &V10) -> f64 {
+    (0..10).map(|c| a[c] * x[c]).sum()
+}
+
+/// `y = h + G x` of a cone and its norm.
+fn cone_y(c: &Cone, x: &V10) -> ([f64; 3], f64) {
+    let mut y = [0.0; 3];
+    for i in 0..c.dim {
+        y[i] = c.h[i] + dot(&c.g[i], x);
+    }
+    let n = y[..c.dim].iter().map(|v| v * v).sum::<f64>().sqrt();
+    (y, n)
+}
+
+/// `G^T y` of a cone.
+fn cone_gty(c: &Cone, y: &[f64; 3]) -> V10 {
+    let mut w = V10::zeros();
+    for i in 0..c.dim {
+        for k in 0..10 {
+            w[k] += c.g[i][k] * y[i];
+        }
+    }
+    w
+}
+
+/// Equality row `i` of the working set: task rows `0..6`, linear rows `6..`.
+fn eq_row(p: &Problem, i: usize) -> (&[f64; 10], f64) {
+    if i < N_TASK {
+        (&p.task[i], p.b[i])
+    } else {
+        (&p.g[i - N_TASK], p.h[i - N_TASK])
+    }
+}
+
+/// The factors of one working set at fixed `eta`, for the solve and for Newton's derivatives.
+struct Factors {
+    chol: nalgebra::Cholesky<f64, nalgebra::Const<10>>,
+    /// `H^-1 e_i` by equality row.
+    y: [V10; MAX_EQ],
+    /// The Cholesky factor of `E H^-1 E^T` (lower).
+    l: [[f64; MAX_EQ]; MAX_EQ],
+    rows: [usize; MAX_EQ],
+    n_rows: usize,
+}
+
+impl Factors {
+    /// `Z w = H^-1 w - H^-1 E^T (E H^-1 E^T)^-1 E H^-1 w`.
+    fn z(&self, p: &Problem, w: &V10) -> V10 {
+        let hw = self.chol.solve(w);
+        let mut r = [0.0; MAX_EQ];
+        for (k, &i) in self.rows[..self.n_rows].iter().enumerate() {
+            r[k] = dot(eq_row(p, i).0, &hw);
+        }
+        chol_solve(&self.l, &mut r, self.n_rows);
+        let mut out = hw;
+        for k in 0..self.n_rows {
+            out -= self.y[k] * r[k];
+        }
+        out
+    }
+}
+
+/// Solve the working set at `eta`.
+fn eq_solve(p: &Problem, ws: &WorkingSet, eta: &[f64; N_CONES]) -> Option<(EqSolution, Factors)> {
+    let mut h = p.p;
+    let mut f = p.q;
+    for (i, row) in ws.task.iter().enumerate() {
+        if let Row::Relaxed(s) = row {
+            for c in 0..10 {
+                f[c] += s * p.rho * p.task[i][c];
+            }
+        }
+    }
+    for (k, row) in ws.lin.iter().enumerate() {
+        if let Row::Relaxed(s) = row {
+            for c in 0..10 {
+                f[c] += s * p.cap[k] * p.g[k][c];
+            }
+        }
+    }
+    for (ci, cone) in p.cones.iter().enumerate() {
+        if !ws.cone[ci] {
+            continue;
+        }
+        let e = eta[ci];
+        for i in 0..cone.dim {
+            let gi = &cone.g[i];
+            for r in 0..10 {
+                f[r] += e * gi[r] * cone.h[i];
+                for c in 0..10 {
+                    h[(r, c)] += e * gi[r] * gi[c];
+                }
+            }
+        }
+    }
+    let Some(chol) = h.cholesky() else { return fail(233) };
+    let x_u = -chol.solve(&f);
+    let mut rows = [0usize; MAX_EQ];
+    let mut n_rows = 0;
+    for (i, row) in ws.task.iter().enumerate() {
+        if *row == Row::Held {
+            rows[n_rows] = i;
+            n_rows += 1;
+        }
+    }
+    for (k, row) in ws.lin.iter().enumerate() {
+        if *row == Row::Held {
+            if n_rows == MAX_EQ {
+                return fail(246);
+            }
+            rows[n_rows] = N_TASK + k;
+            n_rows += 1;
+        }
+    }
+    let mut y = [V10::zeros(); MAX_EQ];
+    let mut rhs = [0.0; MAX_EQ];
+    for k in 0..n_rows {
+        let (e, ei) = eq_row(p, rows[k]);
+        y[k] = chol.solve(&V10::from_column_slice(e));
+        rhs[k] = dot(e, &x_u) - ei;
+    }
+    let mut l = [[0.0; MAX_EQ]; MAX_EQ];
+    for a in 0..n_rows {
+        let ea = eq_row(p, rows[a]).0;
+        for b in 0..=a {
+            l[a][b] = dot(ea, &y[b]);
+        }
+    }
+    if !chol_factor(&mut l, n_rows) {
+        return fail(267);
+    }
+    chol_solve(&l, &mut rhs, n_rows);
+    let mut x = x_u;
+    for k in 0..n_rows {
+        x -= y[k] * rhs[k];
+    }
+    let sol = EqSolution {
+        x,
+        mu: rhs,
+        rows,
+        n_rows,
+    };
+    Some((
+        sol,
+        Factors {
+            chol,
+            y,
+            l,
+            rows,
+            n_rows,
+        },
+    ))
+}
+
+/// The working set solved with every held cone on its surface (Newton on the cones' `eta`), or
+/// `Err(c)` when cone `c`'s multiplier would be negative (it leaves the set). `None`: a
+/// singular system or the budget spent.
+fn solve_with_cones(
+    p: &Problem,
+    ws: &mut WorkingSet,
+    solves: &mut u32,
+) -> Option<Result<(EqSolution, Factors), usize>> {
+    let held: [usize; N_CONES] = std::array::from_fn(|i| i);
+    let n_held = ws.cone.iter().filter(|h| **h).count();
+    let mut idx = [0usize; N_CONES];
+    let mut m = 0;
+    for &c in &held {
+        if ws.cone[c] {
+            idx[m] = c;
+            m += 1;
+        }
+    }
+    debug_assert_eq!(m, n_held);
+    for _ in 0..MAX_NEWTON {
+        if *solves >= MAX_SOLVES {
+            return fail(313);
+        }
+        *solves += 1;
+        let (sol, fac) = eq_solve(p, ws, &ws.eta)?;
+        if m == 0 {
+            return Some(Ok((sol, fac)));
+        }
+        // psi_c = 1/r_c - 1/|y_c|, its Jacobian in eta.
+        let mut psi = [0.0; N_CONES];
+        let mut ys = [([0.0; 3], 0.0); N_CONES];
+        let mut done = true;
+        for a in 0..m {
+            let c = &p.cones[idx[a]];
+            let (y, n) = cone_y(c, &sol.x);
+            ys[a] = (y, n);
+            if n <= 0.0 {
+                return fail(329);
+            }
+            psi[a] = 1.0 / c.r - 1.0 / n;
+            if (n - c.r).abs() > TOL * c.r.max(1e-12) {
+                done = false;
+            }
+            // A cone held at eta = 0 that the solution leaves inside: it is not binding.
+            if ws.eta[idx[a]] <= 0.0 && n < c.r {
+                return Some(Err(idx[a]));
+            }
+        }
+        // Done, or a held row's multiplier already beyond its bound as the cones pull (the
+        // cone cannot be met with these rows held: that row gives way first, in `iterate`).
+        let beyond = (0..sol.n_rows).any(|k| {
+            let (i, mu) = (sol.rows[k], sol.mu[k]);
+            if i < N_TASK {
+                mu.abs() > p.rho
+            } else {
+                mu < -TOL * (1.0 + mu.abs()) || mu > p.cap[i - N_TASK]
+            }
+        });
+        if done || beyond {
+            return Some(Ok((sol, fac)));
+        }
+        let mut jac = [[0.0; N_CONES]; N_CONES];
+        for b in 0..m {
+            let cb = &p.cones[idx[b]];
+            let dx = -fac.z(p, &cone_gty(cb, &ys[b].0));
+            for a in 0..m {
+                let ca = &p.cones[idx[a]];
+                let (ya, na) = (&ys[a].0, ys[a].1);
+                let dn: f64 = (0..ca.dim).map(|i| ya[i] * dot(&ca.g[i], &dx)).sum::<f64>() / na;
+                jac[a][b] = dn / (na * na);
+            }
+        }
+        let mut step = [0.0; N_CONES];
+        for a in 0..m {
+            step[a] = -psi[a];
+        }
+        if !gauss_solve(&mut jac, &mut step, m) {
+            return fail(359);
+        }
+        for a in 0..m {
+            let e = &mut ws.eta[idx[a]];
+            *e = (*e + step[a]).max(0.0);
+        }
+    }
+    None
+}
+
+/// Solve `p` from the working set `ws` (updated: the warm start of the next tick). `None` when
+/// the answer cannot be certified within the budget.
+pub(crate) fn solve(p: &Problem, ws: &mut WorkingSet) -> Option<Answer> {
+    let mut solves = 0u32;
+    let mut warm = true;
+    loop {
+        let result = iterate(p, ws, &mut solves);
+        match result {
+            Some(a) => return Some(a),
+            None if warm && solves < MAX_SOLVES => {
+                // The previous tick's set did not lead to the optimum: start cold.
+                warm = false;
+                *ws = WorkingSet::default();
+            }
+            None => {
+                *ws = WorkingSet::default();
+                return None;
+            }
+        }
+    }
+}
+
+fn iterate(p: &Problem, ws: &mut WorkingSet, solves: &mut u32) -> Option<Answer> {
+    while *solves < MAX_SOLVES {
+        let (sol, fac) = match solve_with_cones(p, ws, solves)? {
+            Ok(solved) => solved,
+            Err(c) => {
+                ws.cone[c] = false;
+                ws.eta[c] = 0.0;
+                continue;
+            }
+        };
+        let x = sol.x;
+        // 1. Multipliers outside their sign or cap: the worst one changes state.
+        let mut worst: Option<(usize, f64, Row)> = None; // (eq row, badness, new state)
+        for k in 0..sol.n_rows {
+            let (i, mu) = (sol.rows[k], sol.mu[k]);
+            let (bad, new) = if i < N_TASK {
+                let ex = mu.abs() - p.rho;
+                (ex / p.rho, Row::Relaxed(mu.signum()))
+            } else {
+                let cap = p.cap[i - N_TASK];
+                if mu < 0.0 {
+                    (-mu / (1.0 + cap.min(1e12)), Row::Free)
+                } else {
+                    ((mu - cap) / cap, Row::Relaxed(1.0))
+                }
+            };
+            if bad > TOL && worst.is_none_or(|(_, w, _)| bad > w) {
+                worst = Some((i, bad, new));
+            }
+        }
+        if let Some((i, _, new)) = worst {
+            if i < N_TASK {
+                ws.task[i] = new;
+            } else {
+                ws.lin[i - N_TASK] = new;
+            }
+            continue;
+        }
+        // 2. The relaxed row most on its wrong side goes back to held (making room for it).
+        let mut wrong: Option<(usize, f64)> = None; // eq row index
+        for i in 0..N_TASK {
+            if let Row::Relaxed(s) = ws.task[i] {
+                let v = -s * (dot(&p.task[i], &x) - p.b[i]) / (1.0 + p.b[i].abs());
+                if v > TOL && wrong.is_none_or(|(_, w)| v > w) {
+                    wrong = Some((i, v));
+                }
+            }
+        }
+        for k in 0..N_LIN {
+            if let Row::Relaxed(_) = ws.lin[k] {
+                let v = -(dot(&p.g[k], &x) - p.h[k]) / (1.0 + p.h[k].abs());
+                if v > TOL && wrong.is_none_or(|(_, w)| v > w) {
+                    wrong = Some((N_TASK + k, v));
+                }
+            }
+        }
+        if let Some((i, _)) = wrong {
+            let row = V10::from_column_slice(eq_row(p, i).0);
+            // Its multiplier leaves its bound: a task row's from sign rho towards -sign rho, a
+            // limit's from its cap towards zero.
+            let (dir, range, own) = if i < N_TASK {
+                let Row::Relaxed(sign) = ws.task[i] else { return None };
+                (-sign, 2.0 * p.rho, Row::Relaxed(-sign))
+            } else {
+                (-1.0, p.cap[i - N_TASK], Row::Free)
+            };
+            let state = match make_room(p, ws, &sol, &fac, &row, dir, range, own)? {
+                Entry::Hold => Row::Held,
+                Entry::Own(state) => state,
+            };
+            if i < N_TASK {
+                ws.task[i] = state;
+            } else {
+                ws.lin[i - N_TASK] = state;
+            }
+            continue;
+        }
+        // 3. The most violated free row or cone joins the set.
+        let mut most: Option<(usize, f64)> = None; // index: linear k, or N_LIN + cone
+        for k in 0..N_LIN {
+            if ws.lin[k] != Row::Free {
+                continue;
+            }
+            let v = (dot(&p.g[k], &x) - p.h[k]) / (1.0 + p.h[k].abs());
+            if v > TOL && most.is_none_or(|(_, w)| v > w) {
+                most = Some((k, v));
+            }
+        }
+        for (c, cone) in p.cones.iter().enumerate() {
+            if ws.cone[c] {
+                continue;
+            }
+            let v = (cone_y(cone, &x).1 - cone.r) / cone.r.max(1e-12);
+            if v > TOL && most.is_none_or(|(_, w)| v > w) {
+                most = Some((N_LIN + c, v));
+            }
+        }
+        match most {
+            Some((k, _)) if k < N_LIN => {
+                let row = V10::from_column_slice(&p.g[k]);
+                ws.lin[k] = match make_room(p, ws, &sol, &fac, &row, 1.0, p.cap[k], Row::Relaxed(1.0))? {
+                    Entry::Hold => Row::Held,
+                    Entry::Own(state) => state,
+                };
+            }
+            Some((k, _)) => {
+                // The cone linearised at x: its row is G^T y / |y|; its slack (the EE cone's)
+                // is not taken here.
+                let cone = &p.cones[k - N_LIN];
+                let (y, n) = cone_y(cone, &x);
+                let row = cone_gty(cone, &y) / n;
+                match make_room(p, ws, &sol, &fac, &row, 1.0, cone.cap, Row::Relaxed(1.0))? {
+                    Entry::Hold => {
+                        ws.cone[k - N_LIN] = true;
+                        ws.eta[k - N_LIN] = 0.0;
+                    }
+                    Entry::Own(_) => return None,
+                }
+            }
+            None => return certify(p, ws, &sol, *solves),
+        }
+    }
+    None
+}
+
+/// How a row joins the working set ([`make_room`]).
+enum Entry {
+    /// Held (an equality).
+    Hold,
+    /// Its own multiplier reaches the end of its range first: this state instead.
+    Own(Row),
+}
+
+/// Before the row `a` joins the working set, its multiplier moving from where it is in the
+/// direction `dir` (+1: up from zero, a violated row; -1: down from its cap, a relaxed row on its
+/// feasible side) over at most `range`: when `a` depends on the held rows (in the metric `H`, or
+/// the set is full), the dual step of Goldfarb and Idnani: along `a = E^T r` the held multipliers
+/// move as `mu - s dir r` (x unchanged) until the first reaches its bound, a task row `+-rho`
+/// (relaxed), a limit's zero (free) or its cap (relaxed), and that row changes state; or the
+/// entering row's own multiplier reaches the end of its `range` first (`Entry::Own`, with the
+/// state `own`). `None` when nothing can give way (dependent hard limits).
+#[allow(clippy::too_many_arguments)]
+fn make_room(
+    p: &Problem,
+    ws: &mut WorkingSet,
+    sol: &EqSolution,
+    fac: &Factors,
+    a: &V10,
+    dir: f64,
+    range: f64,
+    own: Row,
+) -> Option<Entry> {
+    // The held rows and the held cones, linearised at x (the row G^T y / |y|, multiplier
+    // lambda = eta r): at most MAX_EQ + N_CONES rows.
+    const M: usize = MAX_EQ + N_CONES;
+    let mut rows = [V10::zeros(); M];
+    let mut mus = [0.0; M];
+    let mut ids = [0usize; M]; // eq row index, or N_TASK + N_LIN + cone
+    let mut n = 0;
+    for k in 0..fac.n_rows {
+        rows[n] = V10::from_column_slice(eq_row(p, fac.rows[k]).0);
+        mus[n] = sol.mu[k];
+        ids[n] = sol.rows[k];
+        n += 1;
+    }
+    for (c, cone) in p.cones.iter().enumerate() {
+        if ws.cone[c] {
+            let (y, norm) = cone_y(cone, &sol.x);
+            rows[n] = cone_gty(cone, &y) / norm.max(1e-300);
+            mus[n] = ws.eta[c] * cone.r;
+            ids[n] = N_TASK + N_LIN + c;
+            n += 1;
+        }
+    }
+    let w = fac.chol.solve(a);
+    let aw = a.dot(&w);
+    let mut yk = [V10::zeros(); M];
+    for k in 0..n {
+        yk[k] = fac.chol.solve(&rows[k]);
+    }
+    let mut kk = [[0.0; M]; M];
+    for i in 0..n {
+        for j in 0..=i {
+            kk[i][j] = rows[i].dot(&yk[j]);
+        }
+    }
+    let mut ew = [0.0; M];
+    for k in 0..n {
+        ew[k] = rows[k].dot(&w);
+    }
+    let mut r = ew;
+    let independent_set = chol_factor_n::<M>(&mut kk, n);
+    let schur = if independent_set {
+        chol_solve_n::<M>(&kk, &mut r, n);
+        aw - (0..n).map(|k| ew[k] * r[k]).sum::<f64>()
+    } else {
+        0.0
+    };
+    if !independent_set {
+        return fail(0);
+    }
+    if n < MAX_EQ && schur > 1e-9 * aw {
+        return Some(Entry::Hold);
+    }
+    let mut first: Option<(usize, f64, Row)> = None;
+    for k in 0..n {
+        let (i, mu, rk) = (ids[k], mus[k], dir * r[k]);
+        if rk.abs() < 1e-12 * (1.0 + mu.abs()) {
+            continue;
+        }
+        let hit = if i < N_TASK {
+            if rk > 0.0 {
+                Some(((mu + p.rho) / rk, Row::Relaxed(-1.0)))
+            } else {
+                Some(((p.rho - mu) / -rk, Row::Relaxed(1.0)))
+            }
+        } else if rk > 0.0 {
+            // A limit's or a cone's multiplier down to zero: it leaves.
+            Some((mu / rk, Row::Free))
+        } else if i < N_TASK + N_LIN {
+            let cap = p.cap[i - N_TASK];
+            cap.is_finite().then(|| ((cap - mu) / -rk, Row::Relaxed(1.0)))
+        } else {
+            None
+        };
+        if let Some((t, new)) = hit
+            && first.is_none_or(|(_, best, _)| t < best)
+        {
+            first = Some((i, t.max(0.0), new));
+        }
+    }
+    match first {
+        Some((_, t, _)) if range <= t => Some(Entry::Own(own)),
+        Some((i, _, new)) => {
+            if i < N_TASK {
+                ws.task[i] = new;
+            } else if i < N_TASK + N_LIN {
+                ws.lin[i - N_TASK] = new;
+            } else {
+                ws.cone[i - N_TASK - N_LIN] = false;
+                ws.eta[i - N_TASK - N_LIN] = 0.0;
+            }
+            Some(Entry::Hold)
+        }
+        None if range.is_finite() => Some(Entry::Own(own)),
+        None => None,
+    }
+}
+
+/// Every optimality condition of the full QP at the working set's solution `sol` (module doc),
+/// checked afresh; the answer when they hold.
+fn certify(p: &Problem, ws: &WorkingSet, sol: &EqSolution, solves: u32) -> Option<Answer> {
+    let x = &sol.x;
+    if !x.iter().all(|v| v.is_finite()) {
+        return fail(600);
+    }
+    // Cones: held ones on the surface with a multiplier within the cap, the rest inside.
+    let mut cone_held = false;
+    for (c, cone) in p.cones.iter().enumerate() {
+        let n = cone_y(cone, x).1;
+        if ws.cone[c] {
+            if (n - cone.r).abs() > 1e-7 * cone.r.max(1e-12)
+                || ws.eta[c] < 0.0
+                || ws.eta[c] * cone.r > cone.cap
+            {
+                return fail(611);
+            }
+            cone_held |= ws.eta[c] > 0.0;
+        } else if n > cone.r * (1.0 + TOL) {
+            return fail(615);
+        }
+    }
+    // Linear rows: hard ones met, relaxed ones beyond their bound.
+    for k in 0..N_LIN {
+        let v = dot(&p.g[k], x) - p.h[k];
+        let tol = 1e-7 * (1.0 + p.h[k].abs());
+        match ws.lin[k] {
+            Row::Relaxed(_) if v < -tol => return None,
+            Row::Free | Row::Held if v > tol => return None,
+            _ => {}
+        }
+    }
+    // The held rows' multipliers: signs and caps.
+    for k in 0..sol.n_rows {
+        let (i, mu) = (sol.rows[k], sol.mu[k]);
+        if i < N_TASK {
+            if mu.abs() > p.rho * (1.0 + TOL) {
+                return fail(633);
+            }
+        } else if mu < -TOL * (1.0 + mu.abs()) || mu > p.cap[i - N_TASK] * (1.0 + TOL) {
+            return fail(636);
+        }
+    }
+    // Relaxed task rows on their violated side.
+    for i in 0..N_TASK {
+        if let Row::Relaxed(s) = ws.task[i]
+            && s * (dot(&p.task[i], x) - p.b[i]) < -1e-7 * (1.0 + p.b[i].abs())
+        {
+            return fail(644);
+        }
+    }
+    Some(Answer {
+        x: *x,
+        solves,
+        cone_held,
+    })
+}
+
+/// [`chol_factor`] for an `N x N` array.
+fn chol_factor_n<const N: usize>(k: &mut [[f64; N]; N], m: usize) -> bool {
+    let scale = (0..m)
+        .map(|i| k[i][i].abs())
+        .fold(0.0, f64::max)
+        .max(1e-300);
+    for j in 0..m {
+        let mut d = k[j][j];
+        for q in 0..j {
+            d -= k[j][q] * k[j][q];
+        }
+        if d.is_nan() || d <= 1e-12 * scale {
+            return false;
+        }
+        let d = d.sqrt();
+        k[j][j] = d;
+        for i in j + 1..m {
+            let mut v = k[i][j];
+            for q in 0..j {
+                v -= k[i][q] * k[j][q];
+            }
+            k[i][j] = v / d;
+        }
+    }
+    true
+}
+
+/// [`chol_solve`] for an `N x N` array.
+fn chol_solve_n<const N: usize>(l: &[[f64; N]; N], rhs: &mut [f64; N], m: usize) {
+    for i in 0..m {
+        let mut v = rhs[i];
+        for q in 0..i {
+            v -= l[i][q] * rhs[q];
+        }
+        rhs[i] = v / l[i][i];
+    }
+    for i in (0..m).rev() {
+        let mut v = rhs[i];
+        for q in i + 1..m {
+            v -= l[q][i] * rhs[q];
+        }
+        rhs[i] = v / l[i][i];
+    }
+}
+
+/// Cholesky factor in place of the lower triangle of the leading `m x m` block; false when not
+/// positive definite (dependent rows).
+fn chol_factor(k: &mut [[f64; MAX_EQ]; MAX_EQ], m: usize) -> bool {
+    let scale = (0..m)
+        .map(|i| k[i][i].abs())
+        .fold(0.0, f64::max)
+        .max(1e-300);
+    for j in 0..m {
+        let mut d = k[j][j];
+        for q in 0..j {
+            d -= k[j][q] * k[j][q];
+        }
+        if d.is_nan() || d <= 1e-12 * scale {
+            return false;
+        }
+        let d = d.sqrt();
+        k[j][j] = d;
+        for i in j + 1..m {
+            let mut v = k[i][j];
+            for q in 0..j {
+                v -= k[i][q] * k[j][q];
+            }
+            k[i][j] = v / d;
+        }
+    }
+    true
+}
+
+/// Solve `L L^T v = rhs` in place.
+fn chol_solve(l: &[[f64; MAX_EQ]; MAX_EQ], rhs: &mut [f64; MAX_EQ], m: usize) {
+    for i in 0..m {
+        let mut v = rhs[i];
+        for q in 0..i {
+            v -= l[i][q] * rhs[q];
+        }
+        rhs[i] = v / l[i][i];
+    }
+    for i in (0..m).rev() {
+        let mut v = rhs[i];
+        for q in i + 1..m {
+            v -= l[q][i] * rhs[q];
+        }
+        rhs[i] = v / l[i][i];
+    }
+}
+
+/// Gaussian elimination with partial pivoting on the leading `m x m` block (m <= 3).
+fn gauss_solve(a: &mut [[f64; N_CONES]; N_CONES], b: &mut [f64; N_CONES], m: usize) -> bool {
+    for col in 0..m {
+        let piv = (col..m)
+            .max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))
+            .unwrap_or(col);
+        if !(a[piv][col].abs() > 1e-300) {
+            return false;
+        }
+        a.swap(col, piv);
+        b.swap(col, piv);
+        for r in col + 1..m {
+            let f = a[r][col] / a[col][col];
+            for c in col..m {
+                a[r][c] -= f * a[col][c];
+            }
+            b[r] -= f * b[col];
+        }
+    }
+    for r in (0..m).rev() {
+        let mut v = b[r];
+        for c in r + 1..m {
+            v -= a[r][c] * b[c];
+        }
+        b[r] = v / a[r][r];
+    }
+    b.iter().take(m).all(|v| v.is_finite())
+}
