@@ -88,6 +88,8 @@ struct Stats {
     /// whose active limits differ.
     worst_diff: f64,
     active_differ: usize,
+    /// Ticks clarabel (as the controller runs it) did not solve.
+    clarabel_failed: usize,
     counts: Counts,
     /// Ticks on which each limit was active: torque, joint, base acceleration, base speed, EE
     /// speed, task relaxed.
@@ -117,10 +119,13 @@ impl Stats {
         if !reference || matches!(cmd.status, StepStatus::ClosedForm | StepStatus::Fallback(_)) {
             return;
         }
+        // Clarabel as the controller runs it, timed on the same data; then the reference (tight
+        // tolerances) for the answer.
         let t0 = Instant::now();
-        let reference = c.reference_solve();
+        let solved = c.clarabel_again();
         self.clarabel.push(t0.elapsed().as_nanos() as f64);
-        match reference {
+        self.clarabel_failed += usize::from(!solved);
+        match c.reference_solve() {
             Some((x, active)) => {
                 let d = (0..10)
                     .map(|i| (x[i] - cmd.qdd[i]).abs() / x[i].abs().max(1.0))
@@ -155,7 +160,7 @@ impl Stats {
         } = self.counts;
         let ratio = |a: f64, b: f64| if b > 0.0 { a / b } else { 0.0 };
         println!(
-            "{{\"sequence\": \"{name}\", \"ticks\": {}, \"median_ns\": {median:.0}, \"p99_9_ns\": {p999:.0}, \"closed_form\": {closed_form}, \"active_set\": {active_set}, \"extended\": {extended}, \"qp\": {qp}, \"fallback\": {fallback}, \"limits_torque_joint_baseacc_basespeed_ee_relaxed\": {:?}, \"limited_ticks\": {}, \"limited_median_ns\": {lm:.0}, \"limited_p99_9_ns\": {lp:.0}, \"limited_max_ns\": {lmax:.0}, \"active_set_median_ns\": {am:.0}, \"active_set_p99_9_ns\": {ap:.0}, \"extended_median_ns\": {em:.0}, \"extended_p99_9_ns\": {ep:.0}, \"extended_max_ns\": {emax:.0}, \"clarabel_same_ticks\": {}, \"clarabel_median_ns\": {cm:.0}, \"clarabel_p99_9_ns\": {cp:.0}, \"clarabel_max_ns\": {cmax:.0}, \"ratio_limited_step_over_clarabel_solve_median\": {:.3}, \"ratio_p99_9\": {:.3}, \"ratio_max\": {:.3}, \"worst_rel_diff_vs_clarabel\": {:e}, \"active_limits_differ\": {}}}",
+            "{{\"sequence\": \"{name}\", \"ticks\": {}, \"median_ns\": {median:.0}, \"p99_9_ns\": {p999:.0}, \"closed_form\": {closed_form}, \"active_set\": {active_set}, \"extended\": {extended}, \"qp\": {qp}, \"fallback\": {fallback}, \"limits_torque_joint_baseacc_basespeed_ee_relaxed\": {:?}, \"limited_ticks\": {}, \"limited_median_ns\": {lm:.0}, \"limited_p99_9_ns\": {lp:.0}, \"limited_max_ns\": {lmax:.0}, \"active_set_median_ns\": {am:.0}, \"active_set_p99_9_ns\": {ap:.0}, \"extended_median_ns\": {em:.0}, \"extended_p99_9_ns\": {ep:.0}, \"extended_max_ns\": {emax:.0}, \"clarabel_same_ticks\": {}, \"clarabel_median_ns\": {cm:.0}, \"clarabel_p99_9_ns\": {cp:.0}, \"clarabel_max_ns\": {cmax:.0}, \"ratio_limited_step_over_clarabel_solve_median\": {:.3}, \"ratio_p99_9\": {:.3}, \"ratio_max\": {:.3}, \"worst_rel_diff_vs_clarabel\": {:e}, \"active_limits_differ\": {}, \"clarabel_failed\": {}}}",
             self.times.len(),
             self.limits,
             self.limited.len(),
@@ -165,6 +170,7 @@ impl Stats {
             ratio(lmax, cmax),
             self.worst_diff,
             self.active_differ,
+            self.clarabel_failed,
         );
     }
 }

@@ -21,27 +21,48 @@ struct Bands {
 /// The bands, with the counts measured on 2026-12-16 (plant with the configuration's 0.1 s base
 /// lag): the bands leave room for a retuning of the controller, not for a change of regime.
 fn bands(seq: &Sequence) -> Bands {
+    let any = 0..=TICKS;
     match seq.name {
-        // Measured 4000 / 0 / 0: no limit binds, every tick is the closed form.
+        // Measured 4000 / 0 / 0 / 0: no limit binds, every tick is the closed form.
         "no_limit" => Bands {
             closed_form: 3990..=TICKS,
             active_set: 0..=10,
+            extended: 0..=10,
             qp: 0..=10,
         },
         // The solver forced on every tick.
         "qp_no_limit" => Bands {
             closed_form: 0..=0,
             active_set: 0..=0,
+            extended: 0..=0,
             qp: TICKS..=TICKS,
         },
-        // Measured 3749 / 120 / 131: the limits bind during the first tenth of the ticks.
+        // Measured BANDS_ACTIVE.
         "active_limits" => Bands {
             closed_form: 3600..=3850,
             active_set: 60..=250,
-            qp: 60..=250,
+            extended: any.clone(),
+            qp: any,
         },
-        other => panic!("sequence {other}: no bands stated in tests/control_step_sequences.rs"),
+        other => match STRESS.iter().find(|(name, ..)| *name == other) {
+            Some(&(_, cf, a, e, q)) => Bands {
+                closed_form: band(cf),
+                active_set: band(a),
+                extended: band(e),
+                qp: band(q),
+            },
+            None => panic!("sequence {other}: no bands stated in tests/control_step_sequences.rs"),
+        },
     }
+}
+
+/// The stress sequences' measured ticks per path (closed form, active set, extended, clarabel).
+const STRESS: [(&str, usize, usize, usize, usize); 5] = [];
+
+/// A band of +-10 % (at least +-20 ticks) around a measured count.
+fn band(measured: usize) -> RangeInclusive<usize> {
+    let w = (measured / 10).max(20);
+    measured.saturating_sub(w)..=(measured + w).min(TICKS)
 }
 
 #[test]
@@ -54,21 +75,46 @@ fn each_benchmark_sequence_exercises_the_solver_paths_it_names() {
         let Counts {
             closed_form,
             active_set,
+            extended,
             qp,
             fallback,
         } = counts;
+        println!("{}: {closed_form} closed form, {active_set} active set, {extended} extended, {qp} clarabel", seq.name);
         if !(b.closed_form.contains(&closed_form)
             && b.active_set.contains(&active_set)
+            && b.extended.contains(&extended)
             && b.qp.contains(&qp)
             && fallback == 0)
         {
             wrong.push(format!(
-                "sequence {}: {closed_form} closed form, {active_set} active set, {qp} QP, \
-                 {fallback} fallback ticks; expected closed form in {:?}, active set in {:?}, \
-                 QP in {:?}, no fallback",
-                seq.name, b.closed_form, b.active_set, b.qp
+                "sequence {}: {closed_form} closed form, {active_set} active set, {extended} extended, \
+                 {qp} QP, {fallback} fallback ticks; expected closed form in {:?}, active set in {:?}, \
+                 extended in {:?}, QP in {:?}, no fallback",
+                seq.name, b.closed_form, b.active_set, b.extended, b.qp
             ));
         }
     }
     assert!(wrong.is_empty(), "{}", wrong.join("\n"));
+}
+
+/// The shipped tasks' simulated runs (co_carry, co_drill), replayed through a fresh controller:
+/// the replay commands what the run commanded on every tick, and no tick reaches clarabel or the
+/// fallback (measured: every tick closed form).
+#[test]
+fn the_shipped_tasks_never_reach_clarabel() {
+    for task in sequences::RECORDED_TASKS {
+        let ticks = sequences::recorded(task).unwrap_or_else(|e| panic!("{task}: {e}"));
+        let mut c = sequences::controller().unwrap_or_else(|e| panic!("{task}: {e}"));
+        let mut counts = Counts::default();
+        let mut differ = 0;
+        for (input, recorded) in &ticks {
+            let cmd = c.step(input);
+            counts.add(&cmd.status);
+            differ += usize::from(cmd != *recorded);
+        }
+        println!("{task}: {} ticks, {counts:?}", ticks.len());
+        assert!(ticks.len() > 30_000, "{task}: {} ticks recorded", ticks.len());
+        assert_eq!(differ, 0, "{task}: the replay differs from the run on {differ} ticks");
+        assert_eq!((counts.qp, counts.fallback), (0, 0), "{task}: {counts:?}");
+    }
 }

@@ -408,8 +408,33 @@ pub(crate) fn solve(p: &Problem, ws: &mut WorkingSet) -> Option<Answer> {
     }
 }
 
+/// A hash of the working set's states (not the cones' multipliers), to see it come back.
+fn fingerprint(ws: &WorkingSet) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let code = |r: &Row| match r {
+        Row::Free => 0u64,
+        Row::Held => 1,
+        Row::Relaxed(s) if *s > 0.0 => 2,
+        Row::Relaxed(_) => 3,
+    };
+    for v in ws.task.iter().chain(ws.lin.iter()).map(code).chain(ws.cone.iter().map(|c| u64::from(*c))) {
+        h = (h ^ v).wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
+
 fn iterate(p: &Problem, ws: &mut WorkingSet, solves: &mut u32) -> Option<Answer> {
+    // Once a working set comes back (the full steps cycle), the rows are taken in the order of
+    // their index, not of their violation (Bland's rule), which breaks such cycles in practice.
+    let mut seen = [0u64; 16];
+    let mut bland = false;
     while *solves < MAX_SOLVES {
+        let f = fingerprint(ws);
+        if seen.contains(&f) {
+            bland = true;
+        }
+        seen[*solves as usize % seen.len()] = f;
+        let pick = |v: f64, w: f64| if bland { false } else { v > w };
         let (sol, fac) = match solve_with_cones(p, ws, solves)? {
             Ok(solved) => solved,
             Err(c) => {
@@ -434,7 +459,7 @@ fn iterate(p: &Problem, ws: &mut WorkingSet, solves: &mut u32) -> Option<Answer>
                     ((mu - cap) / cap, Row::Relaxed(1.0))
                 }
             };
-            if bad > TOL && worst.is_none_or(|(_, w, _)| bad > w) {
+            if bad > TOL && worst.is_none_or(|(_, w, _)| pick(bad, w)) {
                 worst = Some((i, bad, new));
             }
         }
@@ -451,7 +476,7 @@ fn iterate(p: &Problem, ws: &mut WorkingSet, solves: &mut u32) -> Option<Answer>
         for i in 0..N_TASK {
             if let Row::Relaxed(s) = ws.task[i] {
                 let v = -s * (dot(&p.task[i], &x) - p.b[i]) / (1.0 + p.b[i].abs());
-                if v > TOL && wrong.is_none_or(|(_, w)| v > w) {
+                if v > TOL && wrong.is_none_or(|(_, w)| pick(v, w)) {
                     wrong = Some((i, v));
                 }
             }
@@ -459,7 +484,7 @@ fn iterate(p: &Problem, ws: &mut WorkingSet, solves: &mut u32) -> Option<Answer>
         for k in 0..N_LIN {
             if let Row::Relaxed(_) = ws.lin[k] {
                 let v = -(dot(&p.g[k], &x) - p.h[k]) / (1.0 + p.h[k].abs());
-                if v > TOL && wrong.is_none_or(|(_, w)| v > w) {
+                if v > TOL && wrong.is_none_or(|(_, w)| pick(v, w)) {
                     wrong = Some((N_TASK + k, v));
                 }
             }
@@ -492,7 +517,7 @@ fn iterate(p: &Problem, ws: &mut WorkingSet, solves: &mut u32) -> Option<Answer>
                 continue;
             }
             let v = (dot(&p.g[k], &x) - p.h[k]) / (1.0 + p.h[k].abs());
-            if v > TOL && most.is_none_or(|(_, w)| v > w) {
+            if v > TOL && most.is_none_or(|(_, w)| pick(v, w)) {
                 most = Some((k, v));
             }
         }
@@ -501,7 +526,7 @@ fn iterate(p: &Problem, ws: &mut WorkingSet, solves: &mut u32) -> Option<Answer>
                 continue;
             }
             let v = (cone_y(cone, &x).1 - cone.r) / cone.r.max(1e-12);
-            if v > TOL && most.is_none_or(|(_, w)| v > w) {
+            if v > TOL && most.is_none_or(|(_, w)| pick(v, w)) {
                 most = Some((N_LIN + c, v));
             }
         }

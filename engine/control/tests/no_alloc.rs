@@ -87,3 +87,40 @@ fn the_active_set_path_allocates_nothing() {
         "{allocations} allocations in 2000 ticks with {qp} clarabel solves"
     );
 }
+
+/// The extended active-set path (cones, many limits, relaxed rows) allocates nothing: along an
+/// arm-priority step with jumps of the previous torque (the torque rate binds on every joint at
+/// once, the task relaxes, the base's acceleration cone binds), every tick it answers is counted.
+#[test]
+fn the_extended_path_allocates_nothing() {
+    let mut c = controller();
+    let mut plant = Plant::new(READY);
+    let ee = c.ee_frame();
+    let mut target = ee_pose(&c, &READY);
+    target.trans += nalgebra::Vector3::new(0.3, 0.1, 0.0);
+    target.rot = mocaman_robot::spatial::rot_about_axis(&nalgebra::Vector3::new(0.0, 0.0, 1.0), 0.4)
+        * target.rot;
+    let goal = goal_at(target, Preset::ArmPriority);
+    // Warm-up: clarabel built.
+    c.set_force_qp(true);
+    c.step(&input(plant.q, plant.qd, goal));
+    c.set_force_qp(false);
+    let (mut extended, mut allocations) = (0usize, 0u64);
+    for k in 0..4000 {
+        if k % 500 == 250 {
+            c.set_previous_torque([3.0, -3.0, 3.0, -3.0, 1.0, -1.0, 1.0]);
+        }
+        let inp = input(plant.q, plant.qd, goal);
+        let mut cmd = None;
+        let n = allocations_during(|| cmd = Some(c.step(&inp))) as u64;
+        let Some(cmd) = cmd else { continue };
+        if let StepStatus::Extended { .. } = cmd.status {
+            extended += 1;
+            allocations += n;
+        }
+        plant.step(&cmd, ee, &[0.0; 6]);
+    }
+    println!("extended {extended} ticks, allocations on them {allocations}");
+    assert!(extended >= 100, "the extended path answered {extended} ticks");
+    assert_eq!(allocations, 0, "allocations on {extended} extended ticks");
+}

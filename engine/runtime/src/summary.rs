@@ -82,6 +82,9 @@ pub struct RunSummary {
     pub limits: [u64; 6],
     /// Controller fallbacks.
     pub fallbacks: u64,
+    /// Controller ticks per solver path: closed form, active set, extended active set (cones),
+    /// clarabel.
+    pub solver_paths: [u64; 4],
     /// The worker's force (ground truth, what the worker feels) while holding an object, per axis.
     pub human_force_holding: [AxisStats; 3],
     /// The clamp was still closed at the end of the run or was opened by the worker, never pulled off.
@@ -184,6 +187,11 @@ impl RunSummary {
                 lim.join(", ")
             },
             self.fallbacks
+        );
+        let [cf, active_set, extended, clarabel] = self.solver_paths;
+        let _ = writeln!(
+            s,
+            "controller ticks by solver path: closed form {cf}, active set {active_set}, extended (cones) {extended}, clarabel {clarabel}"
         );
         let h = &self.human_force_holding;
         if h[2].n > 0 {

@@ -106,8 +106,18 @@ impl RunTracker {
         {
             self.summary.limits[i] += u64::from(on);
         }
-        if matches!(acted.command.status, StepStatus::Fallback(_)) {
-            self.summary.fallbacks += 1;
+        let path = match acted.command.status {
+            StepStatus::ClosedForm => Some(0),
+            StepStatus::ActiveSet { .. } => Some(1),
+            StepStatus::Extended { .. } => Some(2),
+            StepStatus::Qp { .. } => Some(3),
+            StepStatus::Fallback(_) => {
+                self.summary.fallbacks += 1;
+                None
+            }
+        };
+        if let Some(i) = path {
+            self.summary.solver_paths[i] += 1;
         }
     }
 
