@@ -84,12 +84,14 @@ struct Stats {
     extended: Vec<f64>,
     /// Clarabel alone (the solve, not the step) on the same data as each limited tick.
     clarabel: Vec<f64>,
-    /// The largest relative difference of x between our answer and clarabel's, and the ticks
-    /// whose active limits differ.
+    /// On the ticks the fast paths answered: the largest relative difference of x from the
+    /// reference (clarabel at 1e-12), and the ticks whose active limits differ from its.
     worst_diff: f64,
     active_differ: usize,
     /// Ticks clarabel (as the controller runs it) did not solve.
     clarabel_failed: usize,
+    /// On the ticks clarabel answered: the largest relative difference from the reference.
+    clarabel_diff: f64,
     counts: Counts,
     /// Ticks on which each limit was active: torque, joint, base acceleration, base speed, EE
     /// speed, task relaxed.
@@ -97,13 +99,26 @@ struct Stats {
 }
 
 impl Stats {
-    fn tick(&mut self, c: &mut WholeBodyController, cmd: &mocaman_control::Command, ns: f64, reference: bool) {
+    fn tick(
+        &mut self,
+        c: &mut WholeBodyController,
+        cmd: &mocaman_control::Command,
+        ns: f64,
+        reference: bool,
+    ) {
         self.times.push(ns);
         self.counts.add(&cmd.status);
         let a = cmd.active;
-        for (i, on) in [a.torque, a.joint, a.base_accel, a.base_speed, a.ee_speed, a.task_relaxed]
-            .into_iter()
-            .enumerate()
+        for (i, on) in [
+            a.torque,
+            a.joint,
+            a.base_accel,
+            a.base_speed,
+            a.ee_speed,
+            a.task_relaxed,
+        ]
+        .into_iter()
+        .enumerate()
         {
             self.limits[i] += usize::from(on);
         }
@@ -125,15 +140,24 @@ impl Stats {
         let solved = c.clarabel_again();
         self.clarabel.push(t0.elapsed().as_nanos() as f64);
         self.clarabel_failed += usize::from(!solved);
+        let fast = matches!(
+            cmd.status,
+            StepStatus::ActiveSet { .. } | StepStatus::Extended { .. }
+        );
         match c.reference_solve() {
             Some((x, active)) => {
                 let d = (0..10)
                     .map(|i| (x[i] - cmd.qdd[i]).abs() / x[i].abs().max(1.0))
                     .fold(0.0, f64::max);
-                self.worst_diff = self.worst_diff.max(d);
-                self.active_differ += usize::from(active != cmd.active);
+                if fast {
+                    self.worst_diff = self.worst_diff.max(d);
+                    self.active_differ += usize::from(active != cmd.active);
+                } else {
+                    self.clarabel_diff = self.clarabel_diff.max(d);
+                }
             }
-            None => self.worst_diff = f64::INFINITY,
+            None if fast => self.worst_diff = f64::INFINITY,
+            None => self.clarabel_diff = f64::INFINITY,
         }
     }
 
@@ -160,7 +184,7 @@ impl Stats {
         } = self.counts;
         let ratio = |a: f64, b: f64| if b > 0.0 { a / b } else { 0.0 };
         println!(
-            "{{\"sequence\": \"{name}\", \"ticks\": {}, \"median_ns\": {median:.0}, \"p99_9_ns\": {p999:.0}, \"closed_form\": {closed_form}, \"active_set\": {active_set}, \"extended\": {extended}, \"qp\": {qp}, \"fallback\": {fallback}, \"limits_torque_joint_baseacc_basespeed_ee_relaxed\": {:?}, \"limited_ticks\": {}, \"limited_median_ns\": {lm:.0}, \"limited_p99_9_ns\": {lp:.0}, \"limited_max_ns\": {lmax:.0}, \"active_set_median_ns\": {am:.0}, \"active_set_p99_9_ns\": {ap:.0}, \"extended_median_ns\": {em:.0}, \"extended_p99_9_ns\": {ep:.0}, \"extended_max_ns\": {emax:.0}, \"clarabel_same_ticks\": {}, \"clarabel_median_ns\": {cm:.0}, \"clarabel_p99_9_ns\": {cp:.0}, \"clarabel_max_ns\": {cmax:.0}, \"ratio_limited_step_over_clarabel_solve_median\": {:.3}, \"ratio_p99_9\": {:.3}, \"ratio_max\": {:.3}, \"worst_rel_diff_vs_clarabel\": {:e}, \"active_limits_differ\": {}, \"clarabel_failed\": {}}}",
+            "{{\"sequence\": \"{name}\", \"ticks\": {}, \"median_ns\": {median:.0}, \"p99_9_ns\": {p999:.0}, \"closed_form\": {closed_form}, \"active_set\": {active_set}, \"extended\": {extended}, \"qp\": {qp}, \"fallback\": {fallback}, \"limits_torque_joint_baseacc_basespeed_ee_relaxed\": {:?}, \"limited_ticks\": {}, \"limited_median_ns\": {lm:.0}, \"limited_p99_9_ns\": {lp:.0}, \"limited_max_ns\": {lmax:.0}, \"active_set_median_ns\": {am:.0}, \"active_set_p99_9_ns\": {ap:.0}, \"extended_median_ns\": {em:.0}, \"extended_p99_9_ns\": {ep:.0}, \"extended_max_ns\": {emax:.0}, \"clarabel_same_ticks\": {}, \"clarabel_median_ns\": {cm:.0}, \"clarabel_p99_9_ns\": {cp:.0}, \"clarabel_max_ns\": {cmax:.0}, \"ratio_limited_step_over_clarabel_solve_median\": {:.3}, \"ratio_p99_9\": {:.3}, \"ratio_max\": {:.3}, \"worst_rel_diff_vs_clarabel\": {:e}, \"active_limits_differ\": {}, \"clarabel_failed\": {}, \"clarabel_ticks_rel_diff_vs_reference\": {:e}, \"extended_gave_up_by_line\": {:?}}}",
             self.times.len(),
             self.limits,
             self.limited.len(),
@@ -171,6 +195,11 @@ impl Stats {
             self.worst_diff,
             self.active_differ,
             self.clarabel_failed,
+            self.clarabel_diff,
+            mocaman_control::cone_set_failures()
+                .iter()
+                .map(|(site, n)| [*site, *n])
+                .collect::<Vec<_>>(),
         );
     }
 }
@@ -211,7 +240,9 @@ fn replay(task: &str) -> Result<(), String> {
         let t0 = Instant::now();
         let cmd = c.step(std::hint::black_box(input));
         let ns = t0.elapsed().as_nanos() as f64;
-        differ += usize::from(cmd.arm_torque_nm != recorded.arm_torque_nm || cmd.base_twist != recorded.base_twist);
+        differ += usize::from(
+            cmd.arm_torque_nm != recorded.arm_torque_nm || cmd.base_twist != recorded.base_twist,
+        );
         stats.tick(&mut c, &cmd, ns, true);
     }
     if differ > 0 {
@@ -242,7 +273,11 @@ fn main() {
         return;
     }
     // `cargo bench --bench control_step -- NAME...`: only the sequences named.
-    let only: Vec<&String> = args.iter().skip(1).filter(|a| !a.starts_with('-')).collect();
+    let only: Vec<&String> = args
+        .iter()
+        .skip(1)
+        .filter(|a| !a.starts_with('-'))
+        .collect();
     let wanted = |name: &str| only.is_empty() || only.iter().any(|o| name.contains(o.as_str()));
     for seq in &sequences::SEQUENCES {
         if wanted(seq.name)

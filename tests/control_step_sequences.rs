@@ -1,5 +1,5 @@
 //! What each sequence of the control-step benchmark (benches/control_step.rs) exercises: its ticks
-//! per solver path (closed form, active set, clarabel QP) within stated bands, so that a change of
+//! per solver path (closed form, active set, extended active set, clarabel QP) within stated bands, so that a change of
 //! the controller's behaviour, or of the benchmark's plant, cannot hide behind a benchmark that
 //! silently measures another case than the one it names. BENCHMARKS.md ("Control step") times
 //! these sequences.
@@ -21,7 +21,6 @@ struct Bands {
 /// The bands, with the counts measured on 2026-12-16 (plant with the configuration's 0.1 s base
 /// lag): the bands leave room for a retuning of the controller, not for a change of regime.
 fn bands(seq: &Sequence) -> Bands {
-    let any = 0..=TICKS;
     match seq.name {
         // Measured 4000 / 0 / 0 / 0: no limit binds, every tick is the closed form.
         "no_limit" => Bands {
@@ -37,12 +36,13 @@ fn bands(seq: &Sequence) -> Bands {
             extended: 0..=0,
             qp: TICKS..=TICKS,
         },
-        // Measured BANDS_ACTIVE.
+        // Measured 3749 / 120 / 102 / 29: the limits bind during the first tenth of the ticks
+        // (131 clarabel ticks before the extended path).
         "active_limits" => Bands {
             closed_form: 3600..=3850,
             active_set: 60..=250,
-            extended: any.clone(),
-            qp: any,
+            extended: band(102),
+            qp: band(29),
         },
         other => match STRESS.iter().find(|(name, ..)| *name == other) {
             Some(&(_, cf, a, e, q)) => Bands {
@@ -56,8 +56,15 @@ fn bands(seq: &Sequence) -> Bands {
     }
 }
 
-/// The stress sequences' measured ticks per path (closed form, active set, extended, clarabel).
-const STRESS: [(&str, usize, usize, usize, usize); 5] = [];
+/// The stress sequences' measured ticks per path (closed form, active set, extended, clarabel),
+/// 2026-12-16. The goal is no clarabel tick; these pin where the extended path stands today.
+const STRESS: [(&str, usize, usize, usize, usize); 5] = [
+    ("stress_brisk_carry", 2163, 180, 574, 1083),
+    ("stress_ee_cap", 2480, 900, 0, 620),
+    ("stress_joint_limit", 3213, 341, 205, 241),
+    ("stress_push", 3741, 108, 150, 1),
+    ("stress_all_at_once", 1390, 970, 172, 1468),
+];
 
 /// A band of +-10 % (at least +-20 ticks) around a measured count.
 fn band(measured: usize) -> RangeInclusive<usize> {
@@ -79,7 +86,10 @@ fn each_benchmark_sequence_exercises_the_solver_paths_it_names() {
             qp,
             fallback,
         } = counts;
-        println!("{}: {closed_form} closed form, {active_set} active set, {extended} extended, {qp} clarabel", seq.name);
+        println!(
+            "{}: {closed_form} closed form, {active_set} active set, {extended} extended, {qp} clarabel",
+            seq.name
+        );
         if !(b.closed_form.contains(&closed_form)
             && b.active_set.contains(&active_set)
             && b.extended.contains(&extended)
@@ -113,8 +123,15 @@ fn the_shipped_tasks_never_reach_clarabel() {
             differ += usize::from(cmd != *recorded);
         }
         println!("{task}: {} ticks, {counts:?}", ticks.len());
-        assert!(ticks.len() > 30_000, "{task}: {} ticks recorded", ticks.len());
-        assert_eq!(differ, 0, "{task}: the replay differs from the run on {differ} ticks");
+        assert!(
+            ticks.len() > 30_000,
+            "{task}: {} ticks recorded",
+            ticks.len()
+        );
+        assert_eq!(
+            differ, 0,
+            "{task}: the replay differs from the run on {differ} ticks"
+        );
         assert_eq!((counts.qp, counts.fallback), (0, 0), "{task}: {counts:?}");
     }
 }

@@ -255,7 +255,8 @@ pub fn goal(seq: &Sequence, k: usize, world_from_ee_start: Se3) -> Goal {
     let r = &mut goal.reference;
     let turn = |r: &mut Reference, axis: [f64; 3], angle: f64| {
         let axis = nalgebra::Vector3::new(axis[0], axis[1], axis[2]);
-        r.world_from_ee.rot = mocaman_robot::spatial::rot_about_axis(&axis, angle) * r.world_from_ee.rot;
+        r.world_from_ee.rot =
+            mocaman_robot::spatial::rot_about_axis(&axis, angle) * r.world_from_ee.rot;
     };
     // A quintic move of `dist` (m) along world axis `axis` over `dur` (s), from `t0` (s).
     let along = |r: &mut Reference, axis: usize, dist: f64, dur: f64, t0: f64| {
@@ -349,12 +350,13 @@ pub fn recorded(task: &str) -> Result<Vec<(ControlInput, Command)>, String> {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let task_path = root.join(format!("tasks/{task}.ron"));
     let scen_path = root.join(format!("tasks/{task}.scenario.ron"));
-    let text = std::fs::read_to_string(&scen_path).map_err(|e| format!("{}: {e}", scen_path.display()))?;
+    let text =
+        std::fs::read_to_string(&scen_path).map_err(|e| format!("{}: {e}", scen_path.display()))?;
     let scen = mocaman_sim::Scenario::parse(&scen_path.display().to_string(), &text)
         .map_err(|e| e.to_string())?;
     let opts = mocaman_runtime::sim_run::RunOptions::moca(&root);
-    let mut run =
-        mocaman_runtime::sim_run::SimRun::new(&task_path, scen, &opts).map_err(|e| e.to_string())?;
+    let mut run = mocaman_runtime::sim_run::SimRun::new(&task_path, scen, &opts)
+        .map_err(|e| e.to_string())?;
     let _ = mocaman_control::take_recorded_inputs();
     mocaman_control::record_inputs(true);
     while !run.done() {

@@ -47,7 +47,8 @@ const MAX_NEWTON: u32 = 12;
 const TOL: f64 = 1e-9;
 
 /// Why the path gave up, by source line (a diagnostic, read by `failures`).
-pub(crate) static FAILURES: [std::sync::atomic::AtomicU32; 8] = [const { std::sync::atomic::AtomicU32::new(0) }; 8];
+pub(crate) static FAILURES: [std::sync::atomic::AtomicU32; 8] =
+    [const { std::sync::atomic::AtomicU32::new(0) }; 8];
 const FAIL_LINES: [u32; 8] = [233, 246, 267, 313, 329, 359, 600, 0];
 
 fn fail<T>(line: u32) -> Option<T> {
@@ -240,7 +241,9 @@ fn eq_solve(p: &Problem, ws: &WorkingSet, eta: &[f64; N_CONES]) -> Option<(EqSol
             }
         }
     }
-    let Some(chol) = h.cholesky() else { return fail(233) };
+    let Some(chol) = h.cholesky() else {
+        return fail(233);
+    };
     let x_u = -chol.solve(&f);
     let mut rows = [0usize; MAX_EQ];
     let mut n_rows = 0;
@@ -417,7 +420,13 @@ fn fingerprint(ws: &WorkingSet) -> u64 {
         Row::Relaxed(s) if *s > 0.0 => 2,
         Row::Relaxed(_) => 3,
     };
-    for v in ws.task.iter().chain(ws.lin.iter()).map(code).chain(ws.cone.iter().map(|c| u64::from(*c))) {
+    for v in ws
+        .task
+        .iter()
+        .chain(ws.lin.iter())
+        .map(code)
+        .chain(ws.cone.iter().map(|c| u64::from(*c)))
+    {
         h = (h ^ v).wrapping_mul(0x0000_0100_0000_01b3);
     }
     h
@@ -494,7 +503,9 @@ fn iterate(p: &Problem, ws: &mut WorkingSet, solves: &mut u32) -> Option<Answer>
             // Its multiplier leaves its bound: a task row's from sign rho towards -sign rho, a
             // limit's from its cap towards zero.
             let (dir, range, own) = if i < N_TASK {
-                let Row::Relaxed(sign) = ws.task[i] else { return None };
+                let Row::Relaxed(sign) = ws.task[i] else {
+                    return None;
+                };
                 (-sign, 2.0 * p.rho, Row::Relaxed(-sign))
             } else {
                 (-1.0, p.cap[i - N_TASK], Row::Free)
@@ -533,10 +544,11 @@ fn iterate(p: &Problem, ws: &mut WorkingSet, solves: &mut u32) -> Option<Answer>
         match most {
             Some((k, _)) if k < N_LIN => {
                 let row = V10::from_column_slice(&p.g[k]);
-                ws.lin[k] = match make_room(p, ws, &sol, &fac, &row, 1.0, p.cap[k], Row::Relaxed(1.0))? {
-                    Entry::Hold => Row::Held,
-                    Entry::Own(state) => state,
-                };
+                ws.lin[k] =
+                    match make_room(p, ws, &sol, &fac, &row, 1.0, p.cap[k], Row::Relaxed(1.0))? {
+                        Entry::Hold => Row::Held,
+                        Entry::Own(state) => state,
+                    };
             }
             Some((k, _)) => {
                 // The cone linearised at x: its row is G^T y / |y|; its slack (the EE cone's)
@@ -654,7 +666,8 @@ fn make_room(
             Some((mu / rk, Row::Free))
         } else if i < N_TASK + N_LIN {
             let cap = p.cap[i - N_TASK];
-            cap.is_finite().then(|| ((cap - mu) / -rk, Row::Relaxed(1.0)))
+            cap.is_finite()
+                .then(|| ((cap - mu) / -rk, Row::Relaxed(1.0)))
         } else {
             None
         };

@@ -13,11 +13,11 @@
 //!   that a benchmark replays the ticks of a simulated run (`benches/control_step.rs`).
 
 use crate::command::{ActiveLimits, Command, ControlInput, StepStatus};
-use std::sync::Mutex;
-use std::sync::atomic::{AtomicBool, Ordering};
 use crate::controller::WholeBodyController;
 use crate::qp::{DenseQp, Solution};
 use crate::weighted::{NA, NV};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 impl WholeBodyController {
     /// Cross-check every active-set solve against clarabel (allocates); the largest difference
@@ -141,6 +141,11 @@ pub(crate) fn record(input: &ControlInput, command: &Command) {
 pub fn cone_set_failures() -> Vec<(u32, u32)> {
     let lines = [233, 246, 267, 313, 329, 359, 600, 0];
     (0..8)
-        .map(|i| (lines[i], crate::cone_set::FAILURES[i].swap(0, std::sync::atomic::Ordering::Relaxed)))
+        .map(|i| {
+            (
+                lines[i],
+                crate::cone_set::FAILURES[i].swap(0, std::sync::atomic::Ordering::Relaxed),
+            )
+        })
         .collect()
 }

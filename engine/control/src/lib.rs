@@ -14,8 +14,8 @@
 #![allow(clippy::needless_range_loop)]
 
 mod base;
-mod cone_set;
 pub mod command;
+mod cone_set;
 pub mod config;
 pub mod controller;
 #[cfg(feature = "diagnostics")]
@@ -32,10 +32,10 @@ pub use command::{
 };
 pub use config::{ControllerConfig, GainRate, Presets, PriorityPreset};
 pub use controller::{WholeBodyController, inputs_finite};
-pub use error::ControlError;
-pub use gains::{Ramp, preset_for, preset_of};
 #[cfg(feature = "diagnostics")]
 pub use diagnostics::{cone_set_failures, record_inputs, take_recorded_inputs};
+pub use error::ControlError;
+pub use gains::{Ramp, preset_for, preset_of};
 #[cfg(feature = "diagnostics")]
 pub use qp::DenseQp;
 pub use trajectory::{QuinticLimits, QuinticPose};

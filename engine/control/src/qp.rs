@@ -646,7 +646,11 @@ impl TaskQp {
                 h,
                 dim,
                 r: self.b[r0],
-                cap: if r0 == ROW_EE_SOC { 10.0 * rho } else { f64::INFINITY },
+                cap: if r0 == ROW_EE_SOC {
+                    10.0 * rho
+                } else {
+                    f64::INFINITY
+                },
             }
         };
         Problem {
@@ -755,9 +759,15 @@ impl TaskQp {
             .tol_ktratio(1e-10)
             .build()
             .ok()?;
-        let mut solver =
-            DefaultSolver::new(&self.p.matrix, &self.q, &self.a.matrix, &self.b, &self.cones, settings)
-                .ok()?;
+        let mut solver = DefaultSolver::new(
+            &self.p.matrix,
+            &self.q,
+            &self.a.matrix,
+            &self.b,
+            &self.cones,
+            settings,
+        )
+        .ok()?;
         solver.solve();
         matches!(
             solver.solution.status,

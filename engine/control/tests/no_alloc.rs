@@ -98,8 +98,9 @@ fn the_extended_path_allocates_nothing() {
     let ee = c.ee_frame();
     let mut target = ee_pose(&c, &READY);
     target.trans += nalgebra::Vector3::new(0.3, 0.1, 0.0);
-    target.rot = mocaman_robot::spatial::rot_about_axis(&nalgebra::Vector3::new(0.0, 0.0, 1.0), 0.4)
-        * target.rot;
+    target.rot =
+        mocaman_robot::spatial::rot_about_axis(&nalgebra::Vector3::new(0.0, 0.0, 1.0), 0.4)
+            * target.rot;
     let goal = goal_at(target, Preset::ArmPriority);
     // Warm-up: clarabel built.
     c.set_force_qp(true);
@@ -121,6 +122,9 @@ fn the_extended_path_allocates_nothing() {
         plant.step(&cmd, ee, &[0.0; 6]);
     }
     println!("extended {extended} ticks, allocations on them {allocations}");
-    assert!(extended >= 100, "the extended path answered {extended} ticks");
+    assert!(
+        extended >= 100,
+        "the extended path answered {extended} ticks"
+    );
     assert_eq!(allocations, 0, "allocations on {extended} extended ticks");
 }

@@ -586,7 +586,11 @@ fn the_fast_paths_agree_with_clarabel_over_random_states() {
             q[3 + i] = rng.range(lo[i], hi[i]);
             qd[3 + i] = rng.range(-2.0, 2.0);
         }
-        let v = [rng.range(-1.1, 1.1), rng.range(-1.1, 1.1), rng.range(-1.0, 1.0)];
+        let v = [
+            rng.range(-1.1, 1.1),
+            rng.range(-1.1, 1.1),
+            rng.range(-1.0, 1.0),
+        ];
         qd[..3].copy_from_slice(&v);
         let mut pose = ee_pose(&c, &q);
         let reach = [0.05, 0.3, 1.0][case % 3];
@@ -595,32 +599,64 @@ fn the_fast_paths_agree_with_clarabel_over_random_states() {
             rng.range(-reach, reach),
             rng.range(-reach, reach),
         );
-        let preset = [Preset::Autonomous, Preset::ArmPriority, Preset::BasePriority][case % 3];
+        let preset = [
+            Preset::Autonomous,
+            Preset::ArmPriority,
+            Preset::BasePriority,
+        ][case % 3];
         let mut goal = goal_at(pose, preset);
-        goal.reference.twist = [rng.range(-1.5, 1.5), rng.range(-1.5, 1.5), 0.0, 0.0, 0.0, 0.0];
+        goal.reference.twist = [
+            rng.range(-1.5, 1.5),
+            rng.range(-1.5, 1.5),
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+        ];
         c.set_base_velocity(v);
         let mut inp = input(q, qd, goal);
         // The previous torque near what the law commands now (the robot's torque is continuous),
         // a few N m off on some joints: the torque rate binds there.
-        let Some((tau_cf, _)) = c.closed_form_torque(&inp) else { continue };
+        let Some((tau_cf, _)) = c.closed_form_torque(&inp) else {
+            continue;
+        };
         let prev: [f64; 7] = std::array::from_fn(|i| {
-            let off = if rng.next() < 0.3 { rng.range(-4.0, 4.0) } else { 0.0 };
+            let off = if rng.next() < 0.3 {
+                rng.range(-4.0, 4.0)
+            } else {
+                0.0
+            };
             (tau_cf[i] + off).clamp(-80.0, 80.0)
         });
         c.set_previous_torque(prev);
         if case % 2 == 1 {
-            inp.external_wrench = std::array::from_fn(|i| rng.range(-1.0, 1.0) * if i < 3 { 60.0 } else { 8.0 });
+            inp.external_wrench =
+                std::array::from_fn(|i| rng.range(-1.0, 1.0) * if i < 3 { 60.0 } else { 8.0 });
         }
         for tick in 0..3 {
             let cmd = c.step(&inp);
-            *statuses.entry(format!("{:?}", cmd.status).split(' ').next().unwrap_or("").to_string()).or_insert(0usize) += 1;
-            if !matches!(cmd.status, StepStatus::ActiveSet { .. } | StepStatus::Extended { .. }) {
+            *statuses
+                .entry(
+                    format!("{:?}", cmd.status)
+                        .split(' ')
+                        .next()
+                        .unwrap_or("")
+                        .to_string(),
+                )
+                .or_insert(0usize) += 1;
+            if !matches!(
+                cmd.status,
+                StepStatus::ActiveSet { .. } | StepStatus::Extended { .. }
+            ) {
                 continue;
             }
-            let Some((x, active)) = c.reference_solve() else { continue };
+            let Some((x, active)) = c.reference_solve() else {
+                continue;
+            };
             compared += 1;
             extended += usize::from(matches!(cmd.status, StepStatus::Extended { .. }));
-            cones += usize::from(cmd.active.base_accel || cmd.active.base_speed || cmd.active.ee_speed);
+            cones +=
+                usize::from(cmd.active.base_accel || cmd.active.base_speed || cmd.active.ee_speed);
             let d = (0..10)
                 .map(|i| (x[i] - cmd.qdd[i]).abs() / x[i].abs().max(1.0))
                 .fold(0.0, f64::max);
@@ -637,9 +673,15 @@ fn the_fast_paths_agree_with_clarabel_over_random_states() {
         }
     }
     println!("{statuses:?} {:?}", mocaman_control::cone_set_failures());
-    println!("compared {compared} ticks ({extended} extended, {cones} with a cone active); {} differ", failures.len());
+    println!(
+        "compared {compared} ticks ({extended} extended, {cones} with a cone active); {} differ",
+        failures.len()
+    );
     assert!(failures.is_empty(), "{}", failures.join("\n"));
     // Measured: 48 of the 1200 ticks answered by a fast path, all extended, all with a cone
     // active (the rest: clarabel, the path's budget spent; docs/controller.md).
-    assert!(compared >= 40 && cones >= 40, "coverage: {compared} compared, {extended} extended, {cones} with a cone");
+    assert!(
+        compared >= 40 && cones >= 40,
+        "coverage: {compared} compared, {extended} extended, {cones} with a cone"
+    );
 }
