@@ -46,7 +46,11 @@ const MAX_NEWTON: u32 = 12;
 /// Relative feasibility tolerance.
 const TOL: f64 = 1e-9;
 
-/// Why the path gave up, by source line (a diagnostic, read by `failures`).
+/// Why the path gave up, counted per site (a diagnostic, read by `cone_set_failures`). The sites
+/// are numbered as when they were written: 233 `H` not positive definite, 246 more held rows than
+/// variables, 267 dependent held rows, 313 the budget of linear solves spent, 329 a cone's vector
+/// of zero length, 359 Newton's system on the cones singular, 600 and beyond: a certification
+/// condition failed, 0 no room for an entering row (dependent set, `make_room`).
 pub(crate) static FAILURES: [std::sync::atomic::AtomicU32; 8] =
     [const { std::sync::atomic::AtomicU32::new(0) }; 8];
 const FAIL_LINES: [u32; 8] = [233, 246, 267, 313, 329, 359, 600, 0];
@@ -199,7 +203,7 @@ impl Factors {
         for (k, &i) in self.rows[..self.n_rows].iter().enumerate() {
             r[k] = dot(eq_row(p, i).0, &hw);
         }
-        chol_solve(&self.l, &mut r, self.n_rows);
+        chol_solve_n::<MAX_EQ>(&self.l, &mut r, self.n_rows);
         let mut out = hw;
         for k in 0..self.n_rows {
             out -= self.y[k] * r[k];
@@ -276,10 +280,10 @@ fn eq_solve(p: &Problem, ws: &WorkingSet, eta: &[f64; N_CONES]) -> Option<(EqSol
             l[a][b] = dot(ea, &y[b]);
         }
     }
-    if !chol_factor(&mut l, n_rows) {
+    if !chol_factor_n::<MAX_EQ>(&mut l, n_rows) {
         return fail(267);
     }
-    chol_solve(&l, &mut rhs, n_rows);
+    chol_solve_n::<MAX_EQ>(&l, &mut rhs, n_rows);
     let mut x = x_u;
     for k in 0..n_rows {
         x -= y[k] * rhs[k];
@@ -754,8 +758,9 @@ fn certify(p: &Problem, ws: &WorkingSet, sol: &EqSolution, solves: u32) -> Optio
     })
 }
 
-/// [`chol_factor`] for an `N x N` array.
-fn chol_factor_n<const N: usize>(k: &mut [[f64; N]; N], m: usize) -> bool {
+/// Cholesky factor in place of the lower triangle of the leading `m x m` block of an `N x N`
+/// array; false when not positive definite (dependent rows).
+pub(crate) fn chol_factor_n<const N: usize>(k: &mut [[f64; N]; N], m: usize) -> bool {
     let scale = (0..m)
         .map(|i| k[i][i].abs())
         .fold(0.0, f64::max)
@@ -781,54 +786,8 @@ fn chol_factor_n<const N: usize>(k: &mut [[f64; N]; N], m: usize) -> bool {
     true
 }
 
-/// [`chol_solve`] for an `N x N` array.
-fn chol_solve_n<const N: usize>(l: &[[f64; N]; N], rhs: &mut [f64; N], m: usize) {
-    for i in 0..m {
-        let mut v = rhs[i];
-        for q in 0..i {
-            v -= l[i][q] * rhs[q];
-        }
-        rhs[i] = v / l[i][i];
-    }
-    for i in (0..m).rev() {
-        let mut v = rhs[i];
-        for q in i + 1..m {
-            v -= l[q][i] * rhs[q];
-        }
-        rhs[i] = v / l[i][i];
-    }
-}
-
-/// Cholesky factor in place of the lower triangle of the leading `m x m` block; false when not
-/// positive definite (dependent rows).
-fn chol_factor(k: &mut [[f64; MAX_EQ]; MAX_EQ], m: usize) -> bool {
-    let scale = (0..m)
-        .map(|i| k[i][i].abs())
-        .fold(0.0, f64::max)
-        .max(1e-300);
-    for j in 0..m {
-        let mut d = k[j][j];
-        for q in 0..j {
-            d -= k[j][q] * k[j][q];
-        }
-        if d.is_nan() || d <= 1e-12 * scale {
-            return false;
-        }
-        let d = d.sqrt();
-        k[j][j] = d;
-        for i in j + 1..m {
-            let mut v = k[i][j];
-            for q in 0..j {
-                v -= k[i][q] * k[j][q];
-            }
-            k[i][j] = v / d;
-        }
-    }
-    true
-}
-
-/// Solve `L L^T v = rhs` in place.
-fn chol_solve(l: &[[f64; MAX_EQ]; MAX_EQ], rhs: &mut [f64; MAX_EQ], m: usize) {
+/// Solve `L L^T v = rhs` in place with the factor of [`chol_factor_n`].
+pub(crate) fn chol_solve_n<const N: usize>(l: &[[f64; N]; N], rhs: &mut [f64; N], m: usize) {
     for i in 0..m {
         let mut v = rhs[i];
         for q in 0..i {
@@ -851,7 +810,7 @@ fn gauss_solve(a: &mut [[f64; N_CONES]; N_CONES], b: &mut [f64; N_CONES], m: usi
         let piv = (col..m)
             .max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))
             .unwrap_or(col);
-        if !(a[piv][col].abs() > 1e-300) {
+        if a[piv][col].is_nan() || a[piv][col].abs() <= 1e-300 {
             return false;
         }
         a.swap(col, piv);

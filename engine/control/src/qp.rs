@@ -803,42 +803,9 @@ impl TaskQp {
 /// Solve `K v = rhs` in place for the leading `m x m` block of an SPD `K` (Cholesky); false when
 /// `K` is not positive definite (the active rows are dependent).
 fn cholesky_solve(k: &mut [[f64; MAX_EQ]; MAX_EQ], rhs: &mut [f64; MAX_EQ], m: usize) -> bool {
-    let scale = (0..m)
-        .map(|i| k[i][i].abs())
-        .fold(0.0, f64::max)
-        .max(1e-300);
-    for j in 0..m {
-        let mut d = k[j][j];
-        for p in 0..j {
-            d -= k[j][p] * k[j][p];
-        }
-        if d.is_nan() || d <= 1e-12 * scale {
-            return false;
-        }
-        let d = d.sqrt();
-        k[j][j] = d;
-        for i in j + 1..m {
-            let mut v = k[i][j];
-            for p in 0..j {
-                v -= k[i][p] * k[j][p];
-            }
-            k[i][j] = v / d;
-        }
+    if !cone_set::chol_factor_n(k, m) {
+        return false;
     }
-    // L y = rhs, then L^T v = y.
-    for i in 0..m {
-        let mut v = rhs[i];
-        for p in 0..i {
-            v -= k[i][p] * rhs[p];
-        }
-        rhs[i] = v / k[i][i];
-    }
-    for i in (0..m).rev() {
-        let mut v = rhs[i];
-        for p in i + 1..m {
-            v -= k[p][i] * rhs[p];
-        }
-        rhs[i] = v / k[i][i];
-    }
+    cone_set::chol_solve_n(k, rhs, m);
     true
 }
