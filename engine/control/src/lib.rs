@@ -15,6 +15,7 @@
 
 mod base;
 pub mod command;
+mod cone_set;
 pub mod config;
 pub mod controller;
 #[cfg(feature = "diagnostics")]
@@ -31,6 +32,8 @@ pub use command::{
 };
 pub use config::{ControllerConfig, GainRate, Presets, PriorityPreset};
 pub use controller::{WholeBodyController, inputs_finite};
+#[cfg(feature = "diagnostics")]
+pub use diagnostics::{cone_set_failures, record_inputs, take_recorded_inputs};
 pub use error::ControlError;
 pub use gains::{Ramp, preset_for, preset_of};
 #[cfg(feature = "diagnostics")]
