@@ -57,8 +57,8 @@ fn check(scripts: [Vec<&str>; 6]) -> Result<(), TestCaseError> {
     };
     let mut state = TreeState::new(&spec);
     let mut bb = spec.blackboard();
-    let params =
-        SupervisorParams::new(&SupervisorConfig::default()).map_err(TestCaseError::fail)?;
+    let params = SupervisorParams::new(&SupervisorConfig::default())
+        .map_err(|e| TestCaseError::fail(e.to_string()))?;
     let model = Model::new(&spec, params).map_err(TestCaseError::fail)?;
     let mut s = model.initial();
     for tick in 0..15u64 {

@@ -9,6 +9,6 @@ pub mod supervisor;
 
 pub use monitor::{SafetyMonitor, Violation};
 pub use supervisor::{
-    EndReason, Event, FaultKind, Mode, MotionPermission, Priority, Refusal, Request, SensorSample,
-    SupervisorConfig, SupervisorInput, SupervisorParams, SupervisorState, Verdict,
+    EndReason, Event, FaultKind, Mode, MotionPermission, ParamsError, Priority, Refusal, Request,
+    SensorSample, SupervisorConfig, SupervisorInput, SupervisorParams, SupervisorState, Verdict,
 };

@@ -77,29 +77,53 @@ pub struct SupervisorParams {
     pub skew_ns: u64,
 }
 
-fn seconds_to_ns(name: &str, s: f64) -> Result<u64, String> {
+/// A supervisor setting out of range: the field and what it must be.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("field `{field}`: {message}")]
+pub struct ParamsError {
+    /// The field of [`SupervisorConfig`].
+    pub field: &'static str,
+    /// What is wrong, with the value.
+    pub message: String,
+}
+
+/// The message as text, for callers whose own errors are text (the leaves' test worlds).
+impl From<ParamsError> for String {
+    fn from(e: ParamsError) -> Self {
+        e.to_string()
+    }
+}
+
+fn seconds_to_ns(field: &'static str, s: f64) -> Result<u64, ParamsError> {
     if s.is_finite() && (0.0..1e6).contains(&s) {
         Ok((s * 1e9).round() as u64)
     } else {
-        Err(format!(
-            "field `{name}`: {s} s must be finite, >= 0 and < 1e6"
-        ))
+        Err(ParamsError {
+            field,
+            message: format!("{s} s must be finite, >= 0 and < 1e6"),
+        })
     }
 }
 
 impl SupervisorParams {
-    /// Check and convert a configuration; the message names the field.
-    pub fn new(c: &SupervisorConfig) -> Result<Self, String> {
-        for (name, v) in [
+    /// Check and convert a configuration; the error names the field.
+    pub fn new(c: &SupervisorConfig) -> Result<Self, ParamsError> {
+        for (field, v) in [
             ("clamp_force_limit_n", c.clamp_force_limit_n),
             ("clamp_moment_limit_nm", c.clamp_moment_limit_nm),
         ] {
             if !(v.is_finite() && v > 0.0) {
-                return Err(format!("field `{name}`: {v} must be finite and > 0"));
+                return Err(ParamsError {
+                    field,
+                    message: format!("{v} must be finite and > 0"),
+                });
             }
         }
         if !c.ft_range.iter().all(|v| v.is_finite() && *v > 0.0) {
-            return Err("field `ft_range`: every value must be finite and > 0".into());
+            return Err(ParamsError {
+                field: "ft_range",
+                message: "every value must be finite and > 0".into(),
+            });
         }
         Ok(Self {
             force_limit_n: c.clamp_force_limit_n,

@@ -232,7 +232,7 @@ fn durations_out_of_bounds_are_refused_by_name() {
             }
             Err(e) => {
                 assert!(!ok, "{value} s refused: {e}");
-                assert!(e.contains("hold_after_conjoined_s"), "{e}");
+                assert_eq!(e.field, "hold_after_conjoined_s", "{e}");
             }
         }
     }

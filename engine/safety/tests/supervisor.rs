@@ -203,11 +203,7 @@ fn stamps_of_another_clock_within_the_skew_are_fresh() {
         stamp_skew_s: f64::NAN,
         ..SupervisorConfig::default()
     };
-    assert!(
-        SupervisorParams::new(&c)
-            .unwrap_err()
-            .contains("stamp_skew_s")
-    );
+    assert_eq!(SupervisorParams::new(&c).unwrap_err().field, "stamp_skew_s");
 }
 
 #[test]
