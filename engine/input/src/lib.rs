@@ -6,8 +6,9 @@
 //!   them), for the task loader and for locating a bad value in any RON file.
 //! - [`diag`]: the task loader's [`Diagnostic`] (`file:line:col`, the quoted line with a caret, a
 //!   suggestion) and its helpers (edit distance, "did you mean", unit mismatches).
-//! - [`ron_file`]: the one reader of RON input files read with serde (controller settings,
-//!   scenarios): every error a [`RonError`] at `file:line:col` with the
+//! - [`ron_file`]: the one reader of RON input files read with serde (the robot configuration,
+//!   the controller settings, the scenarios, the ROS 2 configuration): every error a
+//!   [`RonError`] at `file:line:col` with the
 //!   quoted line, a value out of range located at its field.
 //!
 //! Nothing here knows of robots or trees; every crate that reads a file depends on this one.

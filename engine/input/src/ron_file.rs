@@ -1,7 +1,7 @@
-//! The one reader of RON input files read with serde: the controller settings
-//! (`robots/moca/controller.ron`) and the scenarios (`tasks/*.scenario.ron`); the robot
-//! configuration (`robots/moca/moca.ron`) is still read by `mocaman-robot`'s own `config.rs`
-//! (issue 15: to be moved here). A file is read as [`crate::source`] reads it; every error
+//! The one reader of RON input files read with serde: the robot configuration
+//! (`robots/moca/moca.ron`), the controller settings (`robots/moca/controller.ron`), the
+//! scenarios (`tasks/*.scenario.ron`) and the ROS 2 configuration (`mocaman-ros2`'s
+//! `Ros2Config`). A file is read as [`crate::source`] reads it; every error
 //! is a [`RonError`] in the task loader's shape: `file:line:col: what`, then the quoted line with a
 //! caret under the place. A syntax or type error is placed where `ron` stopped (with the name of a
 //! look-alike character found there: a typographic quote, a Cyrillic letter); a value out of range

@@ -5,8 +5,9 @@
 //! effort limits of the arm come from the URDF only (one source of truth); this file adds what URDF
 //! has no place for. Unknown fields are errors, so a typo never silently falls back to a default.
 
-use crate::error::{Location, ModelError};
+use crate::error::ModelError;
 use crate::spatial::{Inertia, Se3};
+use mocaman_input::ron_file;
 use nalgebra::{Matrix3, Vector3};
 use serde::Deserialize;
 use std::path::Path;
@@ -128,40 +129,35 @@ pub struct RobotConfig {
     pub frames: FramesConfig,
 }
 
+/// The largest robot configuration file read (bytes).
+pub const MAX_ROBOT_CONFIG_BYTES: usize = 1 << 20;
+
 impl RobotConfig {
-    /// Read and check a configuration file.
+    /// Read and check a configuration file: a regular file within [`MAX_ROBOT_CONFIG_BYTES`],
+    /// every error at `file:line:col` with the quoted line (a value out of range placed at the
+    /// value), as every RON file of mocaman reads (`mocaman_input::ron_file`).
     pub fn from_file(path: &Path) -> Result<Self, ModelError> {
-        let label = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| ModelError::Io {
-            path: label.clone(),
-            source,
-        })?;
-        Self::from_str_labelled(&text, &label)
+        let (cfg, text): (RobotConfig, String) = ron_file::read(path, MAX_ROBOT_CONFIG_BYTES)?;
+        cfg.placed(&path.display().to_string(), &text)
     }
 
     /// Parse and check configuration text; `file` labels the errors.
     pub fn from_str_labelled(text: &str, file: &str) -> Result<Self, ModelError> {
-        let cfg: RobotConfig = ron::from_str(text).map_err(|e| ModelError::Config {
-            at: Location {
-                file: file.into(),
-                line: e.span.start.line as u32,
-                col: e.span.start.col as u32,
-            },
-            message: e.code.to_string(),
-        })?;
-        cfg.validate(file)?;
-        Ok(cfg)
+        let cfg: RobotConfig = ron_file::parse(file, text)?;
+        cfg.placed(file, text)
     }
 
-    fn validate(&self, file: &str) -> Result<(), ModelError> {
-        let bad = |field: &str, why: &str| ModelError::Config {
-            at: Location {
-                file: file.into(),
-                line: 1,
-                col: 1,
-            },
-            message: format!("field `{field}`: {why}"),
-        };
+    /// `self` if every value is in range, else the first bad one placed in `text`.
+    fn placed(self, file: &str, text: &str) -> Result<Self, ModelError> {
+        match self.check() {
+            Ok(()) => Ok(self),
+            Err((field, why)) => Err(ron_file::invalid(file, text, &field, why).into()),
+        }
+    }
+
+    /// Check every value: the first bad one's field (a path: `base.chassis.mass_kg`) and why.
+    fn check(&self) -> Result<(), (String, String)> {
+        let bad = |field: &str, why: &str| (field.to_string(), why.to_string());
         let positive = |field: &str, v: f64| {
             if v.is_finite() && v > 0.0 {
                 Ok(())
@@ -216,5 +212,69 @@ impl RobotConfig {
             )?;
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const MOCA: &str = include_str!("../../../robots/moca/moca.ron");
+
+    #[test]
+    fn the_shipped_configuration_reads() {
+        assert!(RobotConfig::from_str_labelled(MOCA, "moca.ron").is_ok());
+    }
+
+    #[test]
+    fn a_value_out_of_range_is_placed_at_the_value() {
+        let text = MOCA.replace(
+            "torque_rate_max_nm_per_s: 1000.0",
+            "torque_rate_max_nm_per_s: -1000.0",
+        );
+        let e = RobotConfig::from_str_labelled(&text, "moca.ron")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with(
+                "moca.ron:41:35: `arm_limits.torque_rate_max_nm_per_s`: -1000 must be finite and > 0"
+            ),
+            "{e}"
+        );
+        assert!(
+            e.contains("41 |         torque_rate_max_nm_per_s: -1000.0,"),
+            "{e}"
+        );
+        // An element of an array: placed at the element.
+        let text = MOCA.replace("[15.0, 7.5, 10.0,", "[15.0, 7.5, 0.0,");
+        let e = RobotConfig::from_str_labelled(&text, "moca.ron")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("moca.ron:39:49: `arm_limits.joint_accel_max_rad_per_s2[2]`"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn a_syntax_error_is_placed_and_quoted() {
+        let text = MOCA.replace("velocity_lag_s: 0.1,", "velocity_lag_s: 0.1.,");
+        let e = RobotConfig::from_str_labelled(&text, "moca.ron")
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("moca.ron:35:"), "{e}");
+        assert!(e.contains("35 |         velocity_lag_s: 0.1.,"), "{e}");
+    }
+
+    #[test]
+    fn a_file_that_is_not_a_regular_file_is_refused() {
+        let e = RobotConfig::from_file(Path::new("/dev/null/none"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("cannot read `/dev/null/none`"), "{e}");
+        let e = RobotConfig::from_file(Path::new("/tmp"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("`/tmp`"), "{e}");
     }
 }

@@ -137,14 +137,10 @@ pub enum ModelError {
     /// A problem in a URDF, with where it is and which element.
     #[error("{0}")]
     Urdf(Box<UrdfError>),
-    /// A problem in a robot configuration (RON).
-    #[error("{at}: {message}")]
-    Config {
-        /// Position.
-        at: Location,
-        /// What is wrong.
-        message: String,
-    },
+    /// A problem in a robot configuration (RON): unreadable, malformed or a value out of range,
+    /// at `file:line:col` with the quoted line.
+    #[error("{0}")]
+    Config(#[from] mocaman_input::RonError),
     /// A frame name that does not exist.
     #[error("unknown frame '{name}'; nearest names: {}", suggestions.join(", "))]
     UnknownFrame {
