@@ -1,8 +1,9 @@
 //! `mocaman run`: a task end to end in the simulator, recorded as a rosbag2 (MCAP) bag.
 
+use mocaman_runtime::RunOptions;
 use mocaman_runtime::record::Recorder;
-use mocaman_runtime::{RunOptions, SimRun};
 use mocaman_sim::Scenario;
+use mocaman_simrun::SimRun;
 use std::path::{Path, PathBuf};
 
 /// The scenario next to a task: `tasks/co_carry.ron` -> `tasks/co_carry.scenario.ron`.
@@ -53,7 +54,7 @@ fn run_task(
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let opts = RunOptions::moca(&root);
     // The start against the robot: the arm's joint limits from its description.
-    let (_, model, _) = mocaman_runtime::sim_run::read_robot(&opts).map_err(|e| e.to_string())?;
+    let (_, model, _) = mocaman_runtime::read_robot(&opts).map_err(|e| e.to_string())?;
     let arm: Vec<(String, f64, f64)> = model
         .joints
         .iter()
@@ -84,7 +85,7 @@ fn run_task(
             d
         }
     };
-    let mut rec = Recorder::create(&out_dir)?;
+    let mut rec = Recorder::create(&out_dir).map_err(|e| e.to_string())?;
     // What replay needs: the task, the scenario as run, the flags.
     std::fs::write(out_dir.join("scenario.ron"), &scen_text)
         .map_err(|e| format!("cannot write the run's scenario: {e}"))?;
@@ -110,7 +111,7 @@ fn run_task(
     let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
     let flag = stop.clone();
     let _ = ctrlc::set_handler(move || flag.store(true, std::sync::atomic::Ordering::SeqCst));
-    let mut series = mocaman_runtime::plot::Series::default();
+    let mut series = mocaman_simrun::plot::Series::default();
     let mut last_phase = None;
     let mut last_gesture: Option<(f64, String)> = None;
     while !run.done() && !stop.load(std::sync::atomic::Ordering::SeqCst) {
@@ -145,11 +146,11 @@ fn run_task(
                 .active_leaf
                 .map(|n| run.spec().node(mocaman_tree::NodeId(n)).name.clone())
                 .unwrap_or_default();
-            rec.record(&t, &mode, &node)?;
+            rec.record(&t, &mode, &node).map_err(|e| e.to_string())?;
         }
     }
     bar.finish_and_clear();
-    let dir = rec.finish()?;
+    let dir = rec.finish().map_err(|e| e.to_string())?;
     let title = format!(
         "{} ({}, seed {seed}{})",
         run.spec().name,

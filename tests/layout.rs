@@ -2,7 +2,10 @@
 //! - no import cycle between the files of a crate: a file's references (`use` trees and paths
 //!   through `crate::`, `super::`, `self::` or a child module) make a graph of files per crate,
 //!   and that graph has no cycle;
-//! - no source file under `engine/` is longer than 800 lines.
+//! - no source file under `engine/` is longer than 800 lines;
+//! - the robot's build links no simulator: `mocaman-ros2`'s dependencies (its own and theirs,
+//!   through the workspace's `Cargo.toml` files) reach neither `mocaman-sim` nor the plots'
+//!   crates (`plotters`, `dejavu`); only `mocaman-simrun` and the command line bring them in.
 //!
 //! The scan is lexical: comments, strings and character literals are blanked first, so a path
 //! in a doc comment or a message is not a reference.
@@ -12,13 +15,6 @@ use std::path::{Path, PathBuf};
 
 /// The longest source file allowed under `engine/` (lines).
 const MAX_LINES: usize = 800;
-
-/// Files allowed over [`MAX_LINES`] for now, each with the reason.
-const LONG_FILES_ALLOWED: &[(&str, &str)] = &[(
-    "engine/ros2/src/backend.rs",
-    "its split into the loop, the threads, the clocks and the report waits for the Fast DDS \
-     rewrite of engine/ros2 (issue 19), which is rewriting this file",
-)];
 
 fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -605,7 +601,7 @@ fn no_file_over_800_lines_in_the_engine() {
                     .map(|s| s.lines().count())
                     .unwrap_or(0);
                 let r = rel(&p);
-                if n > MAX_LINES && !LONG_FILES_ALLOWED.iter().any(|(f, _)| *f == r) {
+                if n > MAX_LINES {
                     long.push(format!("{r}: {n} lines"));
                 }
             }
@@ -616,5 +612,86 @@ fn no_file_over_800_lines_in_the_engine() {
         long.is_empty(),
         "over {MAX_LINES} lines: {}",
         long.join(", ")
+    );
+}
+
+/// The crates that draw or simulate: none may be reachable from the robot's backend.
+const NOT_ON_THE_ROBOT: &[&str] = &["mocaman-sim", "mocaman-simrun", "plotters", "dejavu"];
+
+/// The names in a manifest's `[dependencies]` (not dev- or build-dependencies).
+fn normal_dependencies(manifest: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut inside = false;
+    for line in manifest.lines() {
+        let l = line.trim();
+        if l.starts_with('[') {
+            inside = l == "[dependencies]";
+            continue;
+        }
+        if inside && !l.is_empty() && !l.starts_with('#') {
+            let name = l.split(['=', '.', ' ']).next().unwrap_or("");
+            if !name.is_empty() {
+                out.push(name.to_string());
+            }
+        }
+    }
+    out
+}
+
+/// The workspace's packages by name: their normal dependencies.
+fn dependency_graph(packages: &[PathBuf]) -> BTreeMap<String, Vec<String>> {
+    let mut g = BTreeMap::new();
+    for pkg in packages {
+        let toml = std::fs::read_to_string(pkg.join("Cargo.toml")).unwrap_or_default();
+        let name = toml
+            .lines()
+            .find_map(|l| l.trim().strip_prefix("name = "))
+            .map(|n| n.trim_matches('"').to_string());
+        if let Some(name) = name {
+            g.insert(name, normal_dependencies(&toml));
+        }
+    }
+    g
+}
+
+/// What `from` reaches through normal dependencies (workspace crates followed, others listed).
+fn reaches(g: &BTreeMap<String, Vec<String>>, from: &str) -> BTreeSet<String> {
+    let mut seen = BTreeSet::new();
+    let mut todo = vec![from.to_string()];
+    while let Some(n) = todo.pop() {
+        for d in g.get(&n).into_iter().flatten() {
+            if seen.insert(d.clone()) && g.contains_key(d) {
+                todo.push(d.clone());
+            }
+        }
+    }
+    seen
+}
+
+#[test]
+fn the_robot_backend_links_no_simulator_and_no_plots() {
+    let g = dependency_graph(&packages());
+    assert!(
+        g.contains_key("mocaman-ros2") && g.contains_key("mocaman-runtime"),
+        "the scan missed the workspace: {:?}",
+        g.keys().collect::<Vec<_>>()
+    );
+    let robot = reaches(&g, "mocaman-ros2");
+    assert!(
+        robot.contains("mocaman-runtime") && robot.contains("ros2-client"),
+        "the scan missed the backend's dependencies: {robot:?}"
+    );
+    let bad: Vec<&&str> = NOT_ON_THE_ROBOT
+        .iter()
+        .filter(|c| robot.contains(**c))
+        .collect();
+    assert!(bad.is_empty(), "mocaman-ros2 reaches {bad:?}");
+    // The simulator's backend does bring them in: the check sees them where they are.
+    let sim = reaches(&g, "mocaman-simrun");
+    assert!(
+        ["mocaman-sim", "plotters", "dejavu"]
+            .iter()
+            .all(|c| sim.contains(*c)),
+        "{sim:?}"
     );
 }

@@ -9,10 +9,11 @@
 
 use mocaman_behaviours::contract::{LeafFacts, World, allowed};
 use mocaman_behaviours::contract_of;
-use mocaman_runtime::{RunOptions, SimRun};
+use mocaman_runtime::RunOptions;
 use mocaman_safety::SupervisorConfig;
 use mocaman_sim::Scenario;
 use mocaman_sim::scenario::PullAt;
+use mocaman_simrun::SimRun;
 use mocaman_verify::props::{Monitor, Observation, commanders};
 use proptest::prelude::*;
 use std::path::Path;
@@ -48,7 +49,7 @@ fn run(ev: &Events) -> Result<(usize, usize), TestCaseError> {
         g.t_s += ev.gesture_jitter_s;
     }
     let hold_ns = mocaman_safety::SupervisorParams::new(&SupervisorConfig::default())
-        .map_err(TestCaseError::fail)?
+        .map_err(|e| TestCaseError::fail(e.to_string()))?
         .hold_ns;
     let mut r = SimRun::new(&task, sc, &RunOptions::moca(root()))
         .map_err(|e| TestCaseError::fail(e.to_string()))?;

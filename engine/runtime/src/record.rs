@@ -18,7 +18,7 @@
 //! the loop), closes the last one.
 
 use crate::msgs::*;
-use crate::sim_run::Tick;
+use crate::tick::Tick;
 use mocaman_robot::Se3;
 use nalgebra::UnitQuaternion;
 use std::collections::BTreeMap;
@@ -84,15 +84,16 @@ pub struct ExtraTopic {
 
 fn channel(
     w: &mut mcap::Writer<BufWriter<File>>,
+    dir: &Path,
     topic: &str,
     ty: &str,
     text: &str,
-) -> Result<u16, String> {
+) -> Result<u16, RecordError> {
     let sid = w
         .add_schema(ty, "ros2msg", text.as_bytes())
-        .map_err(io("schema"))?;
+        .map_err(io(dir, "schema"))?;
     w.add_channel(sid, topic, "cdr", &BTreeMap::new())
-        .map_err(io("channel"))
+        .map_err(io(dir, "channel"))
 }
 
 /// Writes a run's bag.
@@ -110,8 +111,42 @@ pub struct Recorder {
     last_ns: u64,
 }
 
-fn io<E: std::fmt::Display>(what: &str) -> impl Fn(E) -> String + '_ {
-    move |e| format!("{what}: {e}")
+/// Why the recording failed: the bag's folder or file, and what.
+#[derive(Debug, thiserror::Error)]
+pub enum RecordError {
+    /// The folder given exists and holds files: it is never overwritten.
+    #[error("`{0}` exists and is not empty: choose another --out")]
+    NotEmpty(String),
+    /// A file of the bag could not be created or written.
+    #[error("recording `{path}`: {what}: {message}")]
+    Io {
+        /// The folder or the file.
+        path: String,
+        /// What was being done.
+        what: &'static str,
+        /// The cause (the OS's or the MCAP writer's).
+        message: String,
+    },
+    /// A write after the last file was closed.
+    #[error("the recording is closed")]
+    Closed,
+    /// A topic index that [`Recorder::add_topic`] did not give.
+    #[error("no topic {0} in the recording")]
+    NoTopic(usize),
+    /// A message that does not encode as CDR.
+    #[error("a message does not encode as CDR: {0}")]
+    Encode(String),
+}
+
+fn io<'a, E: std::fmt::Display>(
+    path: &'a Path,
+    what: &'static str,
+) -> impl Fn(E) -> RecordError + 'a {
+    move |e| RecordError::Io {
+        path: path.display().to_string(),
+        what,
+        message: e.to_string(),
+    }
 }
 
 fn pose(t: &Se3) -> Pose {
@@ -138,18 +173,15 @@ fn pose(t: &Se3) -> Pose {
 
 impl Recorder {
     /// Create the bag folder `dir` (it must not exist or be empty).
-    pub fn create(dir: &Path) -> Result<Self, String> {
+    pub fn create(dir: &Path) -> Result<Self, RecordError> {
         if dir.exists()
             && std::fs::read_dir(dir)
                 .map(|mut d| d.next().is_some())
                 .unwrap_or(true)
         {
-            return Err(format!(
-                "`{}` exists and is not empty: choose another --out",
-                dir.display()
-            ));
+            return Err(RecordError::NotEmpty(dir.display().to_string()));
         }
-        std::fs::create_dir_all(dir).map_err(io("cannot create the recording folder"))?;
+        std::fs::create_dir_all(dir).map_err(io(dir, "cannot create the recording folder"))?;
         let stem = dir
             .file_name()
             .map(|s| s.to_string_lossy().into_owned())
@@ -181,22 +213,24 @@ impl Recorder {
         format!("{}_{index}.mcap", self.stem)
     }
 
-    fn open_file(&mut self) -> Result<(), String> {
+    fn open_file(&mut self) -> Result<(), RecordError> {
         let name = self.file_name(self.closed.len());
-        let file = File::create(self.dir.join(&name)).map_err(io("cannot create the MCAP file"))?;
+        let path = self.dir.join(&name);
+        let file = File::create(&path).map_err(io(&path, "cannot create the MCAP file"))?;
         let mut writer = mcap::WriteOptions::new()
             .compression(None)
             .profile("ros2")
             .library("mocaman")
             .create(BufWriter::new(file))
-            .map_err(io("cannot start the MCAP file"))?;
+            .map_err(io(&path, "cannot start the MCAP file"))?;
         self.channels.clear();
         let extra = self
             .extra
             .iter()
             .map(|t| (t.name.as_str(), t.ty.as_str(), t.schema.clone()));
         for (topic, ty, text) in TOPICS.iter().map(|(n, t)| (*n, *t, schema(t))).chain(extra) {
-            self.channels.push(channel(&mut writer, topic, ty, &text)?);
+            self.channels
+                .push(channel(&mut writer, &self.dir, topic, ty, &text)?);
         }
         self.writer = Some(writer);
         self.file_start_ns = None;
@@ -206,12 +240,17 @@ impl Recorder {
 
     /// Add a topic beyond [`TOPICS`] (from now on, and in every later file of the bag); its index
     /// for [`Recorder::put_cdr`].
-    pub fn add_topic(&mut self, topic: ExtraTopic) -> Result<usize, String> {
+    pub fn add_topic(&mut self, topic: ExtraTopic) -> Result<usize, RecordError> {
         let Some(w) = self.writer.as_mut() else {
-            return Err("the recording is closed".into());
+            return Err(RecordError::Closed);
         };
-        self.channels
-            .push(channel(w, &topic.name, &topic.ty, &topic.schema)?);
+        self.channels.push(channel(
+            w,
+            &self.dir,
+            &topic.name,
+            &topic.ty,
+            &topic.schema,
+        )?);
         self.extra.push(topic);
         self.counts.push(0);
         Ok(self.channels.len() - 1)
@@ -226,9 +265,9 @@ impl Recorder {
         log_ns: u64,
         sequence: u32,
         cdr: &[u8],
-    ) -> Result<(), String> {
+    ) -> Result<(), RecordError> {
         let Some(&channel_id) = self.channels.get(topic) else {
-            return Err(format!("no topic {topic} in the recording"));
+            return Err(RecordError::NoTopic(topic));
         };
         let header = mcap::records::MessageHeader {
             channel_id,
@@ -237,18 +276,18 @@ impl Recorder {
             publish_time: log_ns,
         };
         let Some(w) = self.writer.as_mut() else {
-            return Err("the recording is closed".into());
+            return Err(RecordError::Closed);
         };
         w.write_to_known_channel(&header, cdr)
-            .map_err(io("write"))?;
+            .map_err(io(&self.dir, "write"))?;
         self.counts[topic] += 1;
         self.file_messages += 1;
         Ok(())
     }
 
-    fn close_file(&mut self) -> Result<(), String> {
+    fn close_file(&mut self) -> Result<(), RecordError> {
         if let Some(mut w) = self.writer.take() {
-            w.finish().map_err(io("finish"))?;
+            w.finish().map_err(io(&self.dir, "finish"))?;
             let name = self.file_name(self.closed.len());
             let start = self.file_start_ns.unwrap_or(self.last_ns);
             self.closed.push(ClosedFile {
@@ -267,8 +306,8 @@ impl Recorder {
         topic: usize,
         now_ns: u64,
         msg: &T,
-    ) -> Result<(), String> {
-        let data = cdr(msg)?;
+    ) -> Result<(), RecordError> {
+        let data = cdr(msg).map_err(RecordError::Encode)?;
         self.sequence = self.sequence.wrapping_add(1);
         let header = mcap::records::MessageHeader {
             channel_id: self.channels[topic],
@@ -277,17 +316,17 @@ impl Recorder {
             publish_time: now_ns,
         };
         let Some(w) = self.writer.as_mut() else {
-            return Err("the recording is closed".into());
+            return Err(RecordError::Closed);
         };
         w.write_to_known_channel(&header, &data)
-            .map_err(io("write"))?;
+            .map_err(io(&self.dir, "write"))?;
         self.counts[topic] += 1;
         self.file_messages += 1;
         Ok(())
     }
 
     /// Record one tick (the caller decides the rate).
-    pub fn record(&mut self, t: &Tick, mode: &str, active_node: &str) -> Result<(), String> {
+    pub fn record(&mut self, t: &Tick, mode: &str, active_node: &str) -> Result<(), RecordError> {
         let now = t.now_ns;
         // A new file every SPLIT_NS: close (complete) the current one first.
         if let Some(start) = self.file_start_ns
@@ -464,7 +503,7 @@ impl Recorder {
     }
 
     /// The metadata of the closed files (a reader takes the messages from the files it lists).
-    fn write_metadata(&self) -> Result<(), String> {
+    fn write_metadata(&self) -> Result<(), RecordError> {
         let start = self.closed.first().map(|f| f.start_ns).unwrap_or(0);
         let end = self.closed.last().map(|f| f.end_ns).unwrap_or(0);
         let duration = end.saturating_sub(start);
@@ -502,14 +541,15 @@ impl Recorder {
         }
         // Write then rename, so a crash never leaves a half-written metadata file.
         let tmp = self.dir.join("metadata.yaml.tmp");
-        let mut f = File::create(&tmp).map_err(io("metadata"))?;
-        f.write_all(y.as_bytes()).map_err(io("metadata"))?;
+        let mut f = File::create(&tmp).map_err(io(&self.dir, "metadata"))?;
+        f.write_all(y.as_bytes())
+            .map_err(io(&self.dir, "metadata"))?;
         f.sync_all().ok();
-        std::fs::rename(&tmp, self.dir.join("metadata.yaml")).map_err(io("metadata"))
+        std::fs::rename(&tmp, self.dir.join("metadata.yaml")).map_err(io(&self.dir, "metadata"))
     }
 
     /// Close the last file and write the final metadata.
-    pub fn finish(mut self) -> Result<PathBuf, String> {
+    pub fn finish(mut self) -> Result<PathBuf, RecordError> {
         self.close_file()?;
         self.write_metadata()?;
         Ok(self.dir.clone())

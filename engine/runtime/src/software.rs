@@ -1,5 +1,5 @@
 //! The robot's software, apart from any world: the same code runs against the simulator
-//! ([`crate::sim_run`]) and against the robot (the ROS 2 backend, `mocaman-ros2`).
+//! (`mocaman-simrun`) and against the robot (the ROS 2 backend, `mocaman-ros2`).
 //!
 //! Two parts, so that the backend can run them on two threads:
 //! - [`ControlLoop`], every 1 ms: the admittance interface, the safety supervisor, the whole-body
@@ -12,6 +12,7 @@
 //! events cross as sequence numbers (a gesture, a tare request), so that a reader that sees the
 //! same value twice, or misses one, can tell.
 
+use crate::error::RunError;
 use mocaman_behaviours::{
     Behaviour, Ctx, Driver, HandCommand, LeafCall, MotionGoal, Registry, Snapshot, TaskGoal, build,
     pose_from_se3,
@@ -193,18 +194,11 @@ impl ControlLoop {
         settings: ControllerConfig,
         q0: &[f64; 10],
         opts: SoftwareOptions,
-    ) -> Result<Self, String> {
-        let ee = model
-            .frame_id(&cfg.frames.end_effector)
-            .map_err(|e| e.to_string())?;
-        let sensor = model
-            .frame_id(&cfg.frames.ft_sensor)
-            .map_err(|e| e.to_string())?;
-        let arm_base = model
-            .frame_id(&cfg.frames.arm_base)
-            .map_err(|e| e.to_string())?;
-        let mut controller =
-            WholeBodyController::new(model, cfg, settings, 1e-3).map_err(|e| e.to_string())?;
+    ) -> Result<Self, RunError> {
+        let ee = model.frame_id(&cfg.frames.end_effector)?;
+        let sensor = model.frame_id(&cfg.frames.ft_sensor)?;
+        let arm_base = model.frame_id(&cfg.frames.arm_base)?;
+        let mut controller = WholeBodyController::new(model, cfg, settings, 1e-3)?;
         let params = SupervisorParams::new(&SupervisorConfig::default())?;
         controller.forward_kinematics(q0, &[0.0; 10]);
         let world_from_ee = controller.world_from_frame(ee);
@@ -478,21 +472,16 @@ pub struct TaskRunner {
     pub leaf_calls: Option<Vec<LeafCall>>,
 }
 
-/// Load and check a task file; its diagnostics joined when it does not load.
-pub fn load_task(task: &Path) -> Result<TreeSpec, String> {
-    mocaman_tree::load_file(task, &Registry).map_err(|ds| {
-        ds.iter()
-            .map(|d| d.to_string())
-            .collect::<Vec<_>>()
-            .join("\n\n")
-    })
+/// Load and check a task file; every diagnostic when it does not load.
+pub fn load_task(task: &Path) -> Result<TreeSpec, RunError> {
+    mocaman_tree::load_file(task, &Registry).map_err(RunError::Task)
 }
 
 impl TaskRunner {
     /// The tree of `spec`, its goal holding at `world_from_ee` with the presets' stiffness (K_z
     /// `kz_n_per_m` in effect).
-    pub fn new(spec: TreeSpec, world_from_ee: Se3, kz_n_per_m: f64) -> Result<Self, String> {
-        let leaves = build(&spec).map_err(|e| e.join("\n"))?;
+    pub fn new(spec: TreeSpec, world_from_ee: Se3, kz_n_per_m: f64) -> Result<Self, RunError> {
+        let leaves = build(&spec).map_err(RunError::Leaves)?;
         let key = |name: &str| {
             spec.keys
                 .iter()

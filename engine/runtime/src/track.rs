@@ -1,7 +1,7 @@
 //! What a run's summary counts of the robot's software, cycle by cycle, whatever the world: the
 //! supervisor's events and refusals, the tares, the clamp switch, the phases with the gesture that
 //! started each and the interaction force in it, the active limits and the controller's
-//! fallbacks. The simulator ([`crate::sim_run`]) and the ROS 2 backend both feed it, so their
+//! fallbacks. The simulator (`mocaman-simrun`) and the ROS 2 backend both feed it, so their
 //! summaries are the same; the simulator adds its ground truth (the worker's force, a clamp
 //! pulled off, the carry's metrics).
 

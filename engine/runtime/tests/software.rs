@@ -6,7 +6,7 @@
 use mocaman_control::{FallbackReason, StepStatus};
 use mocaman_human::Gesture;
 use mocaman_runtime::RunOptions;
-use mocaman_runtime::sim_run::read_robot;
+use mocaman_runtime::read_robot;
 use mocaman_runtime::software::{
     ControlLoop, Measurements, SoftwareOptions, TaskRunner, load_task,
 };

@@ -1,4 +1,4 @@
-//! mocaman-sim: the embedded simulator (issue 6). `scenario` reads a scenario file; `world` steps
+//! mocaman-sim: the embedded simulator. `scenario` reads a scenario file; `world` steps
 //! the robot, the hand and objects, the worker and the sensors at 1 kHz; `human` is the worker's
 //! wrist and its coupling to the interface. Deterministic: the same scenario and seed give the same
 //! trajectory bit for bit (one seeded ChaCha8 stream, fixed step, no clock, no threads).

@@ -4,8 +4,8 @@
 //! controller's gains in effect (the stiffness, the plan's and the corrections' weights). PNG and
 //! SVG.
 
-use crate::sim_run::Tick;
 use mocaman_robot::Se3;
+use mocaman_runtime::Tick;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;

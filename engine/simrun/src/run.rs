@@ -3,178 +3,28 @@
 //! Per step: the world's sensors as [`Measurements`]; [`ControlLoop::sense`] (kinematics, the
 //! admittance interface, the supervisor); every 10 ms [`TaskRunner::tick`]; [`ControlLoop::act`]
 //! (the whole-body controller); the actuation to the world. The robot's software is the same as
-//! on the robot ([`crate::software`]); only the world and the statistics of its ground truth are
+//! on the robot (`mocaman_runtime::software`); only the world and the statistics of its ground truth are
 //! the simulator's. Deterministic: no clock, no threads.
 
-use crate::carry::{CarrySample, carry_metrics};
-use crate::software::{
-    Acted, ControlLoop, Measurements, Sensed, SoftwareOptions, TaskRunner, load_task,
-};
-use crate::summary::RunSummary;
-use crate::track::RunTracker;
-use mocaman_control::ControllerConfig;
 use mocaman_human::AdmittanceConfig;
-use mocaman_robot::{Model, RobotConfig, Se3};
-use mocaman_safety::{Mode, Priority, SupervisorParams, SupervisorState, Verdict};
+use mocaman_robot::{Model, RobotConfig};
+use mocaman_runtime::carry::{CarrySample, carry_metrics};
+use mocaman_runtime::software::{
+    ControlLoop, Measurements, SoftwareOptions, TaskRunner, load_task,
+};
+use mocaman_runtime::summary::RunSummary;
+use mocaman_runtime::track::RunTracker;
+use mocaman_runtime::{RunError, RunOptions, Tick, read_robot};
+use mocaman_safety::{Mode, Priority};
 use mocaman_sim::{Actuation, Scenario, SimSettings, World};
 use mocaman_tree::{Status, TreeSpec};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// Ticks of the 1 kHz loop per tree tick (100 Hz).
 pub const TREE_EVERY: u64 = 10;
 const DT_NS: u64 = 1_000_000;
 /// The moving average that separates a walk's slow motion from sway (s).
 pub const CARRY_WINDOW_S: f64 = 2.0;
-
-/// Setup errors.
-#[derive(Debug, thiserror::Error)]
-pub enum RunError {
-    /// The task file.
-    #[error("{0}")]
-    Task(String),
-    /// The scenario.
-    #[error("{0}")]
-    Scenario(#[from] mocaman_sim::ScenarioError),
-    /// The robot description or configuration.
-    #[error("{0}")]
-    Robot(String),
-}
-
-/// Options of a run.
-#[derive(Clone, Debug, PartialEq)]
-pub struct RunOptions {
-    /// The robot description (URDF), configuration and controller settings.
-    pub urdf: PathBuf,
-    /// See above.
-    pub robot_config: PathBuf,
-    /// See above.
-    pub controller_config: PathBuf,
-}
-
-impl RunOptions {
-    /// The shipped MOCA under `root`.
-    pub fn moca(root: &Path) -> Self {
-        let d = root.join("robots/moca");
-        Self {
-            urdf: d.join("moca.urdf"),
-            robot_config: d.join("moca.ron"),
-            controller_config: d.join("controller.ron"),
-        }
-    }
-}
-
-/// What one 1 ms step produced (for the recording and the plots).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Tick {
-    /// Time (ns).
-    pub now_ns: u64,
-    /// Measured joint positions and velocities.
-    pub q: [f64; 10],
-    /// See above.
-    pub qd: [f64; 10],
-    /// The commanded arm torque (N m) and base twist (body frame).
-    pub arm_torque_nm: [f64; 7],
-    /// See above.
-    pub base_twist: [f64; 3],
-    /// Measured EE pose and the reference the controller was given.
-    pub world_from_ee: Se3,
-    /// See above.
-    pub world_from_ee_desired: Se3,
-    /// The EE in the arm-base frame, measured and desired.
-    pub arm_base_from_ee: Se3,
-    /// See above.
-    pub arm_base_from_ee_desired: Se3,
-    /// The raw FT reading (sensor frame), the compensated interaction force (N) and moment at the
-    /// sensor (N m) in world axes.
-    pub ft_raw: [f64; 6],
-    /// See above.
-    pub force_world: [f64; 3],
-    /// See above.
-    pub moment_world: [f64; 3],
-    /// The worker's wrist (ground truth) and the force the worker applies (ground truth, N).
-    pub world_from_wrist: Se3,
-    /// See above.
-    pub human_force_world: [f64; 3],
-    /// The supervisor's verdict.
-    pub verdict: Verdict,
-    /// The supervisor's mode before this step.
-    pub mode_before: Mode,
-    /// The clamp's switch as the sensors report it (true = closed).
-    pub switch_closed: bool,
-    /// The interaction wrench the supervisor read is over the clamp capacity.
-    pub force_over: bool,
-    /// The tree's status after this step.
-    pub tree_status: Status,
-    /// The index of the root child running (the phase), if any.
-    pub phase: Option<usize>,
-    /// The deepest running leaf (node id), if any.
-    pub active_leaf: Option<u16>,
-    /// A gesture event decoded this step (an onset of a gesture other than `rest`).
-    pub gesture: Option<mocaman_human::Gesture>,
-    /// The controller's gains in effect: K (N/m x3, N m/rad x3), W and the correction weights.
-    pub gains: mocaman_control::Gains,
-    /// An object is held.
-    pub holding: bool,
-    /// While holding and conjoined: |the worker's force| with MOCA-MAN (ground truth, N) and the
-    /// force needed alone along the same wrist path, `|m (a - g)|` (N).
-    pub effort_with_robot_n: Option<f64>,
-    /// See above.
-    pub effort_alone_n: Option<f64>,
-    /// The limits that bound the controller's command this step.
-    pub active: mocaman_control::ActiveLimits,
-    /// How the controller solved this step.
-    pub solve: mocaman_control::StepStatus,
-}
-
-impl Tick {
-    /// The software's part of a tick; the world's ground truth left empty (NaN, none), and the
-    /// tree's fields to be filled by the caller.
-    pub fn from_software(
-        m: &Measurements,
-        s: &Sensed,
-        a: &Acted,
-        params: &SupervisorParams,
-    ) -> Self {
-        let arm_base_from_world = s.world_from_arm_base.inverse();
-        let ws = s.wrench_sensor;
-        let f_world = s.world_from_sensor.rot * nalgebra::Vector3::new(ws[0], ws[1], ws[2]);
-        let m_world = s.world_from_sensor.rot * nalgebra::Vector3::new(ws[3], ws[4], ws[5]);
-        let cmd = &a.command;
-        Tick {
-            now_ns: m.now_ns,
-            q: m.q,
-            qd: m.qd,
-            arm_torque_nm: cmd.arm_torque_nm,
-            base_twist: cmd.base_twist,
-            world_from_ee: s.world_from_ee,
-            world_from_ee_desired: a.reference.world_from_ee,
-            arm_base_from_ee: arm_base_from_world.mul(&s.world_from_ee),
-            arm_base_from_ee_desired: arm_base_from_world.mul(&a.reference.world_from_ee),
-            ft_raw: m.ft_raw,
-            force_world: [f_world.x, f_world.y, f_world.z],
-            moment_world: [m_world.x, m_world.y, m_world.z],
-            world_from_wrist: m.wrist.map(|w| w.0).unwrap_or(Se3 {
-                rot: nalgebra::Matrix3::from_element(f64::NAN),
-                trans: nalgebra::Vector3::from_element(f64::NAN),
-            }),
-            human_force_world: [f64::NAN; 3],
-            verdict: s.verdict,
-            mode_before: s.mode_before,
-            switch_closed: m.switch_closed,
-            force_over: SupervisorState::over_limit(params, &s.wrench_sensor).is_some(),
-            tree_status: Status::Running,
-            phase: None,
-            active_leaf: None,
-            gesture: s.gesture_event,
-            gains: a.gains,
-            holding: false,
-            effort_with_robot_n: None,
-            effort_alone_n: None,
-            active: cmd.active,
-            solve: cmd.status,
-        }
-    }
-}
 
 /// A task running in the simulator.
 pub struct SimRun {
@@ -192,18 +42,6 @@ pub struct SimRun {
     carry: Vec<CarrySample>,
 }
 
-/// The robot description, its configuration and the controller settings of `opts`.
-pub fn read_robot(opts: &RunOptions) -> Result<(RobotConfig, Model, ControllerConfig), RunError> {
-    let cfg =
-        RobotConfig::from_file(&opts.robot_config).map_err(|e| RunError::Robot(e.to_string()))?;
-    let model = cfg
-        .load_model(&opts.urdf)
-        .map_err(|e| RunError::Robot(e.to_string()))?;
-    let settings = ControllerConfig::from_file(&opts.controller_config)
-        .map_err(|e| RunError::Robot(e.to_string()))?;
-    Ok((cfg, model, settings))
-}
-
 /// The simulated world of `scenario` for the robot `model` (loaded with `cfg`): its FT sensor
 /// carries the admittance interface's payload, as on MOCA. `mocaman run` and the ROS 2 interop
 /// test's physics bridge both build it here.
@@ -212,11 +50,7 @@ pub fn simulated_world(
     cfg: &RobotConfig,
     model: &Model,
 ) -> Result<World, RunError> {
-    let frame = |name: &str| {
-        model
-            .frame_id(name)
-            .map_err(|e| RunError::Robot(e.to_string()))
-    };
+    let frame = |name: &str| model.frame_id(name).map_err(RunError::Robot);
     let (ee, sensor) = (
         frame(&cfg.frames.end_effector)?,
         frame(&cfg.frames.ft_sensor)?,
@@ -237,17 +71,16 @@ pub fn simulated_world(
 impl SimRun {
     /// Load the task and the scenario, build the world and the robot's software.
     pub fn new(task: &Path, scenario: Scenario, opts: &RunOptions) -> Result<Self, RunError> {
-        let spec = load_task(task).map_err(RunError::Task)?;
+        let spec = load_task(task)?;
         let (cfg, model, settings) = read_robot(opts)?;
         let opts = SoftwareOptions {
             no_stiffness_raise: scenario.no_stiffness_raise,
         };
         let world = simulated_world(scenario, &cfg, &model)?;
-        let mut control =
-            ControlLoop::new(model, &cfg, settings, &world.q, opts).map_err(RunError::Robot)?;
+        let mut control = ControlLoop::new(model, &cfg, settings, &world.q, opts)?;
         let world_from_ee = control.world_from_ee(&world.q);
         let k0 = control.initial_stiffness_z_n_per_m();
-        let tree = TaskRunner::new(spec, world_from_ee, k0).map_err(RunError::Task)?;
+        let tree = TaskRunner::new(spec, world_from_ee, k0)?;
         let tracker = RunTracker::new(tree.spec.name.clone());
         Ok(Self {
             tree,

@@ -3,10 +3,11 @@
 //! pulls is refused, the hold after an over-force is compliant, a gesture is one event.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use mocaman_runtime::{RunOptions, SimRun, Tick};
+use mocaman_runtime::{RunOptions, Tick};
 use mocaman_safety::{EndReason, Event, Mode};
 use mocaman_sim::Scenario;
 use mocaman_sim::scenario::{GestureAt, PullAt};
+use mocaman_simrun::SimRun;
 use std::path::{Path, PathBuf};
 
 fn root() -> &'static Path {

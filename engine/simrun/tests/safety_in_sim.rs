@@ -3,9 +3,10 @@
 //! stops the robot. The scenarios are co_carry's with one change each.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use mocaman_runtime::{RunOptions, SimRun};
+use mocaman_runtime::RunOptions;
 use mocaman_safety::{EndReason, Event, FaultKind, Mode, MotionPermission};
 use mocaman_sim::Scenario;
+use mocaman_simrun::SimRun;
 use std::path::Path;
 
 fn root() -> &'static Path {

@@ -7,9 +7,10 @@
 //! 0.47 kg, the case's weight unknown to it, a worker of 400 N/m).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use mocaman_runtime::{RunOptions, SimRun};
+use mocaman_runtime::RunOptions;
 use mocaman_safety::{EndReason, Event};
 use mocaman_sim::Scenario;
+use mocaman_simrun::SimRun;
 use std::path::Path;
 
 fn root() -> &'static Path {
