@@ -14,7 +14,7 @@ fn main() {
         .unwrap_or(60.0);
     let cfg = Ros2Config::default();
     let run = || -> Result<u64, String> {
-        let mut link = Link::new(&cfg, 0)?;
+        let mut link = Link::new(&cfg, 0).map_err(|e| e.to_string())?;
         let mut poll = mio::Poll::new().map_err(|e| e.to_string())?;
         link.register_joint_states(poll.registry(), mio::Token(0))
             .map_err(|e| e.to_string())?;
@@ -24,7 +24,7 @@ fn main() {
         while t0.elapsed() < Duration::from_secs_f64(seconds) {
             let _ = poll.poll(&mut events, Some(Duration::from_millis(5)));
             if link.poll_on_joint_states().is_some() && link.latest.new_arm {
-                link.publish_torque(&[0.0; 7])?;
+                link.publish_torque(&[0.0; 7]).map_err(|e| e.to_string())?;
                 answered += 1;
             }
         }

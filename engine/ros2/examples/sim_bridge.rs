@@ -11,8 +11,9 @@
 //! Usage: sim_bridge SCENARIO.ron
 
 use mocaman_runtime::RunOptions;
-use mocaman_runtime::sim_run::{read_robot, simulated_world};
+use mocaman_runtime::read_robot;
 use mocaman_sim::{Actuation, Scenario};
+use mocaman_simrun::simulated_world;
 use serde::Deserialize;
 use std::io::{BufRead, Write};
 use std::path::{Path, PathBuf};

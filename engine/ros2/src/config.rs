@@ -2,6 +2,9 @@
 //! Defaults match the drivers of MOCA's parts (franka_ros2, the Robotnik SUMMIT-XL driver, an ATI
 //! FT driver, a Myo gesture node, an Optitrack bridge); every field can be overridden.
 
+use crate::error::Ros2Error;
+use mocaman_input::RonError;
+use mocaman_input::ron_file;
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -266,70 +269,40 @@ impl Default for Ros2Config {
     }
 }
 
-/// A configuration error: where and what.
-#[derive(Debug, thiserror::Error, PartialEq)]
-pub enum ConfigError {
-    /// The file could not be read.
-    #[error("{path}: {message}")]
-    Io {
-        /// File.
-        path: String,
-        /// What.
-        message: String,
-    },
-    /// RON syntax or a field of the wrong type, with line:col.
-    #[error("{path}:{line}:{col}: {message}")]
-    Parse {
-        /// File.
-        path: String,
-        /// Line.
-        line: usize,
-        /// Column.
-        col: usize,
-        /// What.
-        message: String,
-    },
-    /// A value out of range.
-    #[error("{path}: field `{field}`: {message}")]
-    Invalid {
-        /// File.
-        path: String,
-        /// The field.
-        field: String,
-        /// What.
-        message: String,
-    },
-}
+/// The largest configuration file read (bytes).
+pub const MAX_CONFIG_BYTES: usize = 1 << 20;
 
 impl Ros2Config {
-    /// Load and check a file.
-    pub fn load(path: &Path) -> Result<Self, ConfigError> {
-        let text = std::fs::read_to_string(path).map_err(|e| ConfigError::Io {
-            path: path.display().to_string(),
-            message: e.to_string(),
-        })?;
-        Self::parse(&path.display().to_string(), &text)
+    /// Load and check a file: an error is at `file:line:col` with the quoted line (a value out
+    /// of range at the value), as every RON file of mocaman reads (`mocaman_input::ron_file`).
+    pub fn load(path: &Path) -> Result<Self, RonError> {
+        let (c, text): (Ros2Config, String) = ron_file::read(path, MAX_CONFIG_BYTES)?;
+        c.placed(&path.display().to_string(), &text)
     }
 
     /// Parse and check a text (`path` names it in errors).
-    pub fn parse(path: &str, text: &str) -> Result<Self, ConfigError> {
-        let c: Ros2Config = ron::from_str(text).map_err(|e| ConfigError::Parse {
-            path: path.to_string(),
-            line: e.span.start.line,
-            col: e.span.start.col,
-            message: e.code.to_string(),
-        })?;
-        c.validate(path)?;
-        Ok(c)
+    pub fn parse(path: &str, text: &str) -> Result<Self, RonError> {
+        let c: Ros2Config = ron_file::parse(path, text)?;
+        c.placed(path, text)
     }
 
-    /// Check every value.
-    pub fn validate(&self, path: &str) -> Result<(), ConfigError> {
-        let bad = |field: String, message: String| ConfigError::Invalid {
-            path: path.to_string(),
-            field,
-            message,
-        };
+    /// `self` if every value is in range, else the first bad value placed in `text`.
+    fn placed(self, path: &str, text: &str) -> Result<Self, RonError> {
+        match self.check() {
+            Ok(()) => Ok(self),
+            Err((field, message)) => Err(ron_file::invalid(path, text, &field, message)),
+        }
+    }
+
+    /// Check every value of a configuration built in code: the error names the field.
+    pub fn validate(&self) -> Result<(), Ros2Error> {
+        self.check()
+            .map_err(|(field, message)| Ros2Error::Field { field, message })
+    }
+
+    /// Check every value: the first bad one's field (a path: `topics.wrench.name`) and what.
+    fn check(&self) -> Result<(), (String, String)> {
+        let bad = |field: String, message: String| (field, message);
         if !(self.enclave == "/" || valid_topic_name(&self.enclave)) {
             return Err(bad(
                 "enclave".into(),
@@ -434,7 +407,7 @@ impl Ros2Config {
     }
 
     /// The domain: the configuration's, else `ROS_DOMAIN_ID` (an error names a bad value), else 0.
-    pub fn domain(&self, env: Option<&str>) -> Result<u16, String> {
+    pub fn domain(&self, env: Option<&str>) -> Result<u16, Ros2Error> {
         if let Some(d) = self.domain_id {
             return Ok(d);
         }
@@ -442,7 +415,7 @@ impl Ros2Config {
             None => Ok(0),
             Some(s) => match s.parse::<u16>() {
                 Ok(d) if d <= 232 => Ok(d),
-                _ => Err(format!("ROS_DOMAIN_ID=`{s}` is not a domain id (0..=232)")),
+                _ => Err(Ros2Error::Domain(s.to_string())),
             },
         }
     }
@@ -467,18 +440,22 @@ mod tests {
 
     #[test]
     fn defaults_are_valid_and_errors_name_the_place() {
-        assert_eq!(Ros2Config::default().validate("x"), Ok(()));
+        assert!(Ros2Config::default().validate().is_ok());
         let e = Ros2Config::parse("r.ron", "Ros2Config(node_name: 3)").unwrap_err();
-        assert!(matches!(e, ConfigError::Parse { line: 1, .. }), "{e}");
+        assert!(matches!(e, RonError::Parse { line: 1, .. }), "{e}");
         let e = Ros2Config::parse(
             "r.ron",
             "Ros2Config(topics: (wrench: (name: \"ft sensor\", qos: (reliability: BestEffort, durability: Volatile, depth: 5))))",
         )
         .unwrap_err();
-        assert_eq!(
-            e.to_string().split(':').nth(1),
-            Some(" field `topics.wrench.name`")
+        // Placed at the value, with the line quoted.
+        assert!(
+            e.to_string().starts_with(
+                "r.ron:1:36: `topics.wrench.name`: `ft sensor` is not a ROS topic name"
+            ),
+            "{e}"
         );
+        assert!(e.to_string().contains("\n1 | Ros2Config(topics"), "{e}");
         let e =
             Ros2Config::parse("r.ron", "Ros2Config(gesture_codes: {\"3\": \"fst\"})").unwrap_err();
         assert!(e.to_string().contains("gesture_codes.3"), "{e}");
@@ -505,7 +482,7 @@ mod tests {
         for bad in ["robot", "/moca/", "/a;b", ""] {
             let e = Ros2Config::parse("r.ron", &format!("Ros2Config(enclave: {bad:?})"))
                 .expect_err(bad);
-            assert!(e.to_string().contains("field `enclave`"), "{bad}: {e}");
+            assert!(e.to_string().contains(":1:21: `enclave`"), "{bad}: {e}");
         }
     }
 
@@ -558,14 +535,14 @@ mod tests {
     #[test]
     fn the_domain_honours_ros_domain_id() {
         let c = Ros2Config::default();
-        assert_eq!(c.domain(None), Ok(0));
-        assert_eq!(c.domain(Some("42")), Ok(42));
+        assert_eq!(c.domain(None).ok(), Some(0));
+        assert_eq!(c.domain(Some("42")).ok(), Some(42));
         assert!(c.domain(Some("abc")).is_err());
         assert!(c.domain(Some("300")).is_err());
         let c = Ros2Config {
             domain_id: Some(7),
             ..Ros2Config::default()
         };
-        assert_eq!(c.domain(Some("42")), Ok(7));
+        assert_eq!(c.domain(Some("42")).ok(), Some(7));
     }
 }

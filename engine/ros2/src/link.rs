@@ -3,6 +3,7 @@
 //! through [`crate::inputs`] and keeps the latest good sample of each stream.
 
 use crate::config::{self, MultipleWriters, Ros2Config, TopicConfig};
+use crate::error::{Ros2Error, dds};
 use crate::inputs::{
     self, ArmSample, BaseSample, Counters, JointMapper, Reject, StampGate, Writers,
 };
@@ -39,17 +40,20 @@ fn ns(s: f64) -> u64 {
     (s * 1e9).round() as u64
 }
 
-fn names(t: &TopicConfig, ty: &str) -> Result<(Name, MessageTypeName), String> {
+fn names(t: &TopicConfig, ty: &str) -> Result<(Name, MessageTypeName), Ros2Error> {
     let (ns, base) = match t.name.rsplit_once('/') {
         Some(("", b)) => ("/", b),
         Some((ns, b)) => (ns, b),
         None => ("/", t.name.as_str()),
     };
-    let name = Name::new(ns, base).map_err(|e| format!("topic `{}`: {e:?}", t.name))?;
+    let name = Name::new(ns, base).map_err(dds(format!("topic name `{}`", t.name)))?;
     let mut parts = ty.split('/');
     let (pkg, _, msg) = (parts.next(), parts.next(), parts.next());
     let (Some(pkg), Some(msg)) = (pkg, msg) else {
-        return Err(format!("type `{ty}`"));
+        return Err(Ros2Error::Dds {
+            what: format!("topic `{}`", t.name),
+            message: format!("`{ty}` is not a message type (package/msg/Name)"),
+        });
     };
     Ok((name, MessageTypeName::new(pkg, msg)))
 }
@@ -60,12 +64,12 @@ fn names(t: &TopicConfig, ty: &str) -> Result<(Name, MessageTypeName), String> {
 pub fn participant(
     cfg: &Ros2Config,
     domain: u16,
-) -> Result<ros2_client::dds::rustdds::DomainParticipant, String> {
+) -> Result<ros2_client::dds::rustdds::DomainParticipant, Ros2Error> {
     ros2_client::dds::rustdds::DomainParticipantBuilder::new(domain)
         .user_data(enclave_user_data(&cfg.enclave))
         .entity_name(cfg.enclave.clone())
         .build()
-        .map_err(|e| format!("DDS: {e:?}"))
+        .map_err(dds(format!("participant on domain {domain}")))
 }
 
 /// The USER_DATA of a ROS 2 participant in `enclave`: `enclave=/;`.
@@ -103,10 +107,10 @@ pub struct TwistStop {
 
 impl TwistStop {
     /// Publish a zero twist.
-    pub fn publish_zero(&self) -> Result<(), String> {
+    pub fn publish_zero(&self) -> Result<(), Ros2Error> {
         self.publisher
             .publish(Twist::default())
-            .map_err(|e| format!("base twist (watchdog): {e:?}"))
+            .map_err(dds("base twist (watchdog)"))
     }
 }
 
@@ -369,15 +373,16 @@ fn gate<T: Copy>(
 
 impl Link {
     /// Create the node, its subscriptions and publications, on `domain`.
-    pub fn new(cfg: &Ros2Config, domain: u16) -> Result<Self, String> {
-        let ctx = Context::from_domain_participant(participant(cfg, domain)?)
-            .map_err(|e| format!("DDS: {e:?}"))?;
+    pub fn new(cfg: &Ros2Config, domain: u16) -> Result<Self, Ros2Error> {
+        let ctx =
+            Context::from_domain_participant(participant(cfg, domain)?).map_err(dds("context"))?;
         let mut node = ctx
             .new_node(
-                NodeName::new("/", &cfg.node_name).map_err(|e| format!("node name: {e:?}"))?,
+                NodeName::new("/", &cfg.node_name)
+                    .map_err(dds(format!("node name `{}`", cfg.node_name)))?,
                 NodeOptions::new(),
             )
-            .map_err(|e| format!("node: {e:?}"))?;
+            .map_err(dds(format!("node `{}`", cfg.node_name)))?;
         let t = &cfg.topics;
         let types = t.all();
         let ty = |role: &str| {
@@ -392,9 +397,9 @@ impl Link {
                 let (n, m) = names(&t.$field, ty(stringify!($field)))?;
                 let tp = node
                     .create_topic(&n, m, &qos_of(&t.$field.qos))
-                    .map_err(|e| format!("topic {}: {e:?}", t.$field.name))?;
+                    .map_err(dds(format!("topic {}", t.$field.name)))?;
                 node.create_subscription(&tp, Some(qos_of(&t.$field.qos)))
-                    .map_err(|e| format!("subscription {}: {e:?}", t.$field.name))?
+                    .map_err(dds(format!("subscription {}", t.$field.name)))?
             }};
         }
         macro_rules! publ {
@@ -402,9 +407,9 @@ impl Link {
                 let (n, m) = names(&t.$field, ty(stringify!($field)))?;
                 let tp = node
                     .create_topic(&n, m, &qos_of(&t.$field.qos))
-                    .map_err(|e| format!("topic {}: {e:?}", t.$field.name))?;
+                    .map_err(dds(format!("topic {}", t.$field.name)))?;
                 node.create_publisher(&tp, Some(qos_of(&t.$field.qos)))
-                    .map_err(|e| format!("publisher {}: {e:?}", t.$field.name))?
+                    .map_err(dds(format!("publisher {}", t.$field.name)))?
             }};
         }
         let joint_states = sub!(joint_states);
@@ -714,7 +719,7 @@ impl Link {
     }
 
     /// Publish the arm torques (N m, the Panda's joint order; gravity excluded: the robot adds it).
-    pub fn publish_torque(&self, tau: &[f64; 7]) -> Result<(), String> {
+    pub fn publish_torque(&self, tau: &[f64; 7]) -> Result<(), Ros2Error> {
         let m = Float64MultiArray {
             layout: MultiArrayLayout {
                 dim: vec![MultiArrayDimension {
@@ -726,13 +731,11 @@ impl Link {
             },
             data: tau.to_vec(),
         };
-        self.arm_torque
-            .publish(m)
-            .map_err(|e| format!("arm torque: {e:?}"))
+        self.arm_torque.publish(m).map_err(dds("arm torque"))
     }
 
     /// Publish the base twist, body frame (m/s, rad/s).
-    pub fn publish_twist(&self, vx: f64, vy: f64, wz: f64) -> Result<(), String> {
+    pub fn publish_twist(&self, vx: f64, vy: f64, wz: f64) -> Result<(), Ros2Error> {
         let m = Twist {
             linear: Vector3 {
                 x: vx,
@@ -745,22 +748,20 @@ impl Link {
                 z: wz,
             },
         };
-        self.base_twist
-            .publish(m)
-            .map_err(|e| format!("base twist: {e:?}"))
+        self.base_twist.publish(m).map_err(dds("base twist"))
     }
 
     /// Publish the hand closure (0 open .. 1 closed).
-    pub fn publish_hand(&self, closure: f64) -> Result<(), String> {
+    pub fn publish_hand(&self, closure: f64) -> Result<(), Ros2Error> {
         self.hand
             .publish(Float64Msg { data: closure })
-            .map_err(|e| format!("hand: {e:?}"))
+            .map_err(dds("hand"))
     }
 
     /// Publish the status line.
-    pub fn publish_status(&self, text: &str) -> Result<(), String> {
+    pub fn publish_status(&self, text: &str) -> Result<(), Ros2Error> {
         self.status
             .publish(StringMsg { data: text.into() })
-            .map_err(|e| format!("status: {e:?}"))
+            .map_err(dds("status"))
     }
 }

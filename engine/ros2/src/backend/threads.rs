@@ -1,0 +1,209 @@
+//! The backend's threads other than the control loop, and what they share with it: the
+//! watchdog (a zero twist when the control cycles stop; the QoS mismatches), the tree (its
+//! leaves built and ticked there), the recorder (the bag), and the control thread's real-time
+//! scheduling.
+//!
+//! Hand-offs are wait-free: `triple_buffer` for the latest [`TreeInput`] and [`Handoff`], an
+//! `rtrb` ring for the ticks, atomics in [`Shared`] for the heartbeat and the stop flag.
+
+use super::clock::TREE_PERIOD_NS;
+use crate::error::Ros2Error;
+use crate::link::{Discovery, TwistStop};
+use mocaman_robot::Se3;
+use mocaman_runtime::Tick;
+use mocaman_runtime::record::Recorder;
+use mocaman_runtime::software::{TaskRunner, TreeInput, TreeOutput};
+use mocaman_tree::{NodeId, Status, TreeSpec};
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+/// The phases (root children) whose statuses the tree hands the control loop with its output.
+pub const MAX_PHASES: usize = 32;
+
+/// The tree's output and the status of each phase (root child; the first [`MAX_PHASES`]), so
+/// that the control loop's summary knows how each phase ended.
+pub(crate) type Handoff = (TreeOutput, [Status; MAX_PHASES]);
+
+/// The statuses of the root's children (the first [`MAX_PHASES`]; `Idle` beyond them).
+fn phase_statuses(runner: &TaskRunner) -> [Status; MAX_PHASES] {
+    let mut out = [Status::Idle; MAX_PHASES];
+    for (o, c) in out.iter_mut().zip(&runner.spec.nodes[0].children) {
+        *o = runner.state.status(*c);
+    }
+    out
+}
+
+/// Put the calling thread under SCHED_FIFO at `priority`; the scheduling in effect, as text.
+pub fn realtime(priority: Option<u8>) -> String {
+    use thread_priority::{
+        RealtimeThreadSchedulePolicy, ThreadPriority, ThreadPriorityValue, ThreadSchedulePolicy,
+        set_thread_priority_and_policy, thread_native_id,
+    };
+    let Some(p) = priority else {
+        return "normal".into();
+    };
+    let value = match ThreadPriorityValue::try_from(p) {
+        Ok(v) => v,
+        Err(e) => return format!("normal (priority {p}: {e})"),
+    };
+    match set_thread_priority_and_policy(
+        thread_native_id(),
+        ThreadPriority::Crossplatform(value),
+        ThreadSchedulePolicy::Realtime(RealtimeThreadSchedulePolicy::Fifo),
+    ) {
+        Ok(()) => format!("SCHED_FIFO {p}"),
+        Err(e) => {
+            format!("normal (SCHED_FIFO {p} refused: {e:?}; it needs root or an rtprio limit)")
+        }
+    }
+}
+
+pub(crate) fn node_name(spec: &TreeSpec, leaf: Option<u16>) -> &str {
+    leaf.map(|n| spec.node(NodeId(n)).name.as_str())
+        .unwrap_or("")
+}
+
+/// What the control loop and the other threads share (atomics only).
+pub(crate) struct Shared {
+    pub(crate) stop: Arc<AtomicBool>,
+    pub(crate) done: AtomicBool,
+    /// Wall time of the last completed control cycle (ns since the run began).
+    pub(crate) heartbeat_ns: AtomicU64,
+    /// Between the first control cycle and the last: a silence then is a stall, and counted.
+    pub(crate) cycling: AtomicBool,
+    pub(crate) watchdog_stops: AtomicU64,
+}
+
+impl Shared {
+    pub(crate) fn new(stop: Arc<AtomicBool>) -> Self {
+        Self {
+            stop,
+            done: AtomicBool::new(false),
+            heartbeat_ns: AtomicU64::new(0),
+            cycling: AtomicBool::new(false),
+            watchdog_stops: AtomicU64::new(0),
+        }
+    }
+}
+
+/// The watchdog thread's body until the run is done: the base stops even when the control loop
+/// does not run (a zero twist every 10 ms after `watchdog_ns` without a cycle, `t_wall0` the
+/// run's start); the QoS mismatches found, each once.
+pub(crate) fn watchdog(
+    sh: &Shared,
+    disc: &Mutex<Discovery>,
+    twist_stop: &TwistStop,
+    t_wall0: Instant,
+    watchdog_ns: u64,
+    realtime_priority: Option<u8>,
+) -> Vec<String> {
+    let _ = realtime(realtime_priority);
+    // Each mismatch once; while running, also on standard error when it is found.
+    let take_mismatches = |seen: &mut Vec<String>, warn: bool| {
+        let found = match disc.lock() {
+            Ok(mut d) => d.poll(),
+            Err(_) => Vec::new(),
+        };
+        for (_, m) in found {
+            if !seen.contains(&m) {
+                if warn {
+                    eprintln!("warning: QoS mismatch: {m}");
+                }
+                seen.push(m);
+            }
+        }
+    };
+    let mut mismatches: Vec<String> = Vec::new();
+    let mut silent = false;
+    let mut k = 0u32;
+    while !sh.done.load(Ordering::Acquire) {
+        std::thread::sleep(Duration::from_millis(5));
+        k = k.wrapping_add(1);
+        let now = t_wall0.elapsed().as_nanos() as u64;
+        let beat = sh.heartbeat_ns.load(Ordering::Acquire);
+        if now.saturating_sub(beat) > watchdog_ns {
+            // Before the first cycle and after the last, the base is kept stopped too,
+            // but only a silence between them is a stall.
+            if !silent && sh.cycling.load(Ordering::Acquire) {
+                sh.watchdog_stops.fetch_add(1, Ordering::Relaxed);
+                silent = true;
+            }
+            if k.is_multiple_of(2) {
+                let _ = twist_stop.publish_zero();
+            }
+        } else {
+            silent = false;
+        }
+        if k.is_multiple_of(20) {
+            take_mismatches(&mut mismatches, true);
+        }
+    }
+    take_mismatches(&mut mismatches, false);
+    mismatches
+}
+
+/// The tree thread's body: the task's leaves built here (they never leave it), a tick every
+/// 10 ms of the cycles' clock on the latest [`TreeInput`], each output handed back with the
+/// phases' statuses; the tree's status, reason and phases at the end.
+pub(crate) fn tree(
+    sh: &Shared,
+    spec: TreeSpec,
+    world_from_ee: Se3,
+    k0: f64,
+    mut tin_r: triple_buffer::Output<Option<TreeInput>>,
+    mut tout_w: triple_buffer::Input<Option<Handoff>>,
+) -> Result<(Status, Option<String>, [Status; MAX_PHASES]), Ros2Error> {
+    let mut runner = TaskRunner::new(spec, world_from_ee, k0)?;
+    let mut next_ns: Option<u64> = None;
+    loop {
+        if sh.stop.load(Ordering::Acquire) || sh.done.load(Ordering::Acquire) {
+            return Ok((
+                runner.out.status,
+                runner.reason.clone(),
+                phase_statuses(&runner),
+            ));
+        }
+        if let Some(input) = *tin_r.read()
+            && next_ns.is_none_or(|n| input.now_ns >= n)
+        {
+            let out = runner.tick(&input);
+            let phases = phase_statuses(&runner);
+            tout_w.write(Some((out, phases)));
+            next_ns = Some((input.now_ns / TREE_PERIOD_NS + 1) * TREE_PERIOD_NS);
+            if out.status != Status::Running {
+                return Ok((out.status, runner.reason.clone(), phases));
+            }
+        }
+        std::thread::sleep(Duration::from_micros(500));
+    }
+}
+
+/// The recorder thread's body: the ticks from the ring into the bag until the run is done; the
+/// bag's folder (`None` without a recording).
+pub(crate) fn recorder(
+    sh: &Shared,
+    recorder: Option<Recorder>,
+    spec: &TreeSpec,
+    mut ticks_r: rtrb::Consumer<Tick>,
+) -> Result<Option<PathBuf>, Ros2Error> {
+    let Some(mut rec) = recorder else {
+        return Ok(None);
+    };
+    let mut write = |t: Tick| {
+        let mode = format!("{:?}", t.verdict.mode);
+        rec.record(&t, &mode, node_name(spec, t.active_leaf))
+    };
+    loop {
+        let finished = sh.done.load(Ordering::Acquire);
+        while let Ok(t) = ticks_r.pop() {
+            write(t)?;
+        }
+        if finished {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    Ok(Some(rec.finish()?))
+}
