@@ -1,7 +1,7 @@
-//! The runtime's one setup error ([`RunError`]): what a run could not set up, and where. The
-//! loops themselves have no error path (the controller falls back, the supervisor faults).
+//! The runtime's one setup error ([`RunError`]): what a run could not set up, and where; and the
+//! recording's ([`RecordError`]). The loops themselves have no error path (the controller falls
+//! back, the supervisor faults).
 
-use crate::record::RecordError;
 use mocaman_control::ControlError;
 use mocaman_input::{Diagnostic, RonError};
 use mocaman_robot::ModelError;
@@ -41,4 +41,31 @@ fn join(ds: &[Diagnostic]) -> String {
         .map(|d| d.to_string())
         .collect::<Vec<_>>()
         .join("\n\n")
+}
+
+/// Why the recording failed: the bag's folder or file, and what.
+#[derive(Debug, thiserror::Error)]
+pub enum RecordError {
+    /// The folder given exists and holds files: it is never overwritten.
+    #[error("`{0}` exists and is not empty: choose another --out")]
+    NotEmpty(String),
+    /// A file of the bag could not be created or written.
+    #[error("recording `{path}`: {what}: {message}")]
+    Io {
+        /// The folder or the file.
+        path: String,
+        /// What was being done.
+        what: &'static str,
+        /// The cause (the OS's or the MCAP writer's).
+        message: String,
+    },
+    /// A write after the last file was closed.
+    #[error("the recording is closed")]
+    Closed,
+    /// A topic index that `Recorder::add_topic` did not give.
+    #[error("no topic {0} in the recording")]
+    NoTopic(usize),
+    /// A message that does not encode as CDR.
+    #[error("a message does not encode as CDR: {0}")]
+    Encode(String),
 }

@@ -17,6 +17,7 @@
 //! point leaves a bag that reads up to its last closed file; a normal end, or Ctrl-C (which ends
 //! the loop), closes the last one.
 
+pub use crate::error::RecordError;
 use crate::msgs::*;
 use crate::tick::Tick;
 use mocaman_robot::Se3;
@@ -109,33 +110,6 @@ pub struct Recorder {
     file_start_ns: Option<u64>,
     file_messages: u64,
     last_ns: u64,
-}
-
-/// Why the recording failed: the bag's folder or file, and what.
-#[derive(Debug, thiserror::Error)]
-pub enum RecordError {
-    /// The folder given exists and holds files: it is never overwritten.
-    #[error("`{0}` exists and is not empty: choose another --out")]
-    NotEmpty(String),
-    /// A file of the bag could not be created or written.
-    #[error("recording `{path}`: {what}: {message}")]
-    Io {
-        /// The folder or the file.
-        path: String,
-        /// What was being done.
-        what: &'static str,
-        /// The cause (the OS's or the MCAP writer's).
-        message: String,
-    },
-    /// A write after the last file was closed.
-    #[error("the recording is closed")]
-    Closed,
-    /// A topic index that [`Recorder::add_topic`] did not give.
-    #[error("no topic {0} in the recording")]
-    NoTopic(usize),
-    /// A message that does not encode as CDR.
-    #[error("a message does not encode as CDR: {0}")]
-    Encode(String),
 }
 
 fn io<'a, E: std::fmt::Display>(
