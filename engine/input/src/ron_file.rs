@@ -135,6 +135,37 @@ pub fn read<T: DeserializeOwned>(path: &Path, limit: usize) -> Result<(T, String
     Ok((value, text))
 }
 
+/// A value's check: `Err((field, message))` names the first bad field as a path
+/// (`presets.hold.weights[3]`) and says what is wrong.
+pub type Check<'a, T> = &'a dyn Fn(&T) -> Result<(), (String, String)>;
+
+/// [`read`], then `check` the value: a bad field placed at its value in the file.
+pub fn read_checked<T: DeserializeOwned>(
+    path: &Path,
+    limit: usize,
+    check: Check<'_, T>,
+) -> Result<T, RonError> {
+    let (value, text) = read(path, limit)?;
+    placed(&path.display().to_string(), &text, value, check)
+}
+
+/// [`parse`], then `check` the value: a bad field placed at its value in `text`.
+pub fn parse_checked<T: DeserializeOwned>(
+    path: &str,
+    text: &str,
+    check: Check<'_, T>,
+) -> Result<T, RonError> {
+    let value = parse(path, text)?;
+    placed(path, text, value, check)
+}
+
+fn placed<T>(path: &str, text: &str, value: T, check: Check<'_, T>) -> Result<T, RonError> {
+    match check(&value) {
+        Ok(()) => Ok(value),
+        Err((field, message)) => Err(invalid(path, text, &field, message)),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

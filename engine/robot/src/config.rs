@@ -137,22 +137,16 @@ impl RobotConfig {
     /// every error at `file:line:col` with the quoted line (a value out of range placed at the
     /// value), as every RON file of mocaman reads (`mocaman_input::ron_file`).
     pub fn from_file(path: &Path) -> Result<Self, ModelError> {
-        let (cfg, text): (RobotConfig, String) = ron_file::read(path, MAX_ROBOT_CONFIG_BYTES)?;
-        cfg.placed(&path.display().to_string(), &text)
+        Ok(ron_file::read_checked(
+            path,
+            MAX_ROBOT_CONFIG_BYTES,
+            &Self::check,
+        )?)
     }
 
     /// Parse and check configuration text; `file` labels the errors.
     pub fn from_str_labelled(text: &str, file: &str) -> Result<Self, ModelError> {
-        let cfg: RobotConfig = ron_file::parse(file, text)?;
-        cfg.placed(file, text)
-    }
-
-    /// `self` if every value is in range, else the first bad one placed in `text`.
-    fn placed(self, file: &str, text: &str) -> Result<Self, ModelError> {
-        match self.check() {
-            Ok(()) => Ok(self),
-            Err((field, why)) => Err(ron_file::invalid(file, text, &field, why).into()),
-        }
+        Ok(ron_file::parse_checked(file, text, &Self::check)?)
     }
 
     /// Check every value: the first bad one's field (a path: `base.chassis.mass_kg`) and why.

@@ -276,22 +276,12 @@ impl Ros2Config {
     /// Load and check a file: an error is at `file:line:col` with the quoted line (a value out
     /// of range at the value), as every RON file of mocaman reads (`mocaman_input::ron_file`).
     pub fn load(path: &Path) -> Result<Self, RonError> {
-        let (c, text): (Ros2Config, String) = ron_file::read(path, MAX_CONFIG_BYTES)?;
-        c.placed(&path.display().to_string(), &text)
+        ron_file::read_checked(path, MAX_CONFIG_BYTES, &Self::check)
     }
 
     /// Parse and check a text (`path` names it in errors).
     pub fn parse(path: &str, text: &str) -> Result<Self, RonError> {
-        let c: Ros2Config = ron_file::parse(path, text)?;
-        c.placed(path, text)
-    }
-
-    /// `self` if every value is in range, else the first bad value placed in `text`.
-    fn placed(self, path: &str, text: &str) -> Result<Self, RonError> {
-        match self.check() {
-            Ok(()) => Ok(self),
-            Err((field, message)) => Err(ron_file::invalid(path, text, &field, message)),
-        }
+        ron_file::parse_checked(path, text, &Self::check)
     }
 
     /// Check every value of a configuration built in code: the error names the field.
