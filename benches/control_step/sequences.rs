@@ -354,9 +354,9 @@ pub fn recorded(task: &str) -> Result<Vec<(ControlInput, Command)>, String> {
         std::fs::read_to_string(&scen_path).map_err(|e| format!("{}: {e}", scen_path.display()))?;
     let scen = mocaman_sim::Scenario::parse(&scen_path.display().to_string(), &text)
         .map_err(|e| e.to_string())?;
-    let opts = mocaman_runtime::sim_run::RunOptions::moca(&root);
-    let mut run = mocaman_runtime::sim_run::SimRun::new(&task_path, scen, &opts)
-        .map_err(|e| e.to_string())?;
+    let opts = mocaman_runtime::RunOptions::moca(&root);
+    let mut run =
+        mocaman_simrun::SimRun::new(&task_path, scen, &opts).map_err(|e| e.to_string())?;
     let _ = mocaman_control::take_recorded_inputs();
     mocaman_control::record_inputs(true);
     while !run.done() {
@@ -369,8 +369,7 @@ pub fn recorded(task: &str) -> Result<Vec<(ControlInput, Command)>, String> {
 /// A fresh controller as the simulated run builds it, for replaying [`recorded`] inputs.
 pub fn controller() -> Result<WholeBodyController, String> {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    let opts = mocaman_runtime::sim_run::RunOptions::moca(&root);
-    let (cfg, model, settings) =
-        mocaman_runtime::sim_run::read_robot(&opts).map_err(|e| e.to_string())?;
+    let opts = mocaman_runtime::RunOptions::moca(&root);
+    let (cfg, model, settings) = mocaman_runtime::read_robot(&opts).map_err(|e| e.to_string())?;
     WholeBodyController::new(model, &cfg, settings, DT_S).map_err(|e| e.to_string())
 }
