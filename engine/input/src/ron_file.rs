@@ -1,7 +1,7 @@
-//! The one reader of RON input files read with serde: the controller settings
-//! (`robots/moca/controller.ron`) and the scenarios (`tasks/*.scenario.ron`); the robot
-//! configuration (`robots/moca/moca.ron`) is still read by `mocaman-robot`'s own `config.rs`
-//! (issue 15: to be moved here). A file is read as [`crate::source`] reads it; every error
+//! The one reader of RON input files read with serde: the robot configuration
+//! (`robots/moca/moca.ron`), the controller settings (`robots/moca/controller.ron`), the
+//! scenarios (`tasks/*.scenario.ron`) and the ROS 2 configuration (`mocaman-ros2`'s
+//! `Ros2Config`). A file is read as [`crate::source`] reads it; every error
 //! is a [`RonError`] in the task loader's shape: `file:line:col: what`, then the quoted line with a
 //! caret under the place. A syntax or type error is placed where `ron` stopped (with the name of a
 //! look-alike character found there: a typographic quote, a Cyrillic letter); a value out of range
@@ -133,6 +133,37 @@ pub fn read<T: DeserializeOwned>(path: &Path, limit: usize) -> Result<(T, String
     let text = read_text(path, limit)?;
     let value = parse(&path.display().to_string(), &text)?;
     Ok((value, text))
+}
+
+/// A value's check: `Err((field, message))` names the first bad field as a path
+/// (`presets.hold.weights[3]`) and says what is wrong.
+pub type Check<'a, T> = &'a dyn Fn(&T) -> Result<(), (String, String)>;
+
+/// [`read`], then `check` the value: a bad field placed at its value in the file.
+pub fn read_checked<T: DeserializeOwned>(
+    path: &Path,
+    limit: usize,
+    check: Check<'_, T>,
+) -> Result<T, RonError> {
+    let (value, text) = read(path, limit)?;
+    placed(&path.display().to_string(), &text, value, check)
+}
+
+/// [`parse`], then `check` the value: a bad field placed at its value in `text`.
+pub fn parse_checked<T: DeserializeOwned>(
+    path: &str,
+    text: &str,
+    check: Check<'_, T>,
+) -> Result<T, RonError> {
+    let value = parse(path, text)?;
+    placed(path, text, value, check)
+}
+
+fn placed<T>(path: &str, text: &str, value: T, check: Check<'_, T>) -> Result<T, RonError> {
+    match check(&value) {
+        Ok(()) => Ok(value),
+        Err((field, message)) => Err(invalid(path, text, &field, message)),
+    }
 }
 
 #[cfg(test)]
