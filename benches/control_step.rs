@@ -198,7 +198,7 @@ impl Stats {
             self.clarabel_diff,
             mocaman_control::cone_set_failures()
                 .iter()
-                .map(|(site, n)| [*site, *n])
+                .map(|(why, n)| format!("{why}: {n}"))
                 .collect::<Vec<_>>(),
         );
     }

@@ -127,7 +127,7 @@ pub enum StepStatus {
     },
     /// A cone bound the command (the base's acceleration or speed, the EE's speed), or more linear
     /// limits than the first active-set path takes, or the task or a joint row had to be relaxed:
-    /// the QP solved by the extended active-set path (`cone_set.rs`), its optimality checked,
+    /// the QP solved by the extended active-set path (`cone_set/`), its optimality checked,
     /// within a fixed budget of linear solves.
     Extended {
         /// Linear solves (each a 10 x 10 Cholesky and a Schur complement of at most 10 rows).

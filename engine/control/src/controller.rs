@@ -289,7 +289,7 @@ impl WholeBodyController {
     pub fn step(&mut self, input: &ControlInput) -> Command {
         let command = self.step_once(input);
         #[cfg(feature = "diagnostics")]
-        crate::diagnostics::record(input, &command);
+        crate::recorded::record(input, &command);
         command
     }
 

@@ -12,12 +12,10 @@
 //! - [`record_inputs`] and [`take_recorded_inputs`]: every controller's inputs, tick by tick, so
 //!   that a benchmark replays the ticks of a simulated run (`benches/control_step.rs`).
 
-use crate::command::{ActiveLimits, Command, ControlInput, StepStatus};
+use crate::command::{ActiveLimits, ControlInput, StepStatus};
 use crate::controller::WholeBodyController;
 use crate::qp::{DenseQp, Solution};
 use crate::weighted::{NA, NV};
-use std::sync::Mutex;
-use std::sync::atomic::{AtomicBool, Ordering};
 
 impl WholeBodyController {
     /// Cross-check every active-set solve against clarabel (allocates); the largest difference
@@ -111,40 +109,15 @@ impl WholeBodyController {
     }
 }
 
-static RECORDING: AtomicBool = AtomicBool::new(false);
-static RECORDED: Mutex<Vec<(ControlInput, Command)>> = Mutex::new(Vec::new());
-
-/// Record the input of every step of every controller from now on (allocates), or stop.
-pub fn record_inputs(on: bool) {
-    RECORDING.store(on, Ordering::SeqCst);
-}
-
-/// The inputs recorded since the last call and the commands they gave, in the order of the steps.
-pub fn take_recorded_inputs() -> Vec<(ControlInput, Command)> {
-    RECORDED
-        .lock()
-        .map(|mut v| std::mem::take(&mut *v))
-        .unwrap_or_default()
-}
-
-/// Called by `step`: keep `input` and its command while recording.
-pub(crate) fn record(input: &ControlInput, command: &Command) {
-    if RECORDING.load(Ordering::Relaxed)
-        && let Ok(mut v) = RECORDED.lock()
-    {
-        v.push((*input, *command));
-    }
-}
-
-/// How often the extended path gave up, by reason (source line of `cone_set.rs`), since the
-/// last call.
-pub fn cone_set_failures() -> Vec<(u32, u32)> {
-    let lines = [233, 246, 267, 313, 329, 359, 600, 0];
-    (0..8)
-        .map(|i| {
+/// How often the extended path gave up, by reason, since the last call.
+pub fn cone_set_failures() -> Vec<(&'static str, u32)> {
+    crate::cone_set::GiveUp::ALL
+        .iter()
+        .map(|&why| {
             (
-                lines[i],
-                crate::cone_set::FAILURES[i].swap(0, std::sync::atomic::Ordering::Relaxed),
+                why.name(),
+                crate::cone_set::FAILURES[why as usize]
+                    .swap(0, std::sync::atomic::Ordering::Relaxed),
             )
         })
         .collect()

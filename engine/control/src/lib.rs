@@ -23,7 +23,10 @@ mod diagnostics;
 pub mod error;
 mod gains;
 mod limits;
+mod linalg;
 mod qp;
+#[cfg(feature = "diagnostics")]
+mod recorded;
 pub mod trajectory;
 pub mod weighted;
 
@@ -33,10 +36,12 @@ pub use command::{
 pub use config::{ControllerConfig, GainRate, Presets, PriorityPreset};
 pub use controller::{WholeBodyController, inputs_finite};
 #[cfg(feature = "diagnostics")]
-pub use diagnostics::{cone_set_failures, record_inputs, take_recorded_inputs};
+pub use diagnostics::cone_set_failures;
 pub use error::ControlError;
 pub use gains::{Ramp, preset_for, preset_of};
 #[cfg(feature = "diagnostics")]
 pub use qp::DenseQp;
+#[cfg(feature = "diagnostics")]
+pub use recorded::{record_inputs, take_recorded_inputs};
 pub use trajectory::{QuinticLimits, QuinticPose};
 pub use weighted::{NA, NB, NV, WeightedInverse, weighted_inverse};

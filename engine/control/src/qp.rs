@@ -29,8 +29,8 @@
 
 use crate::cone_set::{self, Cone, Problem, WorkingSet};
 use crate::limits::TickLimits;
+use crate::linalg::{Pattern, cholesky_solve};
 use crate::weighted::{Mat6N, MatN, NA, NB, NV, VecN};
-use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
@@ -88,46 +88,6 @@ pub struct DenseQp {
     pub nonnegative: std::ops::Range<usize>,
     /// The second-order cones: (first row, rows), `s[0] >= |s[1..]|`.
     pub cones: [(usize, usize); 3],
-}
-
-/// A CSC matrix with a fixed pattern and an index table to write values by (row, column).
-struct Pattern {
-    matrix: CscMatrix<f64>,
-    index: Vec<Option<usize>>,
-    rows: usize,
-}
-
-impl Pattern {
-    fn new(rows: usize, cols: usize, entries: &[(usize, usize)]) -> Self {
-        let mut by_col: Vec<Vec<usize>> = vec![Vec::new(); cols];
-        for &(r, c) in entries {
-            by_col[c].push(r);
-        }
-        let mut colptr = vec![0];
-        let mut rowval = Vec::new();
-        let mut index = vec![None; rows * cols];
-        for (c, rs) in by_col.iter_mut().enumerate() {
-            rs.sort_unstable();
-            rs.dedup();
-            for &r in rs.iter() {
-                index[c * rows + r] = Some(rowval.len());
-                rowval.push(r);
-            }
-            colptr.push(rowval.len());
-        }
-        let nz = rowval.len();
-        Self {
-            matrix: CscMatrix::new(rows, cols, colptr, rowval, vec![0.0; nz]),
-            index,
-            rows,
-        }
-    }
-    #[inline]
-    fn set(&mut self, r: usize, c: usize, v: f64) {
-        if let Some(i) = self.index[c * self.rows + r] {
-            self.matrix.nzval[i] = v;
-        }
-    }
 }
 
 /// The largest task penalty: near a singularity `Lambda_W`, and so the task multipliers, grow
@@ -476,7 +436,7 @@ impl TaskQp {
         let mut p = SMatrix::<f64, 10, 10>::zeros();
         for c in 0..10 {
             for r in 0..=c {
-                let v = self.p.index[c * self.p.rows + r].map_or(0.0, |i| self.p.matrix.nzval[i]);
+                let v = self.p.get(r, c);
                 p[(r, c)] = v;
                 p[(c, r)] = v;
             }
@@ -485,9 +445,7 @@ impl TaskQp {
         let p_inv = chol.inverse();
         let q = SVector::<f64, 10>::from_fn(|i, _| self.q[i]);
         let x0 = -(p_inv * q);
-        let a_at = |r: usize, c: usize| -> f64 {
-            self.a.index[c * self.a.rows + r].map_or(0.0, |i| self.a.matrix.nzval[i])
-        };
+        let a_at = |r: usize, c: usize| -> f64 { self.a.get(r, c) };
         let mut g = [[0.0f64; 10]; N_LIN];
         let mut h = [0.0f64; N_LIN];
         for (k, row) in g.iter_mut().enumerate() {
@@ -610,16 +568,16 @@ impl TaskQp {
 
     /// The entry of `A` at (row, column), zero outside the pattern.
     fn a_at(&self, r: usize, c: usize) -> f64 {
-        self.a.index[c * self.a.rows + r].map_or(0.0, |i| self.a.matrix.nzval[i])
+        self.a.get(r, c)
     }
 
-    /// The QP in the reduced variables `x` (`cone_set.rs`): the slacks eliminated as the exact
+    /// The QP in the reduced variables `x` (`cone_set/`): the slacks eliminated as the exact
     /// penalties they are (task `rho`, joint box and EE cone `10 rho`).
     fn reduced(&self, rho: f64) -> Problem {
         let mut pm = nalgebra::SMatrix::<f64, 10, 10>::zeros();
         for c in 0..10 {
             for r in 0..=c {
-                let v = self.p.index[c * self.p.rows + r].map_or(0.0, |i| self.p.matrix.nzval[i]);
+                let v = self.p.get(r, c);
                 pm[(r, c)] = v;
                 pm[(c, r)] = v;
             }
@@ -666,7 +624,7 @@ impl TaskQp {
         }
     }
 
-    /// The extended active-set path (`cone_set.rs`): the same QP solved exactly with the cones,
+    /// The extended active-set path (`cone_set/`): the same QP solved exactly with the cones,
     /// many limits at once and the relaxed task or joint rows, in at most
     /// [`cone_set::MAX_SOLVES`] linear solves, warm-started from the previous tick's working set.
     /// `Some((solves, a cone held))` when its answer is certified optimal (then in
@@ -798,14 +756,4 @@ impl TaskQp {
             .map(|s| s.solution.iterations)
             .unwrap_or(0)
     }
-}
-
-/// Solve `K v = rhs` in place for the leading `m x m` block of an SPD `K` (Cholesky); false when
-/// `K` is not positive definite (the active rows are dependent).
-fn cholesky_solve(k: &mut [[f64; MAX_EQ]; MAX_EQ], rhs: &mut [f64; MAX_EQ], m: usize) -> bool {
-    if !cone_set::chol_factor_n(k, m) {
-        return false;
-    }
-    cone_set::chol_solve_n(k, rhs, m);
-    true
 }

@@ -25,164 +25,12 @@
 //! `x`, so that point is its unique optimum. Otherwise (the budget of [`MAX_SOLVES`] linear solves
 //! spent, dependent rows, the EE cone's slack needed) `None`, and clarabel solves.
 
-use nalgebra::{SMatrix, SVector};
-
-type V10 = SVector<f64, 10>;
-type M10 = SMatrix<f64, 10, 10>;
-
-/// Task rows.
-pub(crate) const N_TASK: usize = 6;
-/// Linear limit rows (torque 14, joint box 14, yaw 2).
-pub(crate) const N_LIN: usize = 30;
-/// Cones.
-pub(crate) const N_CONES: usize = 3;
-/// Equality rows at most (the variables).
-const MAX_EQ: usize = 10;
-/// The budget of linear solves (each a 10 x 10 Cholesky and at most a 10-row Schur complement)
-/// per tick: the bound of the path's time.
-pub(crate) const MAX_SOLVES: u32 = 60;
-/// Newton steps on the cones' multipliers per working set.
-const MAX_NEWTON: u32 = 12;
-/// Relative feasibility tolerance.
-const TOL: f64 = 1e-9;
-
-/// Why the path gave up, counted per site (a diagnostic, read by `cone_set_failures`). The sites
-/// are numbered as when they were written: 233 `H` not positive definite, 246 more held rows than
-/// variables, 267 dependent held rows, 313 the budget of linear solves spent, 329 a cone's vector
-/// of zero length, 359 Newton's system on the cones singular, 600 and beyond: a certification
-/// condition failed, 0 no room for an entering row (dependent set, `make_room`).
-pub(crate) static FAILURES: [std::sync::atomic::AtomicU32; 8] =
-    [const { std::sync::atomic::AtomicU32::new(0) }; 8];
-const FAIL_LINES: [u32; 8] = [233, 246, 267, 313, 329, 359, 600, 0];
-
-fn fail<T>(line: u32) -> Option<T> {
-    let i = FAIL_LINES.iter().position(|&l| l == line).unwrap_or(7);
-    FAILURES[i].fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    None
-}
-
-/// A second-order cone `|| h + G x || <= r` (at most 3 components).
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct Cone {
-    /// `G` by row.
-    pub g: [[f64; 10]; 3],
-    /// See above.
-    pub h: [f64; 3],
-    /// Components.
-    pub dim: usize,
-    /// The radius.
-    pub r: f64,
-    /// The largest multiplier (the price of its slack; infinite for a hard cone).
-    pub cap: f64,
-}
-
-/// The QP in the reduced variables (module doc).
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct Problem {
-    /// The metric `P` (SPD) and the linear cost `q`.
-    pub p: M10,
-    /// See above.
-    pub q: V10,
-    /// The task rows `t_i x = b_i` and their penalty `rho`.
-    pub task: [[f64; 10]; N_TASK],
-    /// See above.
-    pub b: [f64; N_TASK],
-    /// See above.
-    pub rho: f64,
-    /// The linear rows `g_k x <= h_k` and their penalties (infinite: hard).
-    pub g: [[f64; 10]; N_LIN],
-    /// See above.
-    pub h: [f64; N_LIN],
-    /// See above.
-    pub cap: [f64; N_LIN],
-    /// The cones.
-    pub cones: [Cone; N_CONES],
-}
-
-/// A row's state in the working set.
-#[derive(Clone, Copy, Debug, PartialEq)]
-enum Row {
-    /// Not in the working set.
-    Free,
-    /// An equality.
-    Held,
-    /// Its multiplier fixed at `sign` times its cap.
-    Relaxed(f64),
-}
-
-/// The working set (kept from tick to tick: the warm start).
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct WorkingSet {
-    task: [Row; N_TASK],
-    lin: [Row; N_LIN],
-    cone: [bool; N_CONES],
-    eta: [f64; N_CONES],
-}
-
-impl Default for WorkingSet {
-    fn default() -> Self {
-        Self {
-            task: [Row::Held; N_TASK],
-            lin: [Row::Free; N_LIN],
-            cone: [false; N_CONES],
-            eta: [0.0; N_CONES],
-        }
-    }
-}
-
-/// The answer: `x`, the linear solves it took, whether a cone is held.
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct Answer {
-    /// The optimum.
-    pub x: V10,
-    /// Linear solves.
-    pub solves: u32,
-    /// A cone on its surface at the optimum.
-    pub cone_held: bool,
-}
-
-/// One equality-constrained solve's result.
-struct EqSolution {
-    x: V10,
-    /// Multipliers by equality row, in the order of `rows`.
-    mu: [f64; MAX_EQ],
-    rows: [usize; MAX_EQ],
-    n_rows: usize,
-}
-
-fn dot(a: &[f64; 10], x: &V10) -> f64 {
-    (0..10).map(|c| a[c] * x[c]).sum()
-}
-
-/// `y = h + G x` of a cone and its norm.
-fn cone_y(c: &Cone, x: &V10) -> ([f64; 3], f64) {
-    let mut y = [0.0; 3];
-    for i in 0..c.dim {
-        y[i] = c.h[i] + dot(&c.g[i], x);
-    }
-    let n = y[..c.dim].iter().map(|v| v * v).sum::<f64>().sqrt();
-    (y, n)
-}
-
-/// `G^T y` of a cone.
-fn cone_gty(c: &Cone, y: &[f64; 3]) -> V10 {
-    let mut w = V10::zeros();
-    for i in 0..c.dim {
-        for k in 0..10 {
-            w[k] += c.g[i][k] * y[i];
-        }
-    }
-    w
-}
-
-/// Equality row `i` of the working set: task rows `0..6`, linear rows `6..`.
-fn eq_row(p: &Problem, i: usize) -> (&[f64; 10], f64) {
-    if i < N_TASK {
-        (&p.task[i], p.b[i])
-    } else {
-        (&p.g[i - N_TASK], p.h[i - N_TASK])
-    }
-}
+use crate::linalg::{chol_factor_n, chol_solve_n, gauss_solve};
+mod certify;
+mod problem;
+use certify::certify;
+use problem::*;
+pub(crate) use problem::{Answer, Cone, FAILURES, GiveUp, MAX_SOLVES, N_LIN, Problem, WorkingSet};
 
 /// The factors of one working set at fixed `eta`, for the solve and for Newton's derivatives.
 struct Factors {
@@ -246,7 +94,7 @@ fn eq_solve(p: &Problem, ws: &WorkingSet, eta: &[f64; N_CONES]) -> Option<(EqSol
         }
     }
     let Some(chol) = h.cholesky() else {
-        return fail(233);
+        return fail(GiveUp::NotPositiveDefinite);
     };
     let x_u = -chol.solve(&f);
     let mut rows = [0usize; MAX_EQ];
@@ -260,7 +108,7 @@ fn eq_solve(p: &Problem, ws: &WorkingSet, eta: &[f64; N_CONES]) -> Option<(EqSol
     for (k, row) in ws.lin.iter().enumerate() {
         if *row == Row::Held {
             if n_rows == MAX_EQ {
-                return fail(246);
+                return fail(GiveUp::TooManyHeld);
             }
             rows[n_rows] = N_TASK + k;
             n_rows += 1;
@@ -281,7 +129,7 @@ fn eq_solve(p: &Problem, ws: &WorkingSet, eta: &[f64; N_CONES]) -> Option<(EqSol
         }
     }
     if !chol_factor_n::<MAX_EQ>(&mut l, n_rows) {
-        return fail(267);
+        return fail(GiveUp::DependentHeld);
     }
     chol_solve_n::<MAX_EQ>(&l, &mut rhs, n_rows);
     let mut x = x_u;
@@ -327,7 +175,7 @@ fn solve_with_cones(
     debug_assert_eq!(m, n_held);
     for _ in 0..MAX_NEWTON {
         if *solves >= MAX_SOLVES {
-            return fail(313);
+            return fail(GiveUp::Budget);
         }
         *solves += 1;
         let (sol, fac) = eq_solve(p, ws, &ws.eta)?;
@@ -343,7 +191,7 @@ fn solve_with_cones(
             let (y, n) = cone_y(c, &sol.x);
             ys[a] = (y, n);
             if n <= 0.0 {
-                return fail(329);
+                return fail(GiveUp::ZeroCone);
             }
             psi[a] = 1.0 / c.r - 1.0 / n;
             if (n - c.r).abs() > TOL * c.r.max(1e-12) {
@@ -383,7 +231,7 @@ fn solve_with_cones(
             step[a] = -psi[a];
         }
         if !gauss_solve(&mut jac, &mut step, m) {
-            return fail(359);
+            return fail(GiveUp::NewtonSingular);
         }
         for a in 0..m {
             let e = &mut ws.eta[idx[a]];
@@ -648,7 +496,7 @@ fn make_room(
         0.0
     };
     if !independent_set {
-        return fail(0);
+        return fail(GiveUp::NoRoom);
     }
     if n < MAX_EQ && schur > 1e-9 * aw {
         return Some(Entry::Hold);
@@ -697,138 +545,4 @@ fn make_room(
         None if range.is_finite() => Some(Entry::Own(own)),
         None => None,
     }
-}
-
-/// Every optimality condition of the full QP at the working set's solution `sol` (module doc),
-/// checked afresh; the answer when they hold.
-fn certify(p: &Problem, ws: &WorkingSet, sol: &EqSolution, solves: u32) -> Option<Answer> {
-    let x = &sol.x;
-    if !x.iter().all(|v| v.is_finite()) {
-        return fail(600);
-    }
-    // Cones: held ones on the surface with a multiplier within the cap, the rest inside.
-    let mut cone_held = false;
-    for (c, cone) in p.cones.iter().enumerate() {
-        let n = cone_y(cone, x).1;
-        if ws.cone[c] {
-            if (n - cone.r).abs() > 1e-7 * cone.r.max(1e-12)
-                || ws.eta[c] < 0.0
-                || ws.eta[c] * cone.r > cone.cap
-            {
-                return fail(611);
-            }
-            cone_held |= ws.eta[c] > 0.0;
-        } else if n > cone.r * (1.0 + TOL) {
-            return fail(615);
-        }
-    }
-    // Linear rows: hard ones met, relaxed ones beyond their bound.
-    for k in 0..N_LIN {
-        let v = dot(&p.g[k], x) - p.h[k];
-        let tol = 1e-7 * (1.0 + p.h[k].abs());
-        match ws.lin[k] {
-            Row::Relaxed(_) if v < -tol => return None,
-            Row::Free | Row::Held if v > tol => return None,
-            _ => {}
-        }
-    }
-    // The held rows' multipliers: signs and caps.
-    for k in 0..sol.n_rows {
-        let (i, mu) = (sol.rows[k], sol.mu[k]);
-        if i < N_TASK {
-            if mu.abs() > p.rho * (1.0 + TOL) {
-                return fail(633);
-            }
-        } else if mu < -TOL * (1.0 + mu.abs()) || mu > p.cap[i - N_TASK] * (1.0 + TOL) {
-            return fail(636);
-        }
-    }
-    // Relaxed task rows on their violated side.
-    for i in 0..N_TASK {
-        if let Row::Relaxed(s) = ws.task[i]
-            && s * (dot(&p.task[i], x) - p.b[i]) < -1e-7 * (1.0 + p.b[i].abs())
-        {
-            return fail(644);
-        }
-    }
-    Some(Answer {
-        x: *x,
-        solves,
-        cone_held,
-    })
-}
-
-/// Cholesky factor in place of the lower triangle of the leading `m x m` block of an `N x N`
-/// array; false when not positive definite (dependent rows).
-pub(crate) fn chol_factor_n<const N: usize>(k: &mut [[f64; N]; N], m: usize) -> bool {
-    let scale = (0..m)
-        .map(|i| k[i][i].abs())
-        .fold(0.0, f64::max)
-        .max(1e-300);
-    for j in 0..m {
-        let mut d = k[j][j];
-        for q in 0..j {
-            d -= k[j][q] * k[j][q];
-        }
-        if d.is_nan() || d <= 1e-12 * scale {
-            return false;
-        }
-        let d = d.sqrt();
-        k[j][j] = d;
-        for i in j + 1..m {
-            let mut v = k[i][j];
-            for q in 0..j {
-                v -= k[i][q] * k[j][q];
-            }
-            k[i][j] = v / d;
-        }
-    }
-    true
-}
-
-/// Solve `L L^T v = rhs` in place with the factor of [`chol_factor_n`].
-pub(crate) fn chol_solve_n<const N: usize>(l: &[[f64; N]; N], rhs: &mut [f64; N], m: usize) {
-    for i in 0..m {
-        let mut v = rhs[i];
-        for q in 0..i {
-            v -= l[i][q] * rhs[q];
-        }
-        rhs[i] = v / l[i][i];
-    }
-    for i in (0..m).rev() {
-        let mut v = rhs[i];
-        for q in i + 1..m {
-            v -= l[q][i] * rhs[q];
-        }
-        rhs[i] = v / l[i][i];
-    }
-}
-
-/// Gaussian elimination with partial pivoting on the leading `m x m` block (m <= 3).
-fn gauss_solve(a: &mut [[f64; N_CONES]; N_CONES], b: &mut [f64; N_CONES], m: usize) -> bool {
-    for col in 0..m {
-        let piv = (col..m)
-            .max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))
-            .unwrap_or(col);
-        if a[piv][col].is_nan() || a[piv][col].abs() <= 1e-300 {
-            return false;
-        }
-        a.swap(col, piv);
-        b.swap(col, piv);
-        for r in col + 1..m {
-            let f = a[r][col] / a[col][col];
-            for c in col..m {
-                a[r][c] -= f * a[col][c];
-            }
-            b[r] -= f * b[col];
-        }
-    }
-    for r in (0..m).rev() {
-        let mut v = b[r];
-        for c in r + 1..m {
-            v -= a[r][c] * b[c];
-        }
-        b[r] = v / a[r][r];
-    }
-    b.iter().take(m).all(|v| v.is_finite())
 }

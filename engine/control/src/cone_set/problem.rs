@@ -1,0 +1,204 @@
+//! The extended path's problem (the QP of `qp.rs` in its reduced variables), its working set and
+//! answer, the reasons it gives up, and the small vector helpers both the iteration (`mod.rs`) and
+//! the certificate (`certify.rs`) use.
+
+use nalgebra::{SMatrix, SVector};
+
+pub(super) type V10 = SVector<f64, 10>;
+pub(super) type M10 = SMatrix<f64, 10, 10>;
+
+/// Task rows.
+pub(crate) const N_TASK: usize = 6;
+/// Linear limit rows (torque 14, joint box 14, yaw 2).
+pub(crate) const N_LIN: usize = 30;
+/// Cones.
+pub(crate) const N_CONES: usize = 3;
+/// Equality rows at most (the variables).
+pub(super) const MAX_EQ: usize = 10;
+/// The budget of linear solves (each a 10 x 10 Cholesky and at most a 10-row Schur complement)
+/// per tick: the bound of the path's time.
+pub(crate) const MAX_SOLVES: u32 = 60;
+/// Newton steps on the cones' multipliers per working set.
+pub(super) const MAX_NEWTON: u32 = 12;
+/// Relative feasibility tolerance.
+pub(super) const TOL: f64 = 1e-9;
+
+/// Why the path gave up (a diagnostic, counted per reason, read by `cone_set_failures`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum GiveUp {
+    /// The working set's Hessian `H` is not positive definite.
+    NotPositiveDefinite,
+    /// More held rows than variables.
+    TooManyHeld,
+    /// The held rows are dependent.
+    DependentHeld,
+    /// The budget of [`MAX_SOLVES`] linear solves spent.
+    Budget,
+    /// A held cone's vector has zero length.
+    ZeroCone,
+    /// Newton's system on the cones' multipliers is singular.
+    NewtonSingular,
+    /// A condition of the certificate of optimality failed.
+    Certification,
+    /// No room for an entering row (a dependent set, `make_room`).
+    NoRoom,
+}
+
+impl GiveUp {
+    /// Every reason, in the order of the counters.
+    pub(crate) const ALL: [GiveUp; 8] = [
+        GiveUp::NotPositiveDefinite,
+        GiveUp::TooManyHeld,
+        GiveUp::DependentHeld,
+        GiveUp::Budget,
+        GiveUp::ZeroCone,
+        GiveUp::NewtonSingular,
+        GiveUp::Certification,
+        GiveUp::NoRoom,
+    ];
+    /// The reason's name, as the benchmark prints it.
+    pub(crate) fn name(self) -> &'static str {
+        match self {
+            GiveUp::NotPositiveDefinite => "H not positive definite",
+            GiveUp::TooManyHeld => "more held rows than variables",
+            GiveUp::DependentHeld => "dependent held rows",
+            GiveUp::Budget => "budget of linear solves spent",
+            GiveUp::ZeroCone => "cone vector of zero length",
+            GiveUp::NewtonSingular => "Newton's system singular",
+            GiveUp::Certification => "certificate failed",
+            GiveUp::NoRoom => "no room for an entering row",
+        }
+    }
+}
+
+/// The count of each [`GiveUp`] since the last read (diagnostics; relaxed atomics, no allocation).
+pub(crate) static FAILURES: [std::sync::atomic::AtomicU32; 8] =
+    [const { std::sync::atomic::AtomicU32::new(0) }; 8];
+
+pub(super) fn fail<T>(why: GiveUp) -> Option<T> {
+    FAILURES[why as usize].fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    None
+}
+
+/// A second-order cone `|| h + G x || <= r` (at most 3 components).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Cone {
+    /// `G` by row.
+    pub g: [[f64; 10]; 3],
+    /// See above.
+    pub h: [f64; 3],
+    /// Components.
+    pub dim: usize,
+    /// The radius.
+    pub r: f64,
+    /// The largest multiplier (the price of its slack; infinite for a hard cone).
+    pub cap: f64,
+}
+
+/// The QP in the reduced variables (module doc).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Problem {
+    /// The metric `P` (SPD) and the linear cost `q`.
+    pub p: M10,
+    /// See above.
+    pub q: V10,
+    /// The task rows `t_i x = b_i` and their penalty `rho`.
+    pub task: [[f64; 10]; N_TASK],
+    /// See above.
+    pub b: [f64; N_TASK],
+    /// See above.
+    pub rho: f64,
+    /// The linear rows `g_k x <= h_k` and their penalties (infinite: hard).
+    pub g: [[f64; 10]; N_LIN],
+    /// See above.
+    pub h: [f64; N_LIN],
+    /// See above.
+    pub cap: [f64; N_LIN],
+    /// The cones.
+    pub cones: [Cone; N_CONES],
+}
+
+/// A row's state in the working set.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) enum Row {
+    /// Not in the working set.
+    Free,
+    /// An equality.
+    Held,
+    /// Its multiplier fixed at `sign` times its cap.
+    Relaxed(f64),
+}
+
+/// The working set (kept from tick to tick: the warm start).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct WorkingSet {
+    pub(super) task: [Row; N_TASK],
+    pub(super) lin: [Row; N_LIN],
+    pub(super) cone: [bool; N_CONES],
+    pub(super) eta: [f64; N_CONES],
+}
+
+impl Default for WorkingSet {
+    fn default() -> Self {
+        Self {
+            task: [Row::Held; N_TASK],
+            lin: [Row::Free; N_LIN],
+            cone: [false; N_CONES],
+            eta: [0.0; N_CONES],
+        }
+    }
+}
+
+/// The answer: `x`, the linear solves it took, whether a cone is held.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Answer {
+    /// The optimum.
+    pub x: V10,
+    /// Linear solves.
+    pub solves: u32,
+    /// A cone on its surface at the optimum.
+    pub cone_held: bool,
+}
+
+/// One equality-constrained solve's result.
+pub(super) struct EqSolution {
+    pub(super) x: V10,
+    /// Multipliers by equality row, in the order of `rows`.
+    pub(super) mu: [f64; MAX_EQ],
+    pub(super) rows: [usize; MAX_EQ],
+    pub(super) n_rows: usize,
+}
+
+pub(super) fn dot(a: &[f64; 10], x: &V10) -> f64 {
+    (0..10).map(|c| a[c] * x[c]).sum()
+}
+
+/// `y = h + G x` of a cone and its norm.
+pub(super) fn cone_y(c: &Cone, x: &V10) -> ([f64; 3], f64) {
+    let mut y = [0.0; 3];
+    for i in 0..c.dim {
+        y[i] = c.h[i] + dot(&c.g[i], x);
+    }
+    let n = y[..c.dim].iter().map(|v| v * v).sum::<f64>().sqrt();
+    (y, n)
+}
+
+/// `G^T y` of a cone.
+pub(super) fn cone_gty(c: &Cone, y: &[f64; 3]) -> V10 {
+    let mut w = V10::zeros();
+    for i in 0..c.dim {
+        for k in 0..10 {
+            w[k] += c.g[i][k] * y[i];
+        }
+    }
+    w
+}
+
+/// Equality row `i` of the working set: task rows `0..6`, linear rows `6..`.
+pub(super) fn eq_row(p: &Problem, i: usize) -> (&[f64; 10], f64) {
+    if i < N_TASK {
+        (&p.task[i], p.b[i])
+    } else {
+        (&p.g[i - N_TASK], p.h[i - N_TASK])
+    }
+}
