@@ -30,7 +30,9 @@ mod certify;
 mod problem;
 use certify::certify;
 use problem::*;
-pub(crate) use problem::{Answer, Cone, FAILURES, GiveUp, MAX_SOLVES, N_LIN, Problem, WorkingSet};
+pub(crate) use problem::{Answer, Cone, MAX_SOLVES, N_LIN, Problem, WorkingSet};
+#[cfg(feature = "diagnostics")]
+pub(crate) use problem::{FAILURES, GiveUp};
 
 /// The factors of one working set at fixed `eta`, for the solve and for Newton's derivatives.
 struct Factors {

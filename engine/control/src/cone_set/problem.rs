@@ -44,6 +44,7 @@ pub(crate) enum GiveUp {
     NoRoom,
 }
 
+#[cfg(feature = "diagnostics")]
 impl GiveUp {
     /// Every reason, in the order of the counters.
     pub(crate) const ALL: [GiveUp; 8] = [
