@@ -109,17 +109,7 @@ impl Stats {
         self.times.push(ns);
         self.counts.add(&cmd.status);
         let a = cmd.active;
-        for (i, on) in [
-            a.torque,
-            a.joint,
-            a.base_accel,
-            a.base_speed,
-            a.ee_speed,
-            a.task_relaxed,
-        ]
-        .into_iter()
-        .enumerate()
-        {
+        for (i, on) in a.flags().into_iter().enumerate() {
             self.limits[i] += usize::from(on);
         }
         match cmd.status {

@@ -161,7 +161,7 @@ fn run_task(
             ""
         }
     );
-    series.write(&dir, &title)?;
+    series.write(&dir, &title).map_err(|e| e.to_string())?;
     let stopped = stop.load(std::sync::atomic::Ordering::SeqCst);
     let interrupted = if stopped {
         "\ninterrupted (Ctrl-C): the run, the recording and the plots end there"

@@ -95,7 +95,7 @@ pub fn export(file: &Path, to: &str, include_dirs: &[PathBuf]) -> Result<String,
     let spec = load(file, include_dirs)?;
     match to {
         "dot" => Ok(mocaman_tree::export::to_dot(&spec)),
-        "btcpp" => mocaman_tree::export::to_btcpp_xml(&spec),
+        "btcpp" => mocaman_tree::export::to_btcpp_xml(&spec).map_err(|e| e.to_string()),
         other => Err(format!("unknown export format `{other}` (dot or btcpp)")),
     }
 }

@@ -83,6 +83,19 @@ pub struct ActiveLimits {
 }
 
 impl ActiveLimits {
+    /// The flags in the order of their fields (torque, joint, base acceleration, base speed, EE
+    /// speed, task relaxed), for counting per limit.
+    pub fn flags(&self) -> [bool; 6] {
+        [
+            self.torque,
+            self.joint,
+            self.base_accel,
+            self.base_speed,
+            self.ee_speed,
+            self.task_relaxed,
+        ]
+    }
+
     /// Any limit active.
     pub fn any(&self) -> bool {
         self.torque

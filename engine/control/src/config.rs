@@ -107,16 +107,16 @@ impl ControllerConfig {
     /// Read and check a settings file; every error is at `file:line:col` with the quoted line
     /// (a value out of range at the value itself).
     pub fn from_file(path: &Path) -> Result<Self, ControlError> {
-        let text = ron_file::read_text(path, MAX_SETTINGS_BYTES)?;
-        Self::from_text(&path.display().to_string(), &text)
+        Ok(ron_file::read_checked(
+            path,
+            MAX_SETTINGS_BYTES,
+            &Self::check,
+        )?)
     }
 
     /// Parse and check settings `text`, named `name` in errors (as [`Self::from_file`]).
     pub fn from_text(name: &str, text: &str) -> Result<Self, ControlError> {
-        let cfg: ControllerConfig = ron_file::parse(name, text)?;
-        cfg.check()
-            .map_err(|(field, message)| ron_file::invalid(name, text, &field, message))?;
-        Ok(cfg)
+        Ok(ron_file::parse_checked(name, text, &Self::check)?)
     }
 
     /// Check every value; an error names the field.

@@ -67,5 +67,5 @@ pub enum RecordError {
     NoTopic(usize),
     /// A message that does not encode as CDR.
     #[error("a message does not encode as CDR: {0}")]
-    Encode(String),
+    Encode(#[from] cdr_encoding::Error),
 }

@@ -314,9 +314,8 @@ pub fn schema(ty: &str) -> String {
 }
 
 /// CDR (little endian) with the 4-byte encapsulation header, as ROS 2 puts on the wire and in bags.
-pub fn cdr<T: Serialize>(msg: &T) -> Result<Vec<u8>, String> {
-    let body =
-        cdr_encoding::to_vec::<T, byteorder::LittleEndian>(msg).map_err(|e| e.to_string())?;
+pub fn cdr<T: Serialize>(msg: &T) -> Result<Vec<u8>, cdr_encoding::Error> {
+    let body = cdr_encoding::to_vec::<T, byteorder::LittleEndian>(msg)?;
     let mut out = Vec::with_capacity(body.len() + 4);
     out.extend_from_slice(&[0x00, 0x01, 0x00, 0x00]);
     out.extend_from_slice(&body);

@@ -93,17 +93,7 @@ impl RunTracker {
     /// What the controller commanded: the limits active, a fallback.
     pub fn acted(&mut self, acted: &Acted) {
         let a = acted.command.active;
-        for (i, on) in [
-            a.torque,
-            a.joint,
-            a.base_accel,
-            a.base_speed,
-            a.ee_speed,
-            a.task_relaxed,
-        ]
-        .into_iter()
-        .enumerate()
-        {
+        for (i, on) in a.flags().into_iter().enumerate() {
             self.summary.limits[i] += u64::from(on);
         }
         let path = match acted.command.status {

@@ -329,10 +329,7 @@ impl Scenario {
     /// skipped).
     pub fn parse(path: &str, text: &str) -> Result<Self, ScenarioError> {
         let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-        let s: Scenario = ron_file::parse(path, text)?;
-        s.validate()
-            .map_err(|(field, message)| invalid(path, text, &field, message))?;
-        Ok(s)
+        ron_file::parse_checked(path, text, &Self::validate)
     }
 
     /// Check the start against the robot: each arm joint within its limits (`limits`: the

@@ -8,7 +8,23 @@ use mocaman_robot::Se3;
 use mocaman_runtime::Tick;
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use std::path::Path;
+use std::path::{Path, PathBuf};
+
+/// Why the plots could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum PlotError {
+    /// Drawing failed (plotters' error, as it describes itself).
+    #[error("plot: {0}")]
+    Draw(String),
+    /// The finished figure could not be written to its file.
+    #[error("{}: {message}", path.display())]
+    File {
+        /// The figure's file (`plots.png`, `effort.svg`, ...).
+        path: PathBuf,
+        /// What went wrong.
+        message: String,
+    },
+}
 
 /// Draw the same figure into `NAME.png` and `NAME.svg` in `dir` (a macro: the drawing code is
 /// generic over the backend, a closure cannot be).
@@ -19,15 +35,17 @@ macro_rules! render {
         {
             let $root = BitMapBackend::new(&png, $size).into_drawing_area();
             $draw?;
-            $root
-                .present()
-                .map_err(|e| format!("{}: {e}", png.display()))?;
+            $root.present().map_err(|e| PlotError::File {
+                path: png.clone(),
+                message: e.to_string(),
+            })?;
         }
         let $root = SVGBackend::new(&svg, $size).into_drawing_area();
         $draw?;
-        $root
-            .present()
-            .map_err(|e| format!("{}: {e}", svg.display()))?;
+        $root.present().map_err(|e| PlotError::File {
+            path: svg.clone(),
+            message: e.to_string(),
+        })?;
     }};
 }
 
@@ -142,7 +160,7 @@ impl Series {
     }
 
     /// Write `plots.png` and `plots.svg` into `dir`.
-    pub fn write(&self, dir: &Path, title: &str) -> Result<(), String> {
+    pub fn write(&self, dir: &Path, title: &str) -> Result<(), PlotError> {
         // The PNG backend needs a font: the embedded DejaVu Sans.
         let _ = plotters::style::register_font(
             "sans-serif",
@@ -162,8 +180,8 @@ impl Series {
         &self,
         root: &DrawingArea<DB, Shift>,
         title: &str,
-    ) -> Result<(), String> {
-        let err = |e: DrawingAreaErrorKind<DB::ErrorType>| format!("plot: {e:?}");
+    ) -> Result<(), PlotError> {
+        let err = |e: DrawingAreaErrorKind<DB::ErrorType>| PlotError::Draw(format!("{e:?}"));
         root.fill(&WHITE).map_err(err)?;
         let t0 = self.effort.first().map(|e| e.0).unwrap_or(0.0);
         let t1 = self
@@ -227,8 +245,8 @@ impl Series {
         &self,
         root: &DrawingArea<DB, Shift>,
         title: &str,
-    ) -> Result<(), String> {
-        let err = |e: DrawingAreaErrorKind<DB::ErrorType>| format!("plot: {e:?}");
+    ) -> Result<(), PlotError> {
+        let err = |e: DrawingAreaErrorKind<DB::ErrorType>| PlotError::Draw(format!("{e:?}"));
         root.fill(&WHITE).map_err(err)?;
         let root = root.titled(title, ("sans-serif", 26)).map_err(err)?;
         let panels = root.split_evenly((7, 1));

@@ -219,10 +219,20 @@ fn once_key(id: NodeId) -> String {
 /// BehaviorTree.CPP v4 XML, with a `TreeNodesModel` declaring every leaf's ports so Groot2 shows
 /// them. The export means what the task file means, node by node, as far as BT.CPP's own nodes
 /// allow; `docs/tree.md` gives the mapping with BT.CPP's semantics for each node, and
+/// A tree that has no equal in BehaviorTree.CPP: where (`file:line:col` of the node) and why.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{location}: {reason}")]
+pub struct ExportError {
+    /// The node's place in its file (`file:line:col`).
+    pub location: String,
+    /// Why it cannot be exported, and what to write instead.
+    pub reason: String,
+}
+
 /// `tests/btcpp/` runs the exports in BT.CPP itself. What has no equal is refused with the reason:
 /// `Parallel(policy: SuccessOnAll, synchronise: false)` (BT.CPP never ticks a completed child
 /// again), and a `Timeout` or `Delay` that is not a whole number of milliseconds.
-pub fn to_btcpp_xml(spec: &TreeSpec) -> Result<String, String> {
+pub fn to_btcpp_xml(spec: &TreeSpec) -> Result<String, ExportError> {
     let mut body = String::new();
     let once: Vec<NodeId> = (0..spec.nodes.len())
         .map(|i| NodeId(i as u16))
@@ -325,15 +335,15 @@ fn xml_parallel(
     p: ParallelPolicy,
     depth: usize,
     s: &mut String,
-) -> Result<(), String> {
+) -> Result<(), ExportError> {
     let n = spec.node(id);
     let len = n.children.len();
     let (need_s, need_f, success_first) = match p {
         ParallelPolicy::SuccessOnAll { synchronise: false } => {
-            return Err(format!(
-                "{}: `Parallel(policy: SuccessOnAll, synchronise: false)` ticks children that succeeded again until all succeed in one tick; BehaviorTree.CPP's `Parallel` and `ParallelAll` never tick a completed child again, so nothing there means the same (write `synchronise: true` to export it)",
-                spec.location(id)
-            ));
+            return Err(ExportError {
+                location: spec.location(id),
+                reason: "`Parallel(policy: SuccessOnAll, synchronise: false)` ticks children that succeeded again until all succeed in one tick; BehaviorTree.CPP's `Parallel` and `ParallelAll` never tick a completed child again, so nothing there means the same (write `synchronise: true` to export it)".to_string(),
+            });
         }
         ParallelPolicy::SuccessOnAll { synchronise: true } => (len, 1, false),
         ParallelPolicy::SuccessOnOne => (1, 1, false),
@@ -395,20 +405,22 @@ fn xml_parallel(
 }
 
 /// A duration as BT.CPP's whole milliseconds, or why it cannot be one.
-fn whole_ms(spec: &TreeSpec, id: NodeId, ns: u64, what: &str) -> Result<u64, String> {
+fn whole_ms(spec: &TreeSpec, id: NodeId, ns: u64, what: &str) -> Result<u64, ExportError> {
     if ns.is_multiple_of(1_000_000) {
         Ok(ns / 1_000_000)
     } else {
-        Err(format!(
-            "{}: `{what}` = {} s is not a whole number of milliseconds, and BehaviorTree.CPP's `{}` counts whole milliseconds",
-            spec.location(id),
-            ns as f64 * 1e-9,
-            spec.node(id).kind.name()
-        ))
+        Err(ExportError {
+            location: spec.location(id),
+            reason: format!(
+                "`{what}` = {} s is not a whole number of milliseconds, and BehaviorTree.CPP's `{}` counts whole milliseconds",
+                ns as f64 * 1e-9,
+                spec.node(id).kind.name()
+            ),
+        })
     }
 }
 
-fn xml_node(spec: &TreeSpec, id: NodeId, depth: usize, s: &mut String) -> Result<(), String> {
+fn xml_node(spec: &TreeSpec, id: NodeId, depth: usize, s: &mut String) -> Result<(), ExportError> {
     let n = spec.node(id);
     let ind = "  ".repeat(depth);
     let name_attr = |default: &str| {
