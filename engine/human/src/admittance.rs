@@ -103,9 +103,20 @@ impl Default for AdmittanceConfig {
     }
 }
 
+/// A value of [`AdmittanceConfig`] out of range: the field and what is wrong.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("field `{field}`: {message}")]
+pub struct AdmittanceConfigError {
+    /// The field (`damping[2]`; `offsets` for the offsets, centre of mass and gravity together).
+    pub field: String,
+    /// What is wrong.
+    pub message: String,
+}
+
 impl AdmittanceConfig {
-    /// Check every value; the message names the field.
-    pub fn validate(&self) -> Result<(), String> {
+    /// Check every value; the error names the field.
+    pub fn validate(&self) -> Result<(), AdmittanceConfigError> {
+        let bad = |field: String, message: String| Err(AdmittanceConfigError { field, message });
         let finite = self
             .ee_from_sensor_xyz_m
             .iter()
@@ -115,7 +126,10 @@ impl AdmittanceConfig {
             .chain(&self.ee_from_compliance_centre_xyz_m)
             .all(|v| v.is_finite());
         if !finite {
-            return Err("offsets, centre of mass and gravity must be finite".into());
+            return bad(
+                "offsets".into(),
+                "the offsets, the centre of mass and gravity must be finite".into(),
+            );
         }
         let checks = [
             ("payload_mass_kg", self.payload_mass_kg, true),
@@ -133,15 +147,15 @@ impl AdmittanceConfig {
         ];
         for (name, v, zero_ok) in checks {
             if !(v.is_finite() && (v > 0.0 || (zero_ok && v == 0.0))) {
-                return Err(format!("field `{name}`: {v} must be finite and > 0"));
+                return bad(name.into(), format!("{v} must be finite and > 0"));
             }
         }
         for i in 0..6 {
             if !(self.inertia[i].is_finite() && self.inertia[i] > 0.0) {
-                return Err(format!("field `inertia[{i}]` must be finite and > 0"));
+                return bad(format!("inertia[{i}]"), "must be finite and > 0".into());
             }
             if !(self.damping[i].is_finite() && self.damping[i] > 0.0) {
-                return Err(format!("field `damping[{i}]` must be finite and > 0"));
+                return bad(format!("damping[{i}]"), "must be finite and > 0".into());
             }
         }
         Ok(())

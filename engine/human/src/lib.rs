@@ -5,5 +5,7 @@
 pub mod admittance;
 pub mod gestures;
 
-pub use admittance::{AdmittanceConfig, AdmittanceFault, AdmittanceInterface, AdmittanceOutput};
+pub use admittance::{
+    AdmittanceConfig, AdmittanceConfigError, AdmittanceFault, AdmittanceInterface, AdmittanceOutput,
+};
 pub use gestures::{Gesture, GestureDecoder, GestureEvent};

@@ -396,8 +396,8 @@ fn config_validation_names_the_field() {
         ..AdmittanceConfig::default()
     };
     assert_eq!(
-        c.validate().unwrap_err(),
-        "field `damping[2]` must be finite and > 0"
+        c.validate().unwrap_err().to_string(),
+        "field `damping[2]`: must be finite and > 0"
     );
     assert!(AdmittanceConfig::default().validate().is_ok());
 }
