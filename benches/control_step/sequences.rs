@@ -241,17 +241,7 @@ pub fn goal(seq: &Sequence, k: usize, world_from_ee_start: Se3) -> Goal {
         Kind::BriskCarry | Kind::AllAtOnce => Preset::BasePriority,
         _ => Preset::ArmPriority,
     };
-    let mut goal = Goal {
-        reference: Reference {
-            world_from_ee: world_from_ee_start,
-            twist: [0.0; 6],
-            accel: [0.0; 6],
-        },
-        preset,
-        weights: None,
-        stiffness: None,
-        stiffness_z_n_per_m: None,
-    };
+    let mut goal = Goal::hold_at(world_from_ee_start, preset);
     let r = &mut goal.reference;
     let turn = |r: &mut Reference, axis: [f64; 3], angle: f64| {
         let axis = nalgebra::Vector3::new(axis[0], axis[1], axis[2]);

@@ -30,6 +30,17 @@ pub struct Reference {
     pub accel: [f64; 6],
 }
 
+impl Reference {
+    /// At rest at `world_from_ee`: zero twist and acceleration.
+    pub fn at_rest(world_from_ee: Se3) -> Self {
+        Self {
+            world_from_ee,
+            twist: [0.0; 6],
+            accel: [0.0; 6],
+        }
+    }
+}
+
 /// What the task wants from the controller this tick (written by the tree, filtered by the supervisor).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Goal {
@@ -44,6 +55,19 @@ pub struct Goal {
     /// The stiffness along the world z axis (N/m) overriding the preset's or `stiffness`'s (a
     /// task's ramp when it grasps an object of unknown weight).
     pub stiffness_z_n_per_m: Option<f64>,
+}
+
+impl Goal {
+    /// Hold still at `world_from_ee` with `preset`'s own weights and stiffness (no override).
+    pub fn hold_at(world_from_ee: Se3, preset: Preset) -> Self {
+        Self {
+            reference: Reference::at_rest(world_from_ee),
+            preset,
+            weights: None,
+            stiffness: None,
+            stiffness_z_n_per_m: None,
+        }
+    }
 }
 
 /// The controller's inputs for one tick.

@@ -383,11 +383,7 @@ impl ControlLoop {
         let v = s.verdict;
         let preset = preset_for(v.mode);
         let reference = match out.goal.motion {
-            MotionGoal::Hold(p) => Reference {
-                world_from_ee: p,
-                twist: [0.0; 6],
-                accel: [0.0; 6],
-            },
+            MotionGoal::Hold(p) => Reference::at_rest(p),
             MotionGoal::Trajectory(q) => q.sample(now),
             MotionGoal::Follow => {
                 let o = self.admittance.output();
@@ -434,17 +430,7 @@ impl ControlLoop {
             q: m.q,
             qd: m.qd,
             external_wrench: [0.0; 6],
-            goal: Goal {
-                reference: Reference {
-                    world_from_ee: Se3::identity(),
-                    twist: [0.0; 6],
-                    accel: [0.0; 6],
-                },
-                preset: Preset::Autonomous,
-                weights: None,
-                stiffness: None,
-                stiffness_z_n_per_m: None,
-            },
+            goal: Goal::hold_at(Se3::identity(), Preset::Autonomous),
             permission: MotionPermission::Stop,
         })
     }

@@ -54,17 +54,7 @@ pub fn ee_pose(c: &WholeBodyController, q: &[f64; 10]) -> Se3 {
 }
 
 pub fn goal_at(pose: Se3, preset: Preset) -> Goal {
-    Goal {
-        reference: Reference {
-            world_from_ee: pose,
-            twist: [0.0; 6],
-            accel: [0.0; 6],
-        },
-        preset,
-        weights: None,
-        stiffness: None,
-        stiffness_z_n_per_m: None,
-    }
+    Goal::hold_at(pose, preset)
 }
 
 pub fn input(q: [f64; 10], qd: [f64; 10], goal: Goal) -> ControlInput {
