@@ -141,18 +141,12 @@ fn two_runs_of_the_same_scenario_are_identical() {
 /// arm fall).
 #[test]
 fn the_controller_holds_an_unknown_3_1_kg_load_on_its_stiffness() {
-    use mocaman_control::{
-        ControlInput, ControllerConfig, Goal, Preset, Reference, WholeBodyController,
-    };
-    use mocaman_robot::{Data, RobotConfig, forward_kinematics, update_frame_placement};
+    use mocaman_control::{ControlInput, Goal, Preset, WholeBodyController};
+    use mocaman_robot::{Data, forward_kinematics, update_frame_placement};
     use mocaman_sim::{Actuation, SimSettings, World};
-    let cfg = RobotConfig::from_file(&root().join("robots/moca/moca.ron")).unwrap();
-    let model = cfg
-        .load_model(&root().join("robots/moca/moca.urdf"))
-        .unwrap();
+    let (cfg, model, settings) = mocaman_runtime::read_robot(&RunOptions::moca(root())).unwrap();
     let ee = model.frame_id(&cfg.frames.end_effector).unwrap();
     let s = model.frame_id(&cfg.frames.ft_sensor).unwrap();
-    let settings = ControllerConfig::from_file(&root().join("robots/moca/controller.ron")).unwrap();
     let mut ctl = WholeBodyController::new(model.clone(), &cfg, settings.clone(), 1e-3).unwrap();
     let text = "Scenario(seed: 1, duration_s: 10.0, human: (path: [(t_s: 0.0, xyz_m: (0, 0, 0))]), objects: [(name: \"case\", mass_kg: 3.1, size_m: (0.44, 0.34, 0.14), xyz_m: (0.5069, 0.0, 0.8103))])";
     let mut w = World::new(
@@ -177,15 +171,8 @@ fn the_controller_holds_an_unknown_3_1_kg_load_on_its_stiffness() {
     for _ in 0..4000 {
         let sn = w.sensors();
         let goal = Goal {
-            reference: Reference {
-                world_from_ee: p0,
-                twist: [0.0; 6],
-                accel: [0.0; 6],
-            },
-            preset: Preset::Autonomous,
-            weights: None,
             stiffness: Some(k),
-            stiffness_z_n_per_m: None,
+            ..Goal::hold_at(p0, Preset::Autonomous)
         };
         let cmd = ctl.step(&ControlInput {
             q: sn.q,
