@@ -72,12 +72,19 @@ impl GiveUp {
     }
 }
 
-/// The count of each [`GiveUp`] since the last read (diagnostics; relaxed atomics, no allocation).
+/// The count of each [`GiveUp`] since the last read (diagnostics only; relaxed atomics, no
+/// allocation).
+#[cfg(feature = "diagnostics")]
 pub(crate) static FAILURES: [std::sync::atomic::AtomicU32; 8] =
     [const { std::sync::atomic::AtomicU32::new(0) }; 8];
 
+/// The path gives up for `why` (counted with the diagnostics feature; the robot's build keeps no
+/// global counter).
 pub(super) fn fail<T>(why: GiveUp) -> Option<T> {
+    #[cfg(feature = "diagnostics")]
     FAILURES[why as usize].fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    #[cfg(not(feature = "diagnostics"))]
+    let _ = why;
     None
 }
 
