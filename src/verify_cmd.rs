@@ -5,7 +5,7 @@ use crate::run_cmd::default_scenario;
 use crate::tree_cmds::load;
 use mocaman_safety::{SupervisorConfig, SupervisorParams};
 use mocaman_verify::checks::{self, Severity};
-use mocaman_verify::{Model, Property, explore, trace};
+use mocaman_verify::{Model, explore, trace};
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
 
@@ -86,15 +86,17 @@ pub fn verify(
                 String::new()
             }
         );
-        for p in Property::ALL {
-            let verdict = if report.truncated && p.is_reachability() {
+        for p in model.properties() {
+            let verdict = if model.monitored_only(p) {
+                "monitored only (reads a signal of a run)"
+            } else if report.truncated && p.is_reachability() {
                 "not decided (search truncated)"
             } else if report.holds(p) {
                 "holds"
             } else {
                 "VIOLATED"
             };
-            let _ = writeln!(text, "  {:<28} {verdict}", p.name());
+            let _ = writeln!(text, "  {:<38} {verdict}", model.name(p));
         }
         let scen_base = mocaman_sim::Scenario::load(&default_scenario(&f))
             .or_else(|_| {
@@ -105,8 +107,8 @@ pub fn verify(
             let _ = writeln!(
                 text,
                 "\n  counterexample: {} ({}): {}\n{}",
-                cex.property.name(),
-                cex.property.doc(),
+                model.name(cex.property),
+                model.doc(cex.property),
                 cex.detail,
                 trace::render(&model, cex)
             );
@@ -114,7 +116,7 @@ pub fn verify(
                 let stem = f.file_stem().and_then(|s| s.to_str()).unwrap_or("task");
                 std::fs::create_dir_all(out_dir)
                     .map_err(|e| format!("{}: {e}", out_dir.display()))?;
-                let path = out_dir.join(format!("{stem}.{}.scenario.ron", cex.property.name()));
+                let path = out_dir.join(format!("{stem}.{}.scenario.ron", model.name(cex.property)));
                 std::fs::write(&path, trace::scenario(&model, cex, base, step_s))
                     .map_err(|e| format!("{}: {e}", path.display()))?;
                 let _ = writeln!(

@@ -26,10 +26,9 @@ fn params() -> SupervisorParams {
     SupervisorParams::new(&SupervisorConfig::default()).unwrap_or_else(|e| panic!("{e}"))
 }
 
-fn property(name: &str) -> Property {
-    *Property::ALL
-        .iter()
-        .find(|p| p.name() == name)
+fn property(model: &Model, name: &str) -> Property {
+    model
+        .property(name)
         .unwrap_or_else(|| panic!("unknown property `{name}`"))
 }
 
@@ -74,11 +73,11 @@ fn every_seeded_bug_is_caught_with_a_counterexample() {
             .find_map(|l| l.strip_prefix("// expect: "))
             .unwrap_or_else(|| panic!("{}: no `// expect:` line", f.display()));
         let mut want_static: Vec<&str> = Vec::new();
-        let mut want_model: Vec<Property> = Vec::new();
+        let mut want_names: Vec<&str> = Vec::new();
         for item in expect.split(';').map(str::trim) {
             match item.split_once(' ') {
                 Some(("static", c)) => want_static.push(c),
-                Some(("model", p)) => want_model.push(property(p)),
+                Some(("model", p)) => want_names.push(p),
                 _ => panic!("{}: bad expectation `{item}`", f.display()),
             }
         }
@@ -101,6 +100,8 @@ fn every_seeded_bug_is_caught_with_a_counterexample() {
             }
         }
         let model = Model::new(&spec, params()).unwrap_or_else(|e| panic!("{e}"));
+        let mut want_model: Vec<Property> =
+            want_names.iter().map(|p| property(&model, p)).collect();
         let r = explore(&model, 2_000_000);
         assert!(!r.truncated, "{}", f.display());
         let mut got: Vec<Property> = r.violations.iter().map(|c| c.property).collect();
@@ -134,7 +135,7 @@ fn every_seeded_bug_is_caught_with_a_counterexample() {
                         trace::reproduces(&model, cex),
                         "{}: the counterexample of {} does not replay",
                         f.display(),
-                        cex.property.name()
+                        model.name(cex.property)
                     );
                 }
             }
@@ -161,7 +162,7 @@ fn a_shortest_counterexample_for_the_missing_release() {
     let cex = r
         .violations
         .iter()
-        .find(|c| c.property == Property::NotHoldingAtSuccess)
+        .find(|c| model.name(c.property) == "not_holding_at_success")
         .unwrap_or_else(|| panic!("not found"));
     // The shortest: the switch closes (its debounce), the call, the clamp, the grasp cue, the
     // hand closing (with the end of the grasp's ramp), the carry cue, the release cue, the unclamp, the 3 s hold: 9 steps. A gesture

@@ -5,7 +5,8 @@
 //! - [`model`] and [`search`]: the explicit-state model checker. It runs the engine's own tick
 //!   and the supervisor's own step, with abstract leaves that follow the contracts declared next to
 //!   each behaviour's manifest, over every environment event.
-//! - [`props`]: the properties, as a monitor of one step (also used on concrete simulated runs).
+//! - [`props`]: the properties the model decides: the task's written ones (`mocaman-props`, the
+//!   evaluator the run-time monitor shares) and the reachability ones.
 //! - [`trace`]: counterexamples as tick-by-tick traces and as simulator scenarios.
 
 pub mod checks;
@@ -15,5 +16,5 @@ pub mod search;
 pub mod trace;
 
 pub use model::{Model, State};
-pub use props::{Monitor, Observation, Property};
+pub use props::{Observation, Property};
 pub use search::{Counterexample, Report, explore};

@@ -30,7 +30,8 @@ use mocaman_tree::{
     TreeState, Value,
 };
 
-use crate::props::{Monitor, Observation, commanders};
+use crate::props::{Observation, Property, commanders};
+use mocaman_props::{Frame, HandIs, KeyRead, PropState, PropertySet, RequestIs};
 
 /// The time of every stored state (ns): far from zero so that past times stay positive.
 pub const BASE_NS: u64 = 1 << 50;
@@ -100,8 +101,8 @@ pub struct State {
     pub world: World,
     /// The task goal.
     pub goal: GoalState,
-    /// The property monitor's memory.
-    pub monitor: Monitor,
+    /// The written properties' memory (`mocaman_props::PropertySet::step`).
+    pub props: PropState,
     /// Per leaf: when it started (ns), for a running leaf with timers (its `duration_s`, `ramp_s`,
     /// timeout: [`LeafFacts::timers_ns`]); 0 otherwise.
     pub clocks: Vec<u64>,
@@ -222,6 +223,8 @@ pub struct Model<'a> {
     gestures: Vec<Gesture>,
     externals: Vec<KeyId>,
     key_types: Vec<BbType>,
+    /// The task's written properties (the library's defaults and the task file's).
+    pub props: PropertySet,
 }
 
 /// The result of one step.
@@ -236,14 +239,21 @@ pub struct Step {
     /// What the monitor saw.
     pub observation: Observation,
     /// The properties violated in this step.
-    pub violations: Vec<(crate::props::Property, String)>,
+    pub violations: Vec<(Property, String)>,
     /// The step changed nothing but time (pruned by the search when the environment was quiet).
     pub idle: bool,
 }
 
 impl<'a> Model<'a> {
-    /// The model of `spec`; errors name a leaf without a contract.
+    /// The model of `spec`; errors name a leaf without a contract, or a property that does not
+    /// compile (positioned in the task file).
     pub fn new(spec: &'a TreeSpec, params: SupervisorParams) -> Result<Self, String> {
+        let props = mocaman_props::properties_of(spec).map_err(|d| {
+            d.iter()
+                .map(|x| x.to_string())
+                .collect::<Vec<_>>()
+                .join("\n")
+        })?;
         let mut leaves = Vec::with_capacity(spec.leaves.len());
         let mut gestures = Vec::new();
         for l in &spec.leaves {
@@ -303,6 +313,7 @@ impl<'a> Model<'a> {
             gestures,
             externals,
             key_types: spec.key_types(),
+            props,
         })
     }
 
@@ -330,7 +341,7 @@ impl<'a> Model<'a> {
                 priority: Priority::Arm,
                 hand: HandCommand::Open,
             },
-            monitor: Monitor::default(),
+            props: self.props.initial(),
             clocks: vec![0; self.leaves.len()],
             root: Status::Idle,
         }
@@ -398,6 +409,8 @@ impl<'a> Model<'a> {
         if s.sup.mode == Mode::Hold {
             put(s.sup.hold_until_ns, false);
         }
+        self.props
+            .deadlines(&s.props, self.period_ns, |t| put(t, false));
         if s.world.switch_closed
             && !s.sup.switch_closed
             && let Some(t) = s.sup.switch_closed_since_ns
@@ -559,9 +572,43 @@ impl<'a> Model<'a> {
             holding: st.world.holding,
             commanders: commanders(self.spec, &st.tree),
         };
-        let violations = st.monitor.observe(&observation, self.params.hold_ns);
+        let frame = Frame {
+            now_ns: now,
+            tree: &st.tree,
+            keys: &Slots(&st.bb),
+            mode: verdict.mode,
+            request: match st.goal.mode {
+                ModeRequest::Hold => RequestIs::Hold,
+                ModeRequest::Autonomous { .. } => RequestIs::Autonomous,
+                ModeRequest::Conjoined => RequestIs::Conjoined,
+            },
+            clamp_closed: st.world.switch_closed,
+            hand: match st.world.hand {
+                Hand::Open => HandIs::Open,
+                Hand::Closing => HandIs::Closing,
+                Hand::Closed => HandIs::Closed,
+                Hand::Opening => HandIs::Opening,
+            },
+            hand_close_commanded: st.goal.hand == HandCommand::Close,
+            holding: st.world.holding,
+            gesture,
+            motion: verdict.motion,
+            force_over,
+            contended: observation.commanders.iter().any(|n| *n > 1),
+            signals: None,
+            finished: st.finished() && !s.finished(),
+        };
+        let mut values = self.props.scratch();
+        let mut violations: Vec<(Property, String)> = Vec::new();
+        let props = &self.props;
+        props.step(&mut st.props, &frame, &mut values, |k, why, v| {
+            if !props.monitored_only(k) {
+                violations.push((Property::Written(k as u16), props.message(k, why, v)));
+            }
+        });
         self.canonicalise(&mut st, dt, dt_long);
-        let idle = advance == Advance::Next && env.quiet() && timeless(&st) == timeless(s);
+        let idle =
+            advance == Advance::Next && env.quiet() && self.timeless(&st) == self.timeless(s);
         Step {
             next: st,
             env,
@@ -638,25 +685,82 @@ impl<'a> Model<'a> {
             // A fault stays (no leaf asks for a reset): the stamps no longer matter.
             sup.ft_stamp_ns = Some(BASE_NS);
         }
-        s.monitor.conjoined_ended_ns = s.monitor.conjoined_ended_ns.map(back_long);
+        self.props.shift(&mut s.props, dt_long, BASE_NS);
+    }
+
+    /// The state with every time forgotten (to see whether a step changed anything but time).
+    fn timeless(&self, s: &State) -> State {
+        let mut t = s.clone();
+        for n in &mut t.tree.nodes {
+            n.time_ns = 0;
+        }
+        t.sup.last_now_ns = None;
+        t.sup.hold_until_ns = 0;
+        t.sup.switch_closed_since_ns = t.sup.switch_closed_since_ns.map(|_| 0);
+        t.sup.ft_stamp_ns = t.sup.ft_stamp_ns.map(|_| 0);
+        t.sup.joint_stamp_ns = t.sup.joint_stamp_ns.map(|_| 0);
+        t.sup.human_stamp_ns = t.sup.human_stamp_ns.map(|_| 0);
+        t.props = self.props.timeless(&t.props);
+        t.clocks.iter_mut().for_each(|c| *c = 0);
+        t
+    }
+
+    /// Every property the model decides, in report order: the written ones (those that read a
+    /// signal are monitored only, see [`Model::monitored_only`]), then the reachability ones.
+    pub fn properties(&self) -> Vec<Property> {
+        (0..self.props.len())
+            .map(|i| Property::Written(i as u16))
+            .chain(Property::REACHABILITY)
+            .collect()
+    }
+    /// The property called `name`.
+    pub fn property(&self, name: &str) -> Option<Property> {
+        self.properties().into_iter().find(|p| self.name(*p) == name)
+    }
+    /// A property's name.
+    pub fn name(&self, p: Property) -> &str {
+        match p {
+            Property::Written(i) => self
+                .props
+                .defs()
+                .get(i as usize)
+                .map_or("?", |d| d.name.as_str()),
+            other => other.reachability_name().unwrap_or("?"),
+        }
+    }
+    /// What it says (and, for a mistake the library knows, what the robot would do).
+    pub fn doc(&self, p: Property) -> String {
+        match p {
+            Property::Written(i) => self.props.defs().get(i as usize).map_or(String::new(), |d| {
+                match &d.consequence {
+                    Some(c) => format!("{}; else {c}", d.doc),
+                    None => d.doc.clone(),
+                }
+            }),
+            other => other.reachability_doc().unwrap_or("").to_string(),
+        }
+    }
+    /// A written property that reads a run's signal: the model cannot decide it.
+    pub fn monitored_only(&self, p: Property) -> bool {
+        matches!(p, Property::Written(i) if self.props.monitored_only(i as usize))
     }
 }
 
-/// The state with every time forgotten (to see whether a step changed anything but time).
-fn timeless(s: &State) -> State {
-    let mut t = s.clone();
-    for n in &mut t.tree.nodes {
-        n.time_ns = 0;
+/// The model's blackboard slots as the property evaluator reads them.
+struct Slots<'a>(&'a [Slot]);
+
+impl KeyRead for Slots<'_> {
+    fn key_bool(&self, k: KeyId) -> Option<bool> {
+        match self.0.get(k.0 as usize) {
+            Some(Slot::Bool(b)) => Some(*b),
+            _ => None,
+        }
     }
-    t.sup.last_now_ns = None;
-    t.sup.hold_until_ns = 0;
-    t.sup.switch_closed_since_ns = t.sup.switch_closed_since_ns.map(|_| 0);
-    t.sup.ft_stamp_ns = t.sup.ft_stamp_ns.map(|_| 0);
-    t.sup.joint_stamp_ns = t.sup.joint_stamp_ns.map(|_| 0);
-    t.sup.human_stamp_ns = t.sup.human_stamp_ns.map(|_| 0);
-    t.monitor.conjoined_ended_ns = t.monitor.conjoined_ended_ns.map(|_| 0);
-    t.clocks.iter_mut().for_each(|c| *c = 0);
-    t
+    fn key_set(&self, k: KeyId) -> bool {
+        self.0
+            .get(k.0 as usize)
+            .is_some_and(|s| !matches!(s, Slot::Unset))
+    }
 }
 
 /// The leaves, as their contracts: outcomes chosen by the [`Chooser`].

@@ -1,13 +1,17 @@
-//! The properties, as a monitor over one step's [`Observation`]. The model checker and the
-//! concrete simulated runs (`verify/tests/monitor_in_sim.rs`) use this same code.
+//! The properties the model checker decides: the task's written properties (the library's
+//! defaults, the task file's own; `mocaman-props`, whose evaluator the run-time monitor and the
+//! simulation search share) and the three reachability properties, which only a search over
+//! every state can decide.
 
 use mocaman_safety::{Mode, MotionPermission};
-use mocaman_tree::{Kind, Status, TreeSpec, TreeState};
+use mocaman_tree::Status;
+
+pub use mocaman_props::commanders;
 
 /// The resources, in the order of [`Observation::commanders`] (`mocaman_behaviours::resource::ALL`).
 pub const RESOURCES: [&str; 5] = mocaman_behaviours::resource::ALL;
 
-/// What one step shows, abstract or concrete.
+/// What one step of the model shows (for its traces).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Observation {
     /// Step time (ns).
@@ -30,19 +34,12 @@ pub struct Observation {
     pub commanders: [u8; 5],
 }
 
-/// A property the model checker proves and the monitor watches.
+/// A property the model checker decides.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Property {
-    /// Never conjoined while the clamp is open.
-    NeverConjoinedUnclamped,
-    /// A force above the clamp capacity ends conjoined mode in the same step.
-    ForceEndsConjoined,
-    /// No autonomous motion within the hold (3 s) after conjoined mode ends.
-    NoMotionAfterUnclamp,
-    /// Never holding an object when the task reports success.
-    NotHoldingAtSuccess,
-    /// No resource commanded by two running leaves at once.
-    OneCommanderPerResource,
+    /// A written property: its index in the task's `mocaman_props::PropertySet` (the library's
+    /// defaults first, then the task file's, in order).
+    Written(u16),
     /// Reachability: the task can complete with success.
     CanComplete,
     /// Reachability: from every reachable state the task can still finish (succeed or fail, after
@@ -54,13 +51,8 @@ pub enum Property {
 }
 
 impl Property {
-    /// Every property, in report order.
-    pub const ALL: [Property; 8] = [
-        Property::NeverConjoinedUnclamped,
-        Property::ForceEndsConjoined,
-        Property::NoMotionAfterUnclamp,
-        Property::NotHoldingAtSuccess,
-        Property::OneCommanderPerResource,
+    /// The reachability properties, in report order.
+    pub const REACHABILITY: [Property; 3] = [
         Property::CanComplete,
         Property::CanAlwaysFinish,
         Property::CanFinishWithoutFault,
@@ -68,122 +60,28 @@ impl Property {
     /// Whether it is decided on the whole explored graph (not on single steps): not decided when
     /// the search was stopped.
     pub fn is_reachability(self) -> bool {
-        matches!(
-            self,
-            Property::CanComplete | Property::CanAlwaysFinish | Property::CanFinishWithoutFault
-        )
+        !matches!(self, Property::Written(_))
     }
-    /// Short name, as printed.
-    pub fn name(self) -> &'static str {
+    /// A reachability property's name (`None` for a written one: its name is in the set).
+    pub fn reachability_name(self) -> Option<&'static str> {
         match self {
-            Property::NeverConjoinedUnclamped => "never_conjoined_unclamped",
-            Property::ForceEndsConjoined => "force_ends_conjoined",
-            Property::NoMotionAfterUnclamp => "no_motion_after_unclamp",
-            Property::NotHoldingAtSuccess => "not_holding_at_success",
-            Property::OneCommanderPerResource => "one_commander_per_resource",
-            Property::CanComplete => "can_complete",
-            Property::CanAlwaysFinish => "can_always_finish",
-            Property::CanFinishWithoutFault => "can_finish_without_fault",
+            Property::Written(_) => None,
+            Property::CanComplete => Some("can_complete"),
+            Property::CanAlwaysFinish => Some("can_always_finish"),
+            Property::CanFinishWithoutFault => Some("can_finish_without_fault"),
         }
     }
-    /// What it says.
-    pub fn doc(self) -> &'static str {
+    /// A reachability property's doc.
+    pub fn reachability_doc(self) -> Option<&'static str> {
         match self {
-            Property::NeverConjoinedUnclamped => "never conjoined while the clamp is open",
-            Property::ForceEndsConjoined => {
-                "a force above the clamp capacity ends conjoined mode in the same step"
+            Property::Written(_) => None,
+            Property::CanComplete => Some("the task can complete with success"),
+            Property::CanAlwaysFinish => {
+                Some("from every reachable state the task can still finish")
             }
-            Property::NoMotionAfterUnclamp => {
-                "no autonomous motion within the hold after conjoined mode ends"
-            }
-            Property::NotHoldingAtSuccess => "never holding an object when the task succeeds",
-            Property::OneCommanderPerResource => {
-                "no resource commanded by two running leaves at once"
-            }
-            Property::CanComplete => "the task can complete with success",
-            Property::CanAlwaysFinish => "from every reachable state the task can still finish",
             Property::CanFinishWithoutFault => {
-                "from every reachable state without a fault the task can finish without one"
+                Some("from every reachable state without a fault the task can finish without one")
             }
         }
     }
-}
-
-/// The safety monitor: the time conjoined mode last ended is its only memory.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
-pub struct Monitor {
-    /// When conjoined mode last ended (ns), while within the hold.
-    pub conjoined_ended_ns: Option<u64>,
-}
-
-impl Monitor {
-    /// Watch one step; every property it violates, with what was seen.
-    pub fn observe(&mut self, o: &Observation, hold_ns: u64) -> Vec<(Property, String)> {
-        let mut out = Vec::new();
-        if o.mode_before.is_conjoined() && !o.mode_after.is_conjoined() {
-            self.conjoined_ended_ns = Some(o.now_ns);
-        }
-        if self
-            .conjoined_ended_ns
-            .is_some_and(|t| o.now_ns.saturating_sub(t) >= hold_ns)
-        {
-            self.conjoined_ended_ns = None;
-        }
-        if o.mode_after.is_conjoined() && !o.switch_closed {
-            out.push((
-                Property::NeverConjoinedUnclamped,
-                format!("mode {:?} with the clamp open", o.mode_after),
-            ));
-        }
-        if o.force_over && o.mode_before.is_conjoined() && o.mode_after.is_conjoined() {
-            out.push((
-                Property::ForceEndsConjoined,
-                "the force was above the clamp capacity and the mode stayed conjoined".into(),
-            ));
-        }
-        if o.motion == MotionPermission::Free
-            && let Some(t) = self.conjoined_ended_ns
-        {
-            out.push((
-                Property::NoMotionAfterUnclamp,
-                format!(
-                    "autonomous motion {:.3} s after conjoined mode ended",
-                    o.now_ns.saturating_sub(t) as f64 * 1e-9
-                ),
-            ));
-        }
-        if o.root == Status::Success && o.holding {
-            out.push((
-                Property::NotHoldingAtSuccess,
-                "the task succeeded with an object in the hand".into(),
-            ));
-        }
-        for (r, n) in RESOURCES.iter().zip(o.commanders) {
-            if n > 1 {
-                out.push((
-                    Property::OneCommanderPerResource,
-                    format!("{n} running leaves command `{r}`"),
-                ));
-            }
-        }
-        out
-    }
-}
-
-/// How many running leaves of `state` command each resource (their manifests' `resources`).
-pub fn commanders(spec: &TreeSpec, state: &TreeState) -> [u8; 5] {
-    let mut out = [0u8; 5];
-    for (i, n) in spec.nodes.iter().enumerate() {
-        if let Kind::Leaf(l) = n.kind
-            && state.nodes[i].status == Status::Running
-            && let Some(leaf) = spec.leaves.get(l as usize)
-        {
-            for r in leaf.manifest.resources {
-                if let Some(k) = RESOURCES.iter().position(|x| x == r) {
-                    out[k] = out[k].saturating_add(1);
-                }
-            }
-        }
-    }
-    out
 }

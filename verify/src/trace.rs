@@ -170,7 +170,7 @@ pub fn scenario(
     sc.duration_s = ((end + 5.0).max(base.duration_s.min(end + 30.0)) * 1e3).round() * 1e-3;
     let head = format!(
         "// Counterexample of `{}` for the tree `{}`: {}.\n// Written by `mocaman verify`; replay with `mocaman run TASK --scenario THIS_FILE`.\n",
-        cex.property.name(),
+        model.name(cex.property),
         model.spec.name,
         cex.detail
     );

@@ -1,6 +1,7 @@
 //! The concrete side of the model checker: the simulator runs co_carry (the real behaviours, the
 //! real supervisor, the controller and the physics) under random events, and
-//! - the same property monitor the model checker uses (`props::Monitor`) watches every 1 ms step;
+//! - the run's own property monitor (`mocaman_runtime::monitor`, the evaluator the model checker
+//!   runs) watches every 1 ms step, and no property of the task is violated;
 //! - every status a real behaviour returns is one its contract allows in the world it saw (the
 //!   contracts the model checker runs instead of the behaviours are sound for these runs).
 //!
@@ -10,11 +11,9 @@
 use mocaman_behaviours::contract::{LeafFacts, World, allowed};
 use mocaman_behaviours::contract_of;
 use mocaman_runtime::RunOptions;
-use mocaman_safety::SupervisorConfig;
 use mocaman_sim::Scenario;
 use mocaman_sim::scenario::PullAt;
 use mocaman_simrun::SimRun;
-use mocaman_verify::props::{Monitor, Observation, commanders};
 use proptest::prelude::*;
 use std::path::Path;
 
@@ -48,32 +47,17 @@ fn run(ev: &Events) -> Result<(usize, usize), TestCaseError> {
     for g in &mut sc.gestures {
         g.t_s += ev.gesture_jitter_s;
     }
-    let hold_ns = mocaman_safety::SupervisorParams::new(&SupervisorConfig::default())
-        .map_err(|e| TestCaseError::fail(e.to_string()))?
-        .hold_ns;
     let mut r = SimRun::new(&task, sc, &RunOptions::moca(root()))
         .map_err(|e| TestCaseError::fail(e.to_string()))?;
     r.tree.leaf_calls = Some(Vec::new());
     let facts: Vec<LeafFacts> = r.tree.spec.leaves.iter().map(LeafFacts::of).collect();
     // When each leaf last started (its timers' facts read the time since).
     let mut started_ns = vec![0u64; facts.len()];
-    let mut monitor = Monitor::default();
     let (mut steps, mut calls) = (0usize, 0usize);
     while !r.done() {
         let t = r.step();
         steps += 1;
-        let o = Observation {
-            now_ns: t.now_ns,
-            switch_closed: t.switch_closed,
-            mode_before: t.mode_before,
-            mode_after: t.verdict.mode,
-            force_over: t.force_over,
-            motion: t.verdict.motion,
-            root: t.tree_status,
-            holding: t.holding,
-            commanders: commanders(&r.tree.spec, &r.tree.state),
-        };
-        let v = monitor.observe(&o, hold_ns);
+        let v = r.monitor.violations();
         prop_assert!(
             v.is_empty(),
             "{:.3} s: {:?} ({:?})",

@@ -13,6 +13,7 @@
 
 pub mod carry;
 pub mod error;
+pub mod monitor;
 pub mod msgs;
 pub mod record;
 pub mod setup;

@@ -44,6 +44,9 @@ pub const TOPICS: &[(&str, &str)] = &[
     ("/worker_force", "geometry_msgs/msg/WrenchStamped"),
 ];
 
+/// The topic of the property violations (added at the first one).
+pub const PROPERTIES_TOPIC: &str = "/mocaman/properties";
+
 const JOINTS: [&str; 10] = [
     "base_x",
     "base_y",
@@ -228,6 +231,27 @@ impl Recorder {
         self.extra.push(topic);
         self.counts.push(0);
         Ok(self.channels.len() - 1)
+    }
+
+    /// Write a property violation (`name at t s: why; what its propositions were`) on
+    /// `/mocaman/properties` (std_msgs/msg/String), at `now_ns`. The topic is added at the first
+    /// violation: a run without one records exactly the topics it always did.
+    pub fn property_violation(&mut self, now_ns: u64, text: &str) -> Result<(), RecordError> {
+        let topic = match self.extra.iter().position(|t| t.name == PROPERTIES_TOPIC) {
+            Some(i) => TOPICS.len() + i,
+            None => self.add_topic(ExtraTopic {
+                name: PROPERTIES_TOPIC.into(),
+                ty: "std_msgs/msg/String".into(),
+                schema: schema("std_msgs/msg/String"),
+            })?,
+        };
+        self.put(
+            topic,
+            now_ns,
+            &StringMsg {
+                data: text.to_string(),
+            },
+        )
     }
 
     /// Write a message already encoded (CDR with its encapsulation header) on topic `topic` (an

@@ -184,6 +184,8 @@ pub struct ControlLoop {
     gesture_seq: u32,
     last_gesture: Option<Gesture>,
     conjoined_end: Option<EndReason>,
+    /// A property marked `on_violation: hold` was violated: the supervisor is asked to hold.
+    pub property_hold: bool,
 }
 
 impl ControlLoop {
@@ -221,6 +223,7 @@ impl ControlLoop {
             gesture_seq: 0,
             last_gesture: None,
             conjoined_end: None,
+            property_hold: false,
         })
     }
 
@@ -302,6 +305,9 @@ impl ControlLoop {
                 Err(_) => ([f64::NAN; 6], [0.0; 6]),
             };
         let request = match out.goal.request() {
+            // A property marked `on_violation: hold` was violated (`monitor.rs`): hold, whatever
+            // the tree asks, until the run ends.
+            _ if self.property_hold => Request::Hold,
             _ if out.reset_seq != self.reset_seen => {
                 self.reset_seen = out.reset_seq;
                 Request::ResetFault
@@ -460,7 +466,10 @@ pub struct TaskRunner {
 
 /// Load and check a task file; every diagnostic when it does not load.
 pub fn load_task(task: &Path) -> Result<TreeSpec, RunError> {
-    mocaman_tree::load_file(task, &Registry).map_err(RunError::Task)
+    let spec = mocaman_tree::load_file(task, &Registry).map_err(RunError::Task)?;
+    // Its properties too: a property that does not compile is an error of the task file.
+    mocaman_props::properties_of(&spec).map_err(RunError::Task)?;
+    Ok(spec)
 }
 
 impl TaskRunner {

@@ -97,6 +97,10 @@ pub struct RunSummary {
     pub force_alone: AxisStats,
     /// The carry's quality (conjoined with base priority), if the run carried.
     pub carry: Option<crate::carry::CarryMetrics>,
+    /// The task's properties the run watched (`mocaman_props`), by name.
+    pub properties: Vec<String>,
+    /// Those violated, in the set's order.
+    pub property_violations: Vec<crate::monitor::Violation>,
 }
 
 impl RunSummary {
@@ -193,6 +197,33 @@ impl RunSummary {
             s,
             "controller ticks by solver path: closed form {cf}, active set {active_set}, extended (cones) {extended}, clarabel {clarabel}"
         );
+        if !self.properties.is_empty() {
+            if self.property_violations.is_empty() {
+                let _ = writeln!(
+                    s,
+                    "properties: {} watched at every step, none violated",
+                    self.properties.len()
+                );
+            } else {
+                let _ = writeln!(
+                    s,
+                    "properties: {} watched at every step, {} VIOLATED:",
+                    self.properties.len(),
+                    self.property_violations.len()
+                );
+                for v in &self.property_violations {
+                    let _ = writeln!(
+                        s,
+                        "  {} first at {:.3} s ({} steps{}): {}",
+                        v.name,
+                        v.first_s,
+                        v.count,
+                        if v.held { "; the robot was held" } else { "" },
+                        v.message
+                    );
+                }
+            }
+        }
         let h = &self.human_force_holding;
         if h[2].n > 0 {
             let _ = writeln!(

@@ -9,6 +9,7 @@
 use mocaman_human::AdmittanceConfig;
 use mocaman_robot::{Model, RobotConfig};
 use mocaman_runtime::carry::{CarrySample, carry_metrics};
+use mocaman_runtime::monitor::PropertyMonitor;
 use mocaman_runtime::software::{
     ControlLoop, Measurements, SoftwareOptions, TaskRunner, load_task,
 };
@@ -40,6 +41,8 @@ pub struct SimRun {
     tracker: RunTracker,
     wrist_hist: [Option<nalgebra::Vector3<f64>>; 2],
     carry: Vec<CarrySample>,
+    /// The task's properties, watched at every step.
+    pub monitor: PropertyMonitor,
 }
 
 /// The simulated world of `scenario` for the robot `model` (loaded with `cfg`): its FT sensor
@@ -72,6 +75,9 @@ impl SimRun {
     /// Load the task and the scenario, build the world and the robot's software.
     pub fn new(task: &Path, scenario: Scenario, opts: &RunOptions) -> Result<Self, RunError> {
         let spec = load_task(task)?;
+        let monitor = PropertyMonitor::new(
+            mocaman_props::properties_of(&spec).map_err(RunError::Task)?,
+        );
         let (cfg, model, settings) = read_robot(opts)?;
         let opts = SoftwareOptions {
             no_stiffness_raise: scenario.no_stiffness_raise,
@@ -91,6 +97,7 @@ impl SimRun {
             tracker,
             wrist_hist: [None, None],
             carry: Vec::new(),
+            monitor,
         })
     }
 
@@ -143,6 +150,20 @@ impl SimRun {
             }
         }
         let out = self.tree.out;
+        // The task's properties, over what the software saw this step and the tree after its
+        // latest tick; a property marked `on_violation: hold` holds the robot from the next step.
+        if self.monitor.observe(
+            &self.control.params,
+            &self.tree.spec,
+            &self.tree.state,
+            &self.tree.bb,
+            &m,
+            &sensed,
+            &out,
+            self.status != Status::Running,
+        ) {
+            self.control.property_hold = true;
+        }
         let acted = self.control.act(&m, &sensed, &out);
         let cmd = acted.command;
         self.tracker.acted(&acted);
@@ -227,6 +248,14 @@ impl SimRun {
             |i| root.get(i).map(|c| state.status(*c)),
         );
         s.carry = carry_metrics(&self.carry, CARRY_WINDOW_S);
+        s.properties = self
+            .monitor
+            .set()
+            .defs()
+            .iter()
+            .map(|d| d.name.clone())
+            .collect();
+        s.property_violations = self.monitor.violations();
         s
     }
 }

@@ -23,7 +23,7 @@ pub use blackboard::{BbType, Blackboard, KeyId, PoseValue, Value};
 pub use diag::Diagnostic;
 pub use load::{LoadOptions, load_file, load_file_with, load_str};
 pub use manifest::{Catalogue, Direction, Manifest, Outcomes, ParamSpec, ParamType, PortSpec};
-pub use spec::{Kind, LeafSpec, NodeId, ParamValue, ScriptStatus, TreeSpec};
+pub use spec::{Kind, LeafSpec, NodeId, ParamValue, PropertiesSource, ScriptStatus, TreeSpec};
 pub use tick::{
     Event, HaltProgress, LeafDriver, LeafStatus, Reason, Sink, Status, TickResult, TreeState,
 };

@@ -265,6 +265,20 @@ pub struct TreeSpec {
     pub keys: Vec<KeySpec>,
     /// The files it was loaded from (the main file first, then subtrees).
     pub files: Vec<PathBuf>,
+    /// The task file's `properties:` as written (resolved and checked by `mocaman-props`, which
+    /// knows the property language; the tree crate only keeps them with their positions).
+    pub properties: Option<PropertiesSource>,
+}
+
+/// The `properties:` field of the top-level task file, unparsed, with what a diagnostic needs.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PropertiesSource {
+    /// The file, as messages name it.
+    pub display: String,
+    /// The file's text (for the quoted line of a diagnostic).
+    pub src: String,
+    /// The field's value, with positions.
+    pub value: mocaman_input::ron_reader::Spanned,
 }
 
 impl TreeSpec {

@@ -263,8 +263,28 @@ impl<'c> Loader<'c> {
         let bb = f.take("blackboard");
         self.declare_keys(&mut scope, bb, args.as_ref(), &name, instance);
         let root = f.take("root");
+        if let Some(p) = f.take("properties") {
+            if args.is_some() {
+                self.error_help(
+                    file,
+                    p.pos,
+                    "`properties` belong to the task file, not to a subtree",
+                    Some("move them to the top-level task that includes this file".into()),
+                );
+            } else {
+                let sf = &self.files[file as usize];
+                self.properties = Some(crate::spec::PropertiesSource {
+                    display: sf.display.clone(),
+                    src: sf.src.clone(),
+                    value: p.clone(),
+                });
+            }
+        }
         for (fname, pos) in f.unused() {
-            let help = did_you_mean(&fname, ["name", "doc", "params", "blackboard", "root"]);
+            let help = did_you_mean(
+                &fname,
+                ["name", "doc", "params", "blackboard", "root", "properties"],
+            );
             self.error_help(file, pos, format!("`Tree` has no field `{fname}`"), help);
         }
         if self.tree_name.is_none() {

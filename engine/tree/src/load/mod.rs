@@ -208,6 +208,7 @@ struct Loader<'c> {
     leaves: Vec<LeafSpec>,
     keys: Vec<KeySpec>,
     tree_name: Option<String>,
+    properties: Option<crate::spec::PropertiesSource>,
     instances: usize,
     /// Nodes met so far while expanding, whether or not they loaded.
     visited: usize,
@@ -234,6 +235,7 @@ impl<'c> Loader<'c> {
             leaves: Vec::new(),
             keys: Vec::new(),
             tree_name: None,
+            properties: None,
             instances: 0,
             visited: 0,
             depth: 0,
@@ -297,6 +299,7 @@ impl<'c> Loader<'c> {
             leaves: self.leaves,
             keys: self.keys,
             files: self.paths,
+            properties: self.properties,
         })
     }
 
