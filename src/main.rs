@@ -169,6 +169,9 @@ enum Command {
         /// Another folder subtrees may be included from.
         #[arg(long = "include-dir", value_name = "DIR")]
         include_dirs: Vec<PathBuf>,
+        /// Fail (exit 1) on warnings of the static checks too; CI uses it on the shipped tasks.
+        #[arg(long)]
+        deny_warnings: bool,
     },
     /// Export a tree to Graphviz DOT (`dot -Tsvg`) or BehaviorTree.CPP v4 XML (Groot2).
     Export {
@@ -201,8 +204,16 @@ fn dispatch(cli: Cli) -> Result<String, Failed> {
             max_states,
             cex_step_s,
             include_dirs,
-        } => verify_cmd::verify(&paths, &out, max_states, cex_step_s, &include_dirs)
-            .map_err(Failed::Findings)?,
+            deny_warnings,
+        } => verify_cmd::verify(
+            &paths,
+            &out,
+            max_states,
+            cex_step_s,
+            &include_dirs,
+            deny_warnings,
+        )
+        .map_err(Failed::Findings)?,
         Command::Nodes => tree_cmds::nodes(),
         Command::Tick {
             file,

@@ -136,6 +136,14 @@ fn run_task(
                 series.marks.push((ts, format!("{name}{g}")));
             }
         }
+        // A property violated for the first time at this step: on `/mocaman/properties`.
+        for v in run.monitor.first_violated_at(t.now_ns) {
+            rec.property_violation(
+                t.now_ns,
+                &format!("{} at {:.3} s: {}", v.name, v.first_s, v.message),
+            )
+            .map_err(|e| e.to_string())?;
+        }
         if t.now_ns.is_multiple_of(100_000_000) {
             bar.set_position(t.now_ns / 100_000_000);
         }
@@ -179,6 +187,22 @@ fn run_task(
             ),
             other => format!("task `{}` ended {other}", summary.task),
         })
+    } else if !summary.property_violations.is_empty() {
+        let names: Vec<&str> = summary
+            .property_violations
+            .iter()
+            .map(|v| v.name.as_str())
+            .collect();
+        Some(format!(
+            "task `{}` succeeded but violated {}: {}",
+            summary.task,
+            if names.len() == 1 {
+                "a property"
+            } else {
+                "properties"
+            },
+            names.join(", ")
+        ))
     } else {
         None
     };

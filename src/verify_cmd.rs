@@ -49,6 +49,7 @@ pub fn verify(
     max_states: usize,
     step_s: f64,
     include_dirs: &[PathBuf],
+    deny_warnings: bool,
 ) -> Result<String, String> {
     let params = SupervisorParams::new(&SupervisorConfig::default())?;
     let mut text = String::new();
@@ -65,7 +66,7 @@ pub fn verify(
         );
         let static_errors = findings
             .iter()
-            .filter(|x| x.severity == Severity::Error)
+            .filter(|x| x.severity == Severity::Error || deny_warnings)
             .count();
         for x in &findings {
             let _ = writeln!(text, "  {}", x.render(&spec).replace('\n', "\n  "));
@@ -116,7 +117,8 @@ pub fn verify(
                 let stem = f.file_stem().and_then(|s| s.to_str()).unwrap_or("task");
                 std::fs::create_dir_all(out_dir)
                     .map_err(|e| format!("{}: {e}", out_dir.display()))?;
-                let path = out_dir.join(format!("{stem}.{}.scenario.ron", model.name(cex.property)));
+                let path =
+                    out_dir.join(format!("{stem}.{}.scenario.ron", model.name(cex.property)));
                 std::fs::write(&path, trace::scenario(&model, cex, base, step_s))
                     .map_err(|e| format!("{}: {e}", path.display()))?;
                 let _ = writeln!(
@@ -135,6 +137,9 @@ pub fn verify(
     }
     if failed == 0 {
         let _ = write!(text, "verified: every property holds");
+        if deny_warnings {
+            let _ = write!(text, ", no warnings");
+        }
         Ok(text)
     } else {
         Err(format!("{text}{failed} task(s) failed verification"))

@@ -744,3 +744,28 @@ fn exports_mean_what_the_task_means() {
     assert_eq!(code, 2);
     assert!(err.contains("never tick a completed child again"), "{err}");
 }
+
+#[test]
+fn verify_deny_warnings_fails_on_a_warning_and_passes_the_shipped_tasks() {
+    // `call_without_timeout` has one finding, a warning (`human_waits`): verified without the flag.
+    let (code, out, err) = mocaman(&["verify", "tests/verify_mutants/call_without_timeout.ron"]);
+    assert_eq!(code, 0, "{out}{err}");
+    assert!(out.contains("warning[human_waits]"), "{out}");
+    let (code, out, err) = mocaman(&[
+        "verify",
+        "--deny-warnings",
+        "tests/verify_mutants/call_without_timeout.ron",
+    ]);
+    assert_eq!(code, 1, "{out}{err}");
+    let (code, out, err) = mocaman(&["verify", "--deny-warnings", "tasks/"]);
+    assert_eq!(code, 0, "{out}{err}");
+    assert!(
+        out.contains("verified: every property holds, no warnings"),
+        "{out}"
+    );
+    // A signal property is reported as monitored only, never as holding.
+    assert!(
+        out.contains("gentle_carry                           monitored only"),
+        "{out}"
+    );
+}

@@ -715,7 +715,9 @@ impl<'a> Model<'a> {
     }
     /// The property called `name`.
     pub fn property(&self, name: &str) -> Option<Property> {
-        self.properties().into_iter().find(|p| self.name(*p) == name)
+        self.properties()
+            .into_iter()
+            .find(|p| self.name(*p) == name)
     }
     /// A property's name.
     pub fn name(&self, p: Property) -> &str {
@@ -731,12 +733,14 @@ impl<'a> Model<'a> {
     /// What it says (and, for a mistake the library knows, what the robot would do).
     pub fn doc(&self, p: Property) -> String {
         match p {
-            Property::Written(i) => self.props.defs().get(i as usize).map_or(String::new(), |d| {
-                match &d.consequence {
+            Property::Written(i) => self
+                .props
+                .defs()
+                .get(i as usize)
+                .map_or(String::new(), |d| match &d.consequence {
                     Some(c) => format!("{}; else {c}", d.doc),
                     None => d.doc.clone(),
-                }
-            }),
+                }),
             other => other.reachability_doc().unwrap_or("").to_string(),
         }
     }

@@ -220,7 +220,10 @@ impl Compiler<'_> {
                 let mut acc = self.state(first);
                 for g in it {
                     let b = self.state(g);
-                    acc = self.push(if and { Op::And(acc, b) } else { Op::Or(acc, b) }, String::new());
+                    acc = self.push(
+                        if and { Op::And(acc, b) } else { Op::Or(acc, b) },
+                        String::new(),
+                    );
                 }
                 acc
             }
@@ -501,16 +504,24 @@ impl PropertySet {
                             *s = now.saturating_add(ns);
                         }
                         if *s != NONE && now > *s {
-                            violated(k, Why::Late {
-                                since_ns: s.saturating_sub(ns),
-                            }, v);
+                            violated(
+                                k,
+                                Why::Late {
+                                    since_ns: s.saturating_sub(ns),
+                                },
+                                v,
+                            );
                             *s = NONE;
                         }
                     }
                     if f.finished && *s != NONE {
-                        violated(k, Why::NotBeforeEnd {
-                            since_ns: s.saturating_sub(ns),
-                        }, v);
+                        violated(
+                            k,
+                            Why::NotBeforeEnd {
+                                since_ns: s.saturating_sub(ns),
+                            },
+                            v,
+                        );
                         *s = NONE;
                     }
                 }
@@ -612,7 +623,10 @@ impl PropertySet {
                 continue;
             }
             seen.push(t);
-            out.push(format!("{t}={}", v.get(a as usize).copied().unwrap_or(false)));
+            out.push(format!(
+                "{t}={}",
+                v.get(a as usize).copied().unwrap_or(false)
+            ));
         }
         out.join(", ")
     }
@@ -626,10 +640,7 @@ impl PropertySet {
                 "the limit passed (started at {:.3} s)",
                 since_ns as f64 * 1e-9
             ),
-            Why::TooShort { until_ns } => format!(
-                "broken before {:.3} s",
-                until_ns as f64 * 1e-9
-            ),
+            Why::TooShort { until_ns } => format!("broken before {:.3} s", until_ns as f64 * 1e-9),
             Why::Broken => "the condition before `until` failed first".to_string(),
             Why::NotBeforeEnd { since_ns } if since_ns == NONE => {
                 "the task ended with it pending".to_string()
@@ -649,7 +660,9 @@ impl PropertySet {
 
     /// The runtime's reaction to property `k`.
     pub fn on_violation(&self, k: usize) -> OnViolation {
-        self.defs.get(k).map_or(OnViolation::Report, |d| d.on_violation)
+        self.defs
+            .get(k)
+            .map_or(OnViolation::Report, |d| d.on_violation)
     }
 }
 
@@ -664,7 +677,11 @@ fn prop(p: &Prop, f: &Frame, kinds: &[Vec<mocaman_tree::NodeId>]) -> bool {
             })
         }),
         Prop::Const(b) => b,
-        Prop::Node(n, s) => f.tree.nodes.get(n.0 as usize).is_some_and(|x| x.status == s),
+        Prop::Node(n, s) => f
+            .tree
+            .nodes
+            .get(n.0 as usize)
+            .is_some_and(|x| x.status == s),
         Prop::Task(s) => f.tree.nodes.first().is_some_and(|x| x.status == s),
         Prop::Mode(m) => matches!(
             (m, f.mode),

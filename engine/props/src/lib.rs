@@ -11,6 +11,7 @@
 //!
 //! The language and the three checks are documented in docs/verify.md §Properties.
 
+mod atoms;
 pub mod eval;
 pub mod lang;
 
@@ -37,9 +38,17 @@ pub const DEFAULTS: [&str; 6] = [
 ];
 
 /// The library's entries, parsed against `spec` (an entry may name a behaviour).
-fn library(spec: Option<&TreeSpec>, p_kinds: &mut Vec<(String, Vec<mocaman_tree::NodeId>)>) -> Result<Vec<PropertyDef>, Vec<Diagnostic>> {
+fn library(
+    spec: Option<&TreeSpec>,
+    p_kinds: &mut Vec<(String, Vec<mocaman_tree::NodeId>)>,
+) -> Result<Vec<PropertyDef>, Vec<Diagnostic>> {
     let v = ron_reader::parse(LIBRARY).map_err(|e| {
-        vec![Diagnostic::new(LIBRARY_FILE, LIBRARY, e.pos, format!("syntax: {}", e.message))]
+        vec![Diagnostic::new(
+            LIBRARY_FILE,
+            LIBRARY,
+            e.pos,
+            format!("syntax: {}", e.message),
+        )]
     })?;
     let mut p = lang::Parser {
         spec,
@@ -150,7 +159,9 @@ fn prop_text(spec: &TreeSpec, kinds: &[(String, Vec<mocaman_tree::NodeId>)], p: 
         Prop::Node(n, s) => format!(
             "{}(\"{}\")",
             status(s),
-            spec.nodes.get(n.0 as usize).map_or("?", |x| x.name.as_str())
+            spec.nodes
+                .get(n.0 as usize)
+                .map_or("?", |x| x.name.as_str())
         ),
         Prop::Task(s) => format!("Task({})", status(s).to_lowercase()),
         Prop::Mode(m) => format!("Mode({})", format!("{m:?}").to_lowercase()),
@@ -194,7 +205,10 @@ pub fn commanders(spec: &TreeSpec, state: &TreeState) -> [u8; 5] {
     let mut out = [0u8; 5];
     for (i, n) in spec.nodes.iter().enumerate() {
         if let Kind::Leaf(l) = n.kind
-            && state.nodes.get(i).is_some_and(|s| s.status == Status::Running)
+            && state
+                .nodes
+                .get(i)
+                .is_some_and(|s| s.status == Status::Running)
             && let Some(leaf) = spec.leaves.get(l as usize)
         {
             for r in leaf.manifest.resources {

@@ -171,7 +171,11 @@ impl PropertyMonitor {
 
     /// The properties first violated at `now_ns` (for the recording, which writes each once).
     pub fn first_violated_at(&self, now_ns: u64) -> Vec<Violation> {
-        if !self.records.iter().any(|r| r.first.is_some_and(|(t, _)| t == now_ns)) {
+        if !self
+            .records
+            .iter()
+            .any(|r| r.first.is_some_and(|(t, _)| t == now_ns))
+        {
             return Vec::new();
         }
         self.violations_first_at(Some(now_ns))

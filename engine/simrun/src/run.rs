@@ -75,9 +75,8 @@ impl SimRun {
     /// Load the task and the scenario, build the world and the robot's software.
     pub fn new(task: &Path, scenario: Scenario, opts: &RunOptions) -> Result<Self, RunError> {
         let spec = load_task(task)?;
-        let monitor = PropertyMonitor::new(
-            mocaman_props::properties_of(&spec).map_err(RunError::Task)?,
-        );
+        let monitor =
+            PropertyMonitor::new(mocaman_props::properties_of(&spec).map_err(RunError::Task)?);
         let (cfg, model, settings) = read_robot(opts)?;
         let opts = SoftwareOptions {
             no_stiffness_raise: scenario.no_stiffness_raise,

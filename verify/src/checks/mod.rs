@@ -14,6 +14,7 @@ pub mod human_waits;
 pub mod outcomes;
 pub mod resources;
 pub mod shared_keys;
+pub mod timeout_over_holding;
 pub mod unreachable;
 pub mod written_before_read;
 
@@ -34,6 +35,7 @@ pub fn run(spec: &TreeSpec) -> Vec<Finding> {
     out.extend(unreachable::check(spec));
     out.extend(condition_checked_once::check(spec));
     out.extend(written_before_read::check(spec));
+    out.extend(timeout_over_holding::check(spec));
     out.sort_by_key(|f| (std::cmp::Reverse(f.severity), f.node));
     out
 }
