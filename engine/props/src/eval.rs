@@ -3,7 +3,7 @@
 //! `Hash + Eq`, and its times can be shifted by the model's time abstraction), the run-time
 //! monitor keeps one per run and steps it at the control rate without allocating.
 //!
-//! Semantics (finite traces, judged at the task's end; docs/verify.md §The property language):
+//! Semantics (finite traces, judged at the task's end; docs/verify.md §Language):
 //! - state formulas are evaluated at every step, past-time operators over the steps so far;
 //! - `Always(B)`: B holds at every step; a future form under `Always` (alone or as the consequence
 //!   of an `Implies`) is an obligation started at every step where its condition holds;

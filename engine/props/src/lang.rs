@@ -3,7 +3,7 @@
 //!
 //! A property is `Property(name: "...", doc: "...", check: F, on_violation: report|hold,
 //! consequence: "...")` or `Use("library_name")`. `check` is a temporal pattern over state
-//! formulas (docs/verify.md §The property language):
+//! formulas (docs/verify.md §Language):
 //! - at the top: `Always(B)`, `Never(S)`, `Eventually(S)`, `Until(S, S)`, `Within(..)`,
 //!   `ForAtLeast(..)`, or a state formula `S` (true at the first step);
 //! - under `Always`, `B` is a state formula, a future form, or `Implies(S, future form)`: the
