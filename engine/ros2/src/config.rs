@@ -46,6 +46,13 @@ impl Qos {
         durability: Durability::Volatile,
         depth: 10,
     };
+    /// Reliable, transient local, depth 1 (a latched topic: the last message is kept for
+    /// subscribers that come later).
+    pub const LATCHED: Qos = Qos {
+        reliability: Reliability::Reliable,
+        durability: Durability::TransientLocal,
+        depth: 1,
+    };
     /// Best effort, volatile, depth 5 (rclcpp's sensor-data profile).
     pub const SENSOR: Qos = Qos {
         reliability: Reliability::BestEffort,
@@ -95,6 +102,15 @@ pub struct Topics {
     pub hand: TopicConfig,
     /// Status: mode, active node, faults (std_msgs/String).
     pub status: TopicConfig,
+    /// The tree's status changes (diagnostic_msgs/DiagnosticArray: one status per node whose
+    /// status changed in a tick, `crate::diagnostics`).
+    pub tree: TopicConfig,
+    /// The tree's description, latched (std_msgs/String holding JSON; transient local, so that a
+    /// subscriber that comes later still gets it).
+    pub tree_description: TopicConfig,
+    /// The backend's health at 1 Hz of the robot's clock (diagnostic_msgs/DiagnosticArray), as
+    /// ROS 2 drivers report theirs.
+    pub diagnostics: TopicConfig,
 }
 
 impl Default for Topics {
@@ -110,13 +126,22 @@ impl Default for Topics {
             base_twist: topic("/robot/robotnik_base_control/cmd_vel", Qos::RELIABLE),
             hand: topic("/softhand/closure", Qos::RELIABLE),
             status: topic("/mocaman/status", Qos::RELIABLE),
+            tree: topic(
+                "/mocaman/tree",
+                Qos {
+                    depth: 100,
+                    ..Qos::RELIABLE
+                },
+            ),
+            tree_description: topic("/mocaman/tree_description", Qos::LATCHED),
+            diagnostics: topic("/diagnostics", Qos::RELIABLE),
         }
     }
 }
 
 impl Topics {
     /// (role, topic, ROS type) of every topic, inputs first.
-    pub fn all(&self) -> [(&'static str, &TopicConfig, &'static str); 10] {
+    pub fn all(&self) -> [(&'static str, &TopicConfig, &'static str); 13] {
         [
             (
                 "joint_states",
@@ -140,6 +165,17 @@ impl Topics {
             ("base_twist", &self.base_twist, "geometry_msgs/msg/Twist"),
             ("hand", &self.hand, "std_msgs/msg/Float64"),
             ("status", &self.status, "std_msgs/msg/String"),
+            ("tree", &self.tree, "diagnostic_msgs/msg/DiagnosticArray"),
+            (
+                "tree_description",
+                &self.tree_description,
+                "std_msgs/msg/String",
+            ),
+            (
+                "diagnostics",
+                &self.diagnostics,
+                "diagnostic_msgs/msg/DiagnosticArray",
+            ),
         ]
     }
 }

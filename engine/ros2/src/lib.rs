@@ -12,10 +12,13 @@
 //!   configuration, drained through [`inputs`].
 //! - [`backend`]: `mocaman run --backend ros2`: the control loop, its threads, its clocks and its
 //!   report.
+//! - [`diagnostics`]: the tree's status changes, its description and the backend's health as
+//!   ROS 2 diagnostics (`diagnostic_msgs/DiagnosticArray`).
 //! - [`error`]: the crate's one error, [`Ros2Error`].
 
 pub mod backend;
 pub mod config;
+pub mod diagnostics;
 pub mod error;
 pub mod inputs;
 pub mod link;

@@ -274,6 +274,7 @@ pub struct Link {
     base_twist: Publisher<Twist>,
     hand: Publisher<Float64Msg>,
     status: Publisher<StringMsg>,
+    diagnostics: Option<crate::diagnostics::Publishers>,
     mapper: JointMapper,
     codes: std::collections::BTreeMap<String, String>,
     inputs: [Input; 6],
@@ -425,6 +426,11 @@ impl Link {
         let twist_stop = Some(TwistStop {
             publisher: publ!(base_twist),
         });
+        let diagnostics = Some(crate::diagnostics::Publishers {
+            tree: publ!(tree),
+            tree_description: publ!(tree_description),
+            health: publ!(diagnostics),
+        });
         let command_topics = vec![
             (
                 arm_torque.guid(),
@@ -463,6 +469,7 @@ impl Link {
             base_twist,
             hand,
             status,
+            diagnostics,
             mapper: JointMapper::new(&cfg.arm_joint_names),
             codes: cfg.gesture_codes.clone(),
             inputs: std::array::from_fn(|i| Input {
@@ -696,6 +703,11 @@ impl Link {
     /// The publisher the watchdog thread stops the base with (once; `None` after).
     pub fn take_twist_stop(&mut self) -> Option<TwistStop> {
         self.twist_stop.take()
+    }
+
+    /// The diagnostics' publishers (the tree, its description, the health; once, `None` after).
+    pub fn take_diagnostics(&mut self) -> Option<crate::diagnostics::Publishers> {
+        self.diagnostics.take()
     }
 
     /// The watch of the discovery events (QoS mismatches on our subscriptions, the readers our
