@@ -9,9 +9,11 @@
 //! [`TreeOutput`]: mocaman_runtime::software::TreeOutput
 
 use super::clock::{Metronome, PERIOD_NS, TREE_PERIOD_NS, Waiter, Wake, wall_ns};
+use super::health::HealthWindow;
 use super::report::{Ended, Histogram, Report, status_line};
 use super::threads::{self, Handoff, MAX_PHASES, Shared, node_name, realtime};
 use crate::config::Ros2Config;
+use crate::diagnostics::{Health, Publishers};
 use crate::error::Ros2Error;
 use crate::inputs::Counters;
 use crate::link::{Discovery, Latest, Link};
@@ -126,6 +128,10 @@ pub(crate) struct ControlParts<'a> {
     pub(crate) ticks_w: rtrb::Producer<Tick>,
     pub(crate) ticks_r: rtrb::Consumer<Tick>,
     pub(crate) recorder: Option<Recorder>,
+    /// The health snapshots, one per second of the robot's clock, to the diagnostics thread.
+    pub(crate) health_w: rtrb::Producer<Health>,
+    /// The tree's diagnostics publishers (`None`: not published).
+    pub(crate) tree_publishers: Option<&'a Publishers>,
 }
 
 fn publish(link: &Link, report: &mut Report, tau: &[f64; 7], tw: &[f64; 3], hand: f64) {
@@ -275,7 +281,7 @@ pub(crate) fn control<'scope>(
     discovery: &Mutex<Discovery>,
     sh: &'scope Shared,
     t_wall0: Instant,
-    parts: ControlParts<'_>,
+    parts: ControlParts<'scope>,
     scope: &'scope std::thread::Scope<'scope, '_>,
 ) -> Result<Report, Ros2Error> {
     let ControlParts {
@@ -292,6 +298,8 @@ pub(crate) fn control<'scope>(
         mut ticks_w,
         ticks_r,
         recorder,
+        mut health_w,
+        tree_publishers,
     } = parts;
     let mut last_now: Option<u64> = None;
     let scheduling = realtime(cfg.control.realtime_priority);
@@ -309,7 +317,13 @@ pub(crate) fn control<'scope>(
     let task_name = spec.name.clone();
     let tree_spec = spec.clone();
     // The tree's thread: its leaves are built there and never leave it.
-    let tree = scope.spawn(move || threads::tree(sh, tree_spec, world_from_ee, k0, tin_r, tout_w));
+    let wire = threads::TreeWire {
+        publishers: tree_publishers,
+        node: cfg.node_name.clone(),
+        t0_ns: first.now_ns,
+    };
+    let tree =
+        scope.spawn(move || threads::tree(sh, tree_spec, world_from_ee, k0, tin_r, tout_w, wire));
     // The recorder's thread.
     let rec_spec = spec.clone();
     let recorder_thread = scope.spawn(move || threads::recorder(sh, recorder, &rec_spec, ticks_r));
@@ -358,6 +372,7 @@ pub(crate) fn control<'scope>(
     let mut hand = 0.0f64;
     let mut next_record_ns = t0_ns;
     let mut next_status_ns = t0_ns;
+    let mut health = HealthWindow::new(t0_ns);
     let mut last_cmd: ([f64; 7], [f64; 3], f64);
     let mut end_out;
     let max_ns = max_duration_s.map(|s| (s * 1e9) as u64);
@@ -400,8 +415,10 @@ pub(crate) fn control<'scope>(
         if let Some(r) = link.latest.wrench_received_ns {
             report.latency.add(wall_ns().saturating_sub(r));
         }
-        report.cycle_time.add(start.elapsed().as_nanos() as u64);
+        let compute_ns = start.elapsed().as_nanos() as u64;
+        report.cycle_time.add(compute_ns);
         report.cycles += 1;
+        health.cycle(compute_ns);
         let beat = t_wall0.elapsed().as_nanos() as u64;
         let gap_ms = beat.saturating_sub(sh.heartbeat_ns.load(Ordering::Relaxed)) as f64 * 1e-6;
         if report.cycles > 1 && gap_ms > report.longest_gap_ms.0 {
@@ -419,6 +436,19 @@ pub(crate) fn control<'scope>(
             );
             if link.publish_status(&line).is_err() {
                 report.publish_errors += 1;
+            }
+        }
+        if m.now_ns >= health.next_ns {
+            let h = health.snapshot(
+                &m,
+                &report,
+                waiter.metronome.missed,
+                link,
+                cfg,
+                (&sensed.verdict.mode, out.status, out.active_leaf),
+            );
+            if health_w.push(h).is_err() {
+                health.dropped += 1;
             }
         }
         if m.now_ns >= next_record_ns {

@@ -10,6 +10,9 @@
 //! - **watchdog**: publishes a zero twist when no control cycle has completed for `watchdog_s`
 //!   (the control loop stalled, or no joint state arrives under trigger `JointStates`); reports
 //!   QoS mismatches on the subscriptions.
+//! - **diagnostics**: publishes the control loop's health snapshots (one per second of the
+//!   robot's clock, through an `rtrb` ring) on `/diagnostics` ([`crate::diagnostics`]); the tree
+//!   thread publishes the tree's status changes and its description.
 //!
 //! Hand-offs between our threads are wait-free: `triple_buffer` for the latest [`TreeInput`] and
 //! [`TreeOutput`], an `rtrb` ring for the ticks (a full ring drops the tick and counts it; the
@@ -24,10 +27,11 @@
 //!
 //! The files: [`cycle`] the control loop (the start-up, the cycle, the way out), [`threads`] the
 //! other threads and what they share, [`clock`] the clocks and the wait for a cycle, [`report`]
-//! what the run did.
+//! what the run did, [`health`] the control loop's health snapshots.
 
 mod clock;
 mod cycle;
+mod health;
 mod report;
 mod threads;
 
@@ -37,7 +41,9 @@ pub use report::{Ended, Histogram, Report, status_line};
 pub use threads::{MAX_PHASES, realtime};
 
 use crate::config::{Ros2Config, Trigger};
+use crate::diagnostics::{Health, HealthContext};
 use crate::error::Ros2Error;
+use crate::link::INPUT_ROLES;
 use crate::link::Link;
 use clock::Waiter;
 use cycle::ControlParts;
@@ -81,6 +87,9 @@ pub fn run(opts: &BackendOptions, stop: Arc<AtomicBool>) -> Result<Report, Ros2E
         message: "the watchdog's publisher was taken already".into(),
     })?;
     let discovery = std::sync::Mutex::new(link.discovery());
+    let diag_publishers = link.take_diagnostics();
+    let mismatches = std::sync::Mutex::new(Vec::<String>::new());
+    let (health_w, health_r) = rtrb::RingBuffer::<Health>::new(16);
     let recorder = match &opts.record {
         Some(dir) => Some(Recorder::create(dir)?),
         None => None,
@@ -106,8 +115,35 @@ pub fn run(opts: &BackendOptions, stop: Arc<AtomicBool>) -> Result<Report, Ros2E
         let rt = cfg.control.realtime_priority;
         let disc = &discovery;
         let stop_twist = &twist_stop;
-        let watchdog =
-            scope.spawn(move || threads::watchdog(sh, disc, stop_twist, t_wall0, watchdog_ns, rt));
+        let found = &mismatches;
+        let watchdog = scope.spawn(move || {
+            threads::watchdog(sh, disc, found, stop_twist, t_wall0, watchdog_ns, rt)
+        });
+        let diag_spec = spec.clone();
+        let diag_cx = HealthContext {
+            node: cfg.node_name.clone(),
+            roles: INPUT_ROLES,
+            topics: std::array::from_fn(|i| {
+                cfg.topics
+                    .all()
+                    .iter()
+                    .find(|t| t.0 == INPUT_ROLES[i])
+                    .map(|t| t.1.name.clone())
+                    .unwrap_or_default()
+            }),
+            trigger: format!("{:?}", cfg.control.trigger),
+            scheduling: match cfg.control.realtime_priority {
+                Some(p) => format!("SCHED_FIFO {p} requested"),
+                None => "normal".into(),
+            },
+            period_ns: PERIOD_NS,
+        };
+        let diag_pubs = diag_publishers.as_ref();
+        let diag = scope.spawn(move || {
+            if let Some(p) = diag_pubs {
+                threads::diagnostics(sh, p, &diag_cx, &diag_spec, found, t_wall0, health_r);
+            }
+        });
         let waiter = Waiter {
             trigger: cfg.control.trigger,
             metronome: Metronome::new(),
@@ -135,10 +171,13 @@ pub fn run(opts: &BackendOptions, stop: Arc<AtomicBool>) -> Result<Report, Ros2E
                 ticks_w,
                 ticks_r,
                 recorder,
+                health_w,
+                tree_publishers: diag_publishers.as_ref(),
             },
             scope,
         );
         shared.done.store(true, Ordering::Release);
+        let _ = diag.join();
         let mismatches = watchdog.join().unwrap_or_default();
         let mut report = result?;
         report.qos_mismatches = mismatches;

@@ -1,12 +1,14 @@
 //! The backend's threads other than the control loop, and what they share with it: the
 //! watchdog (a zero twist when the control cycles stop; the QoS mismatches), the tree (its
-//! leaves built and ticked there), the recorder (the bag), and the control thread's real-time
-//! scheduling.
+//! leaves built and ticked there; its status changes published), the recorder (the bag), the
+//! diagnostics (the health snapshots published), and the control thread's real-time scheduling.
 //!
-//! Hand-offs are wait-free: `triple_buffer` for the latest [`TreeInput`] and [`Handoff`], an
-//! `rtrb` ring for the ticks, atomics in [`Shared`] for the heartbeat and the stop flag.
+//! Hand-offs are wait-free: `triple_buffer` for the latest [`TreeInput`] and [`Handoff`], `rtrb`
+//! rings for the ticks and the health snapshots, atomics in [`Shared`] for the heartbeat and the
+//! stop flag.
 
 use super::clock::TREE_PERIOD_NS;
+use crate::diagnostics::{Health, HealthContext, Publishers, TreeWatch, description, health_array};
 use crate::error::Ros2Error;
 use crate::link::{Discovery, TwistStop};
 use mocaman_robot::Se3;
@@ -90,10 +92,12 @@ impl Shared {
 
 /// The watchdog thread's body until the run is done: the base stops even when the control loop
 /// does not run (a zero twist every 10 ms after `watchdog_ns` without a cycle, `t_wall0` the
-/// run's start); the QoS mismatches found, each once.
+/// run's start); the QoS mismatches found, each once (also added to `found` as they are found,
+/// for the diagnostics).
 pub(crate) fn watchdog(
     sh: &Shared,
     disc: &Mutex<Discovery>,
+    found_shared: &Mutex<Vec<String>>,
     twist_stop: &TwistStop,
     t_wall0: Instant,
     watchdog_ns: u64,
@@ -110,6 +114,9 @@ pub(crate) fn watchdog(
             if !seen.contains(&m) {
                 if warn {
                     eprintln!("warning: QoS mismatch: {m}");
+                }
+                if let Ok(mut f) = found_shared.lock() {
+                    f.push(m.clone());
                 }
                 seen.push(m);
             }
@@ -144,9 +151,19 @@ pub(crate) fn watchdog(
     mismatches
 }
 
+/// What the tree thread publishes with: the publishers (`None`: nothing published), the ROS 2
+/// node's name (the statuses' hardware id), the first cycle's time (ns).
+pub(crate) struct TreeWire<'a> {
+    pub(crate) publishers: Option<&'a Publishers>,
+    pub(crate) node: String,
+    pub(crate) t0_ns: u64,
+}
+
 /// The tree thread's body: the task's leaves built here (they never leave it), a tick every
 /// 10 ms of the cycles' clock on the latest [`TreeInput`], each output handed back with the
-/// phases' statuses; the tree's status, reason and phases at the end.
+/// phases' statuses; the tree's status, reason and phases at the end. The tree's description is
+/// published first (latched), then after each tick the nodes whose status changed
+/// ([`TreeWatch`]): off the control thread.
 pub(crate) fn tree(
     sh: &Shared,
     spec: TreeSpec,
@@ -154,7 +171,14 @@ pub(crate) fn tree(
     k0: f64,
     mut tin_r: triple_buffer::Output<Option<TreeInput>>,
     mut tout_w: triple_buffer::Input<Option<Handoff>>,
+    wire: TreeWire<'_>,
 ) -> Result<(Status, Option<String>, [Status; MAX_PHASES]), Ros2Error> {
+    let mut watch = TreeWatch::new(&spec, &wire.node, wire.t0_ns);
+    if let Some(p) = wire.publishers
+        && let Err(e) = p.publish_description(description(&spec, &wire.node))
+    {
+        eprintln!("warning: {e}");
+    }
     let mut runner = TaskRunner::new(spec, world_from_ee, k0)?;
     let mut next_ns: Option<u64> = None;
     loop {
@@ -169,6 +193,12 @@ pub(crate) fn tree(
             && next_ns.is_none_or(|n| input.now_ns >= n)
         {
             let out = runner.tick(&input);
+            if let Some(p) = wire.publishers
+                && let Some(a) = watch.changes(&runner.spec, &runner.state, input.now_ns)
+            {
+                // A failed publication is not the tree's failure; the status topic still tells.
+                let _ = p.publish_tree(a);
+            }
             let phases = phase_statuses(&runner);
             tout_w.write(Some((out, phases)));
             next_ns = Some((input.now_ns / TREE_PERIOD_NS + 1) * TREE_PERIOD_NS);
@@ -206,4 +236,46 @@ pub(crate) fn recorder(
         std::thread::sleep(Duration::from_millis(5));
     }
     Ok(Some(rec.finish()?))
+}
+
+/// The diagnostics thread's body until the run is done: each health snapshot from the control
+/// loop published on the diagnostics topic as it arrives (one per second of the robot's clock),
+/// with the QoS mismatches the watchdog found; while the control loop is silent (cycles began
+/// and none completed for 2 s of wall time), the last snapshot again every second, its control
+/// loop's status `ERROR` ("no control cycle for ... s"), so that the silence shows in the tools.
+pub(crate) fn diagnostics(
+    sh: &Shared,
+    publishers: &Publishers,
+    cx: &HealthContext,
+    spec: &TreeSpec,
+    mismatches: &Mutex<Vec<String>>,
+    t_wall0: Instant,
+    mut health_r: rtrb::Consumer<Health>,
+) {
+    let mut prev: Option<Health> = None;
+    let mut last_publish = Instant::now();
+    let publish = |h: &Health, prev: Option<&Health>, silent_s: Option<f64>| {
+        let m = mismatches.lock().map(|m| m.clone()).unwrap_or_default();
+        let stops = sh.watchdog_stops.load(Ordering::Relaxed);
+        let leaf = node_name(spec, h.active_leaf);
+        let _ = publishers.publish_health(health_array(h, prev, cx, &m, stops, silent_s, leaf));
+    };
+    while !sh.done.load(Ordering::Acquire) {
+        while let Ok(h) = health_r.pop() {
+            publish(&h, prev.as_ref(), None);
+            prev = Some(h);
+            last_publish = Instant::now();
+        }
+        let now = t_wall0.elapsed().as_nanos() as u64;
+        let silent_ns = now.saturating_sub(sh.heartbeat_ns.load(Ordering::Acquire));
+        if sh.cycling.load(Ordering::Acquire)
+            && silent_ns > 2_000_000_000
+            && last_publish.elapsed() >= Duration::from_secs(1)
+            && let Some(h) = prev
+        {
+            publish(&h, Some(&h), Some(silent_ns as f64 * 1e-9));
+            last_publish = Instant::now();
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
 }
