@@ -6,7 +6,8 @@
 #  2. co_carry to success over DDS, the peer running the simulator's physics in lock-step
 #     (sim_peer.py + the sim_bridge example), its FT, odometry and motion capture stamped by their
 #     own clocks (+0.5, -2, +0.3 ms), its summary the simulator's (summary_match.py), and its
-#     recording read back by the MCAP readers;
+#     recording read back by the MCAP readers; meanwhile tree_peer.py decodes the tree's status
+#     changes, its latched description and /diagnostics, and checks them against the run's summary;
 #  3. the same task with the peer going silent at 20 s (the watchdog must stop the base within
 #     0.5 s), then Ctrl-C (the robot left commanded to stop, its torque ramped to zero within the
 #     rate limit as the peer receives it, the recording closed).
@@ -31,14 +32,19 @@ run() {
   echo "--- 2. co_carry over DDS, the simulator's physics in the peer, each driver on its own clock"
   # The FT stamps 0.5 ms ahead of the joint states (the cycle's time), odometry 2 ms behind, motion
   # capture 0.3 ms ahead: within the 1 ms skew every sample is fresh.
+  "$python" "$here/tree_peer.py" --watch "$out/tree_peer.json" --seconds 300 & tree_peer=$!
   "$python" "$here/sim_peer.py" --bridge "$bin/examples/sim_bridge" \
     --scenario tasks/co_carry.scenario.ron --codes \
     --ft-offset-us 500 --odom-offset-us -2000 --pose-offset-us 300 & peer=$!
   "$bin/mocaman" run tasks/co_carry.ron --backend ros2 --config "$here/carry.ron" --out "$out/carry_bag" \
     > "$out/carry.txt" 2>&1 || rc=1
   wait "$peer" || rc=1
+  wait "$tree_peer" || rc=1
   cat "$out/carry.txt"
   [ $rc = 0 ] || { echo "FAILED: co_carry over DDS"; exit 1; }
+  # The tree's statuses and the backend's health on the wire, against the run's summary.
+  "$python" "$here/tree_peer.py" --check "$out/tree_peer.json" "$out/carry.txt" \
+    || { echo "FAILED: the tree and /diagnostics on the wire"; exit 1; }
   # The summary tells the simulator's story of the same task and scenario (phases, gestures,
   # clamp and supervisor events).
   "$bin/mocaman" run tasks/co_carry.ron --out "$out/sim_bag" > "$out/sim.txt"
@@ -57,7 +63,7 @@ run() {
   grep -qE "watchdog stops: [1-9]" "$out/stall.txt" || { echo "FAILED: the watchdog did not stop the base"; rc=1; }
   "$python" "$root/tests/recording/read_mcap.py" "$out/stall_bag" || rc=1
   [ $rc = 0 ] || { echo "FAILED: silence and Ctrl-C"; exit 1; }
-  echo "ros2 interop: the link, co_carry over DDS, the watchdog and Ctrl-C: all passed"
+  echo "ros2 interop: the link, co_carry over DDS (the tree and /diagnostics on the wire), the watchdog and Ctrl-C: all passed"
 }
 export -f run
 export bin python here root out

@@ -21,6 +21,9 @@ PUBLISHES = {
     "/robot/robotnik_base_control/cmd_vel": "geometry_msgs/msg/Twist",
     "/softhand/closure": "std_msgs/msg/Float64",
     "/mocaman/status": "std_msgs/msg/String",
+    "/mocaman/tree": "diagnostic_msgs/msg/DiagnosticArray",
+    "/mocaman/tree_description": "std_msgs/msg/String",
+    "/diagnostics": "diagnostic_msgs/msg/DiagnosticArray",
 }
 SUBSCRIBES = {
     "/franka/joint_states": "sensor_msgs/msg/JointState",
