@@ -9,7 +9,7 @@
 #     recording read back by the MCAP readers; meanwhile tree_peer.py decodes the tree's status
 #     changes, its latched description and /diagnostics, and checks them against the run's summary;
 #  3. the same task with the peer going silent at 20 s (the watchdog must stop the base within
-#     0.5 s), then Ctrl-C (the robot left commanded to stop, its torque ramped to zero within the
+#     0.5 s, /diagnostics names the silence), then Ctrl-C (the robot left commanded to stop, its torque ramped to zero within the
 #     rate limit as the peer receives it, the recording closed).
 # Usage: interop.sh TARGET_DIR PYTHON OUT_DIR  (TARGET_DIR holds mocaman and examples/)
 set -euo pipefail
@@ -55,12 +55,16 @@ run() {
   echo "--- 3. the peer goes silent at 20 s, then Ctrl-C"
   "$bin/mocaman" run tasks/co_carry.ron --backend ros2 --config "$here/carry.ron" --out "$out/stall_bag" \
     > "$out/stall.txt" 2>&1 & m=$!
+  "$python" "$here/tree_peer.py" --watch "$out/stall_peer.json" --seconds 300 --until-pid $m & tree_peer=$!
   "$python" "$here/sim_peer.py" --bridge "$bin/examples/sim_bridge" \
     --scenario tasks/co_carry.scenario.ron --codes --stall-at 20 --interrupt $m || rc=1
   wait "$m" && { echo "FAILED: an interrupted run must not exit 0"; rc=1; }
   cat "$out/stall.txt"
   grep -q "interrupted: Ctrl-C" "$out/stall.txt" || { echo "FAILED: no interruption reported"; rc=1; }
   grep -qE "watchdog stops: [1-9]" "$out/stall.txt" || { echo "FAILED: the watchdog did not stop the base"; rc=1; }
+  wait "$tree_peer" || rc=1
+  # The silence shows on /diagnostics: the control loop's status turns ERROR.
+  "$python" "$here/tree_peer.py" --check-silence "$out/stall_peer.json" || rc=1
   "$python" "$root/tests/recording/read_mcap.py" "$out/stall_bag" || rc=1
   [ $rc = 0 ] || { echo "FAILED: silence and Ctrl-C"; exit 1; }
   echo "ros2 interop: the link, co_carry over DDS (the tree and /diagnostics on the wire), the watchdog and Ctrl-C: all passed"

@@ -7,9 +7,10 @@
 Watch (during a run): subscribe to the tree and the diagnostics at once, and to the description
 only once the first tree message has arrived, so that the description can only come from the
 writer's transient-local history; record every message; end 1.5 s after the root finished
-(SUCCESS or FAILURE), after 20 s without a message once some came, or after S seconds.
+(SUCCESS or FAILURE), 1.5 s after the process PID ended, after 20 s without a message once some
+came, or after S seconds.
 
-  tree_peer.py --watch OUT.json [--seconds S]
+  tree_peer.py --watch OUT.json [--seconds S] [--until-pid PID]
 
 Check (after the run), against the run's report (its summary, `mocaman run` standard output):
 - the description arrived, late-joined, and lists every node whose status came;
@@ -26,9 +27,16 @@ Check (after the run), against the run's report (its summary, `mocaman run` stan
 
   tree_peer.py --check OUT.json REPORT.txt
 
+Check a silence (the drivers went silent mid-run): after the normal diagnostics, the control
+loop's status (OK, or WARN on a machine whose stalls exceed the 1 ms period) turned `ERROR`,
+`no control cycle for ... s`, the other statuses still there.
+
+  tree_peer.py --check-silence OUT.json
+
 Exit status 1 when a check fails.
 """
 import json
+import os
 import re
 import sys
 import time
@@ -65,7 +73,7 @@ def as_dict(a):
                         "values": {kv.key: kv.value for kv in s.values}} for s in a.status]}
 
 
-def watch(out, seconds):
+def watch(out, seconds, until_pid):
     dp = DomainParticipant(0)
     deep = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.Durability.Volatile,
                Policy.History.KeepLast(100))
@@ -103,6 +111,8 @@ def watch(out, seconds):
             last = now
         if finished is not None and now - finished > 1.5:
             break
+        if until_pid is not None and finished is None and not os.path.exists(f"/proc/{until_pid}"):
+            finished = now
         if (got["tree"] or got["diagnostics"]) and now - last > 20:
             break
         time.sleep(0.01)
@@ -234,9 +244,33 @@ def check(path, report):
     return 0
 
 
+def check_silence(path):
+    diags = json.load(open(path, encoding="utf-8"))["diagnostics"]
+    control = [next((s for s in a["status"] if s["name"] == f"{NODE}: control loop"), None) for a in diags]
+    ok = [i for i, c in enumerate(control) if c and c["level"] in (0, 1)]
+    silent = [i for i, c in enumerate(control)
+              if c and c["level"] == 2 and c["message"].startswith("no control cycle for")]
+    bad = []
+    if not ok:
+        bad.append("no diagnostics with the control loop OK or WARN before the silence")
+    if not silent or (ok and silent[0] < ok[0]):
+        bad.append(f"no control loop ERROR `no control cycle for ... s` after the silence: {[c and (c['level'], c['message']) for c in control[-5:]]}")
+    elif len(diags[silent[0]]["status"]) != len(diags[ok[0]]["status"]):
+        bad.append("the silent diagnostics lack statuses of the normal ones")
+    for b in bad:
+        print(f"FAILED: tree peer: {b}")
+    if bad:
+        return 1
+    print(f"tree peer: the silence on /diagnostics: `{control[silent[0]]['message']}` (ERROR) after "
+          f"{len(ok)} normal ones, {len(silent)} while silent")
+    return 0
+
+
 if __name__ == "__main__":
     if "--watch" in sys.argv:
-        sys.exit(watch(arg("--watch"), float(arg("--seconds", "300"))))
+        sys.exit(watch(arg("--watch"), float(arg("--seconds", "300")), arg("--until-pid")))
+    if "--check-silence" in sys.argv:
+        sys.exit(check_silence(arg("--check-silence")))
     if "--check" in sys.argv:
         i = sys.argv.index("--check")
         sys.exit(check(sys.argv[i + 1], sys.argv[i + 2]))

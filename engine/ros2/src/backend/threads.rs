@@ -241,7 +241,7 @@ pub(crate) fn recorder(
 /// The diagnostics thread's body until the run is done: each health snapshot from the control
 /// loop published on the diagnostics topic as it arrives (one per second of the robot's clock),
 /// with the QoS mismatches the watchdog found; while the control loop is silent (cycles began
-/// and none completed for 2 s of wall time), the last snapshot again every second, its control
+/// and none completed for 1 s of wall time), the last snapshot again every second, its control
 /// loop's status `ERROR` ("no control cycle for ... s"), so that the silence shows in the tools.
 pub(crate) fn diagnostics(
     sh: &Shared,
@@ -269,7 +269,7 @@ pub(crate) fn diagnostics(
         let now = t_wall0.elapsed().as_nanos() as u64;
         let silent_ns = now.saturating_sub(sh.heartbeat_ns.load(Ordering::Acquire));
         if sh.cycling.load(Ordering::Acquire)
-            && silent_ns > 2_000_000_000
+            && silent_ns > 1_000_000_000
             && last_publish.elapsed() >= Duration::from_secs(1)
             && let Some(h) = prev
         {
