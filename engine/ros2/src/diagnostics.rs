@@ -307,6 +307,120 @@ impl InputHealth {
     }
 }
 
+/// What the control loop counts in total, for a [`Health`] snapshot.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Totals {
+    /// Control cycles run since the first.
+    pub cycles: u64,
+    /// Timer periods with no cycle (trigger `Timer`).
+    pub missed_cycles: u64,
+    /// Command publications that failed.
+    pub publish_errors: u64,
+    /// Ticks the recorder could not take.
+    pub recording_dropped: u64,
+    /// Input topics found with two writers.
+    pub conflicts: u32,
+}
+
+/// The health's window on the control thread: the cycles since the last snapshot, their compute
+/// time summed and the largest, and the next snapshot's time (each second of the robot's clock
+/// from the first cycle). Plain counters: neither [`HealthWindow::cycle`] nor
+/// [`HealthWindow::snapshot`] allocates.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct HealthWindow {
+    t0_ns: u64,
+    next_ns: u64,
+    cycles: u64,
+    sum_ns: u64,
+    max_ns: u64,
+    dropped: u64,
+}
+
+impl HealthWindow {
+    /// The window from the first cycle's time `t0_ns`; the first snapshot is due a second later.
+    pub fn new(t0_ns: u64) -> Self {
+        Self {
+            t0_ns,
+            next_ns: t0_ns + 1_000_000_000,
+            cycles: 0,
+            sum_ns: 0,
+            max_ns: 0,
+            dropped: 0,
+        }
+    }
+
+    /// A cycle that computed for `compute_ns`.
+    pub fn cycle(&mut self, compute_ns: u64) {
+        self.cycles += 1;
+        self.sum_ns += compute_ns;
+        self.max_ns = self.max_ns.max(compute_ns);
+    }
+
+    /// Whether a snapshot is due at the cycle's time `now_ns`.
+    pub fn due(&self, now_ns: u64) -> bool {
+        now_ns >= self.next_ns
+    }
+
+    /// A snapshot could not be handed over (counted in the next one).
+    pub fn dropped(&mut self) {
+        self.dropped += 1;
+    }
+
+    /// The snapshot at the cycle's time `now_ns`: the window's figures, the `totals`, each input's
+    /// counters and, for the stamped ones, the age of its latest sample against its staleness
+    /// (`freshness`: the latest stamp, ns, `None` before any, and the staleness, s; in the input
+    /// roles' order); `status`
+    /// the supervisor's mode, the tree's status and its deepest running leaf. The window restarts
+    /// and the next snapshot is due a second later.
+    pub fn snapshot(
+        &mut self,
+        now_ns: u64,
+        totals: Totals,
+        counters: &Counters,
+        roles: &[&'static str; 6],
+        freshness: [(Option<u64>, f64); 6],
+        status: (Mode, Status, Option<u16>),
+    ) -> Health {
+        let inputs = std::array::from_fn(|i| {
+            let (age_ns, stale) = match (STAMPED.contains(&i), freshness[i].0) {
+                (false, _) => (None, false),
+                (true, None) => (None, true),
+                (true, Some(t)) => {
+                    let a = now_ns.saturating_sub(t);
+                    (Some(a), a as f64 * 1e-9 > freshness[i].1)
+                }
+            };
+            InputHealth {
+                age_ns,
+                stale,
+                ..InputHealth::counted(counters, roles[i])
+            }
+        });
+        let h = Health {
+            now_ns,
+            t_s: now_ns.saturating_sub(self.t0_ns) as f64 * 1e-9,
+            cycles: totals.cycles,
+            window_cycles: self.cycles,
+            window_cycle_time_sum_ns: self.sum_ns,
+            window_cycle_time_max_ns: self.max_ns,
+            missed_cycles: totals.missed_cycles,
+            publish_errors: totals.publish_errors,
+            recording_dropped: totals.recording_dropped,
+            health_dropped: self.dropped,
+            inputs,
+            conflicts: totals.conflicts,
+            mode: status.0,
+            tree: status.1,
+            active_leaf: status.2,
+        };
+        self.next_ns = now_ns + 1_000_000_000;
+        self.cycles = 0;
+        self.sum_ns = 0;
+        self.max_ns = 0;
+        h
+    }
+}
+
 /// What a [`Health`] snapshot is published with: the names and figures that do not change per
 /// cycle, and those other threads know.
 #[derive(Clone, Debug)]

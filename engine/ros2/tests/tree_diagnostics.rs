@@ -6,9 +6,10 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)] // tests: a failed unwrap is a failed test
 
 use mocaman_ros2::diagnostics::{
-    ERROR, Health, HealthContext, InputHealth, OK, TreeWatch, WARN, description, health_array,
-    node_paths,
+    ERROR, Health, HealthContext, HealthWindow, InputHealth, OK, Totals, TreeWatch, WARN,
+    description, health_array, node_paths,
 };
+use mocaman_ros2::link::INPUT_ROLES;
 use mocaman_ros2::{Counters, Reject};
 use mocaman_runtime::msgs::DiagnosticArray;
 use mocaman_runtime::software::load_task;
@@ -256,4 +257,70 @@ fn the_health_names_its_fields_and_raises_its_levels() {
     assert_eq!(a.status[9].level, WARN);
     assert_eq!(value(&a, 9, "QoS mismatches"), Some("1"));
     assert_eq!(value(&a, 9, "QoS mismatch 1"), Some(m[0].as_str()));
+}
+
+#[test]
+fn the_health_window_snapshots_each_second_without_allocating() {
+    let t0 = 5_000_000_000;
+    let mut w = HealthWindow::new(t0);
+    for ns in [100_000, 300_000, 200_000] {
+        w.cycle(ns);
+    }
+    assert!(
+        !w.due(t0 + 999_999_999),
+        "due a second after the first cycle"
+    );
+    assert!(w.due(t0 + 1_000_000_000));
+    let mut c = Counters::default();
+    c.count::<()>("wrench", &Ok(()));
+    c.count::<()>("wrench", &Err(Reject::Stale));
+    c.count::<()>("gestures", &Err(Reject::UnknownGesture));
+    let now = t0 + 1_000_000_000;
+    let totals = Totals {
+        cycles: 1001,
+        missed_cycles: 2,
+        ..Totals::default()
+    };
+    // Joint states 1 ms old (fresh), no odometry yet, the wrench 20 ms old (stale at 10 ms).
+    let fresh = [
+        (Some(now - 1_000_000), 0.005),
+        (None, 0.1),
+        (Some(now - 20_000_000), 0.01),
+        (None, 0.0),
+        (None, 0.0),
+        (None, 0.1),
+    ];
+    let status = (Mode::Autonomous, Status::Running, Some(2));
+    let mut h = None;
+    let n = allocations_during(|| {
+        h = Some(w.snapshot(now, totals, &c, &INPUT_ROLES, fresh, status));
+    });
+    assert_eq!(n, 0, "the control loop's snapshot allocates");
+    let h = h.expect("a snapshot");
+    assert_eq!((h.now_ns, h.t_s), (now, 1.0));
+    assert_eq!(
+        (
+            h.window_cycles,
+            h.window_cycle_time_sum_ns,
+            h.window_cycle_time_max_ns
+        ),
+        (3, 600_000, 300_000)
+    );
+    assert_eq!((h.cycles, h.missed_cycles), (1001, 2));
+    let [js, odom, ft, clamp, gest, pose] = h.inputs;
+    assert_eq!((js.age_ns, js.stale), (Some(1_000_000), false));
+    assert_eq!((odom.age_ns, odom.stale), (None, true), "none yet is stale");
+    assert_eq!(
+        (ft.age_ns, ft.stale, ft.accepted),
+        (Some(20_000_000), true, 1)
+    );
+    assert_eq!(ft.rejected[6], 1, "Stale, in Reject::ALL's order");
+    assert_eq!((clamp.stale, gest.stale), (false, false), "unstamped");
+    assert_eq!(gest.rejected[7], 1, "UnknownGesture");
+    assert!(pose.stale);
+    // The window restarts; the next snapshot is due a second later.
+    assert!(!w.due(now + 999_999_999) && w.due(now + 1_000_000_000));
+    w.cycle(50_000);
+    let h = w.snapshot(now + 1_000_000_000, totals, &c, &INPUT_ROLES, fresh, status);
+    assert_eq!((h.window_cycles, h.window_cycle_time_max_ns), (1, 50_000));
 }

@@ -9,14 +9,13 @@
 //! [`TreeOutput`]: mocaman_runtime::software::TreeOutput
 
 use super::clock::{Metronome, PERIOD_NS, TREE_PERIOD_NS, Waiter, Wake, wall_ns};
-use super::health::HealthWindow;
 use super::report::{Ended, Histogram, Report, status_line};
 use super::threads::{self, Handoff, MAX_PHASES, Shared, node_name, realtime};
 use crate::config::Ros2Config;
-use crate::diagnostics::{Health, Publishers};
+use crate::diagnostics::{Health, HealthWindow, Publishers, Totals};
 use crate::error::Ros2Error;
 use crate::inputs::Counters;
-use crate::link::{Discovery, Latest, Link};
+use crate::link::{Discovery, INPUT_ROLES, Latest, Link};
 use mocaman_robot::Se3;
 use mocaman_runtime::record::Recorder;
 use mocaman_runtime::software::{
@@ -438,17 +437,33 @@ pub(crate) fn control<'scope>(
                 report.publish_errors += 1;
             }
         }
-        if m.now_ns >= health.next_ns {
+        if health.due(m.now_ns) {
+            // Once a second: the counters copied into a plain snapshot (no allocation).
+            let (l, s) = (&link.latest, &cfg.staleness);
+            let totals = Totals {
+                cycles: report.cycles,
+                missed_cycles: waiter.metronome.missed,
+                publish_errors: report.publish_errors,
+                recording_dropped: report.recording_dropped,
+                conflicts: link.conflicts.len() as u32,
+            };
             let h = health.snapshot(
-                &m,
-                &report,
-                waiter.metronome.missed,
-                link,
-                cfg,
-                (&sensed.verdict.mode, out.status, out.active_leaf),
+                m.now_ns,
+                totals,
+                &link.counters,
+                &INPUT_ROLES,
+                [
+                    (l.arm.map(|a| a.stamp_ns), s.joint_states_s),
+                    (l.base.map(|b| b.stamp_ns), s.odometry_s),
+                    (l.wrench.map(|w| w.0), s.wrench_s),
+                    (None, 0.0),
+                    (None, 0.0),
+                    (l.human_pose.map(|p| p.0), s.human_pose_s),
+                ],
+                (sensed.verdict.mode, out.status, out.active_leaf),
             );
             if health_w.push(h).is_err() {
-                health.dropped += 1;
+                health.dropped();
             }
         }
         if m.now_ns >= next_record_ns {

@@ -27,11 +27,10 @@
 //!
 //! The files: [`cycle`] the control loop (the start-up, the cycle, the way out), [`threads`] the
 //! other threads and what they share, [`clock`] the clocks and the wait for a cycle, [`report`]
-//! what the run did, [`health`] the control loop's health snapshots.
+//! what the run did.
 
 mod clock;
 mod cycle;
-mod health;
 mod report;
 mod threads;
 
