@@ -24,6 +24,8 @@ stage pytrees "$python" tests/semantics/pytrees_crosscheck.py target/debug/mocam
 stage btcpp bash -c "oracle=\$(bash tests/btcpp/build.sh) && '$python' tests/btcpp/crosscheck.py target/debug/mocaman \"\$oracle\" --random 300"
 stage tasks cargo run --quiet -- check tasks/co_carry.ron tasks/co_drill.ron tasks/co_carry_recover.ron
 stage verify cargo run --quiet -- verify --deny-warnings tasks/
+# The third check of the tasks' properties: perturbed scenarios in the simulator (docs/verify.md §Properties).
+stage simulate bash -c "cargo run --quiet -- verify --deny-warnings --simulate 8 tasks/co_carry.ron tasks/co_drill.ron && cargo run --quiet -- verify --deny-warnings --simulate 8 --scenario tasks/co_carry.scenario.ron tasks/co_carry_recover.ron"
 bag="$log/co_carry_bag"
 stage recording bash -c "cargo run --quiet -- run tasks/co_carry.ron --out '$bag' > '$log/co_carry_summary.txt' && cat '$log/co_carry_summary.txt' && '$python' tests/recording/read_bag.py '$bag' --expect-success && '$python' tests/recording/read_mcap.py '$bag' && '$python' tests/recording/carry_metrics.py '$bag' --check-summary '$log/co_carry_summary.txt'"
 stage ros2 bash -c "cargo build --quiet --bin mocaman -p mocaman -p mocaman-ros2 --examples && bash tests/ros2/interop.sh target/debug '$python' '$log/ros2'"

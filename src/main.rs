@@ -5,6 +5,7 @@ mod output;
 mod ros2_cmd;
 mod run_cmd;
 mod tree_cmds;
+mod simulate_cmd;
 mod verify_cmd;
 
 use clap::{Parser, Subcommand, ValueEnum};
@@ -172,6 +173,16 @@ enum Command {
         /// Fail (exit 1) on warnings of the static checks too; CI uses it on the shipped tasks.
         #[arg(long)]
         deny_warnings: bool,
+        /// Also run N perturbed scenarios of each task in the simulator with its properties
+        /// monitored; a violation is shrunk and written as a scenario (docs/verify.md §Properties).
+        #[arg(long, value_name = "N", default_value_t = 0)]
+        simulate: usize,
+        /// The scenario `--simulate` perturbs (default: each task's `TASK.scenario.ron`).
+        #[arg(long, value_name = "FILE")]
+        scenario: Option<PathBuf>,
+        /// The seed of `--simulate`'s perturbations.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
     },
     /// Export a tree to Graphviz DOT (`dot -Tsvg`) or BehaviorTree.CPP v4 XML (Groot2).
     Export {
@@ -205,6 +216,9 @@ fn dispatch(cli: Cli) -> Result<String, Failed> {
             cex_step_s,
             include_dirs,
             deny_warnings,
+            simulate,
+            scenario,
+            seed,
         } => verify_cmd::verify(
             &paths,
             &out,
@@ -212,6 +226,11 @@ fn dispatch(cli: Cli) -> Result<String, Failed> {
             cex_step_s,
             &include_dirs,
             deny_warnings,
+            &verify_cmd::Simulate {
+                runs: simulate,
+                scenario,
+                seed,
+            },
         )
         .map_err(Failed::Findings)?,
         Command::Nodes => tree_cmds::nodes(),

@@ -42,6 +42,16 @@ pub fn task_files(args: &[PathBuf]) -> Result<Vec<PathBuf>, String> {
     Ok(out)
 }
 
+/// What `--simulate` asks for.
+pub struct Simulate {
+    /// Perturbed scenarios per task (0: none).
+    pub runs: usize,
+    /// The scenario perturbed (default: the task's own).
+    pub scenario: Option<PathBuf>,
+    /// The perturbations' seed.
+    pub seed: u64,
+}
+
 /// Verify the tasks; Ok when every property of every task holds.
 pub fn verify(
     args: &[PathBuf],
@@ -50,6 +60,7 @@ pub fn verify(
     step_s: f64,
     include_dirs: &[PathBuf],
     deny_warnings: bool,
+    sim: &Simulate,
 ) -> Result<String, String> {
     let params = SupervisorParams::new(&SupervisorConfig::default())?;
     let mut text = String::new();
@@ -130,7 +141,18 @@ pub fn verify(
                 );
             }
         }
-        if !report.violations.is_empty() || static_errors > 0 || report.truncated {
+        let mut simulated_violations = 0;
+        if sim.runs > 0 {
+            let scen = sim.scenario.clone().unwrap_or_else(|| default_scenario(&f));
+            let (t, n) = crate::simulate_cmd::search(&f, &scen, sim.runs, sim.seed, out_dir)?;
+            text.push_str(&t);
+            simulated_violations = n;
+        }
+        if !report.violations.is_empty()
+            || static_errors > 0
+            || report.truncated
+            || simulated_violations > 0
+        {
             failed += 1;
         }
         text.push('\n');

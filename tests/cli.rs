@@ -769,3 +769,56 @@ fn verify_deny_warnings_fails_on_a_warning_and_passes_the_shipped_tasks() {
         "{out}"
     );
 }
+
+#[test]
+fn the_simulation_search_finds_what_the_model_checker_cannot_and_its_scenario_replays() {
+    // Three seeded bugs (tests/simulate_mutants/): an approach too fast for a worker standing next
+    // to it. `approach_gently` reads the EE's speed: the model checker reports it monitored only
+    // and finds nothing; the search in the simulator finds it, and the scenario it writes, run by
+    // `mocaman run`, violates it again.
+    let out = std::env::temp_dir().join(format!("mocaman-simulate-{}", std::process::id()));
+    for (task, scenario) in [
+        ("carry_approach_too_fast", "tasks/co_carry.scenario.ron"),
+        ("drill_approach_too_fast", "tasks/co_drill.scenario.ron"),
+        ("recover_approach_too_fast", "tasks/co_carry.scenario.ron"),
+    ] {
+        let file = format!("tests/simulate_mutants/{task}.ron");
+        let (code, text, err) = mocaman(&["verify", &file, "--out", &out.display().to_string()]);
+        assert_eq!(code, 0, "{task}: the model checker alone finds nothing\n{text}{err}");
+        assert!(
+            text.contains("approach_gently                        monitored only"),
+            "{text}"
+        );
+        let (code, text, err) = mocaman(&[
+            "verify",
+            &file,
+            "--simulate",
+            "2",
+            "--scenario",
+            scenario,
+            "--out",
+            &out.display().to_string(),
+        ]);
+        assert_eq!(code, 1, "{task}\n{text}{err}");
+        let all = format!("{text}{err}");
+        assert!(
+            all.contains("simulation: `approach_gently` VIOLATED"),
+            "{task}: {all}"
+        );
+        let found = out.join(format!("{task}.simulate.approach_gently.scenario.ron"));
+        let rec = out.join(format!("{task}-replay"));
+        let (code, text, err) = mocaman(&[
+            "run",
+            &file,
+            "--scenario",
+            &found.display().to_string(),
+            "--out",
+            &rec.display().to_string(),
+        ]);
+        assert_eq!(code, 2, "{task}: {text}{err}");
+        let all = format!("{text}{err}");
+        assert!(all.contains("  approach_gently first at"), "{task}: {all}");
+        assert!(all.contains("violated a property: approach_gently"), "{task}: {all}");
+    }
+    let _ = std::fs::remove_dir_all(&out);
+}
