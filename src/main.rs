@@ -4,8 +4,8 @@ mod inspect;
 mod output;
 mod ros2_cmd;
 mod run_cmd;
-mod tree_cmds;
 mod simulate_cmd;
+mod tree_cmds;
 mod verify_cmd;
 
 use clap::{Parser, Subcommand, ValueEnum};

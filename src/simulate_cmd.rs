@@ -52,7 +52,9 @@ impl Perturbation {
                 i,
                 base.gestures.get(*i).map_or("?", |g| g.gesture.as_str())
             ),
-            Perturbation::Spurious { t_s, gesture } => format!("a spurious `{gesture}` at {t_s:.2} s"),
+            Perturbation::Spurious { t_s, gesture } => {
+                format!("a spurious `{gesture}` at {t_s:.2} s")
+            }
             Perturbation::Walk { factor } => format!("walking {factor:.2} times as fast"),
             Perturbation::Pull { t_s, force_n } => format!(
                 "a pull of ({:.1}, {:.1}, {:.1}) N at {t_s:.2} s",
@@ -168,7 +170,11 @@ fn apply(base: &Scenario, ps: &[Perturbation]) -> Scenario {
 }
 
 /// The properties the run violates (name, first time s, message).
-fn violations(task: &Path, sc: Scenario, opts: &RunOptions) -> Result<Vec<(String, f64, String)>, String> {
+fn violations(
+    task: &Path,
+    sc: Scenario,
+    opts: &RunOptions,
+) -> Result<Vec<(String, f64, String)>, String> {
     let mut r = SimRun::new(task, sc, opts).map_err(|e| e.to_string())?;
     while !r.done() {
         r.step();
@@ -232,7 +238,11 @@ pub fn search(
             let head = format!(
                 "// Found by `mocaman verify --simulate` (scenario {k}, seed {seed}): `{name}` violated at {t:.3} s.\n// Perturbations of {} (shrunk): {}.\n// Replay: mocaman run {} --scenario THIS_FILE\n",
                 scenario.display(),
-                if what.is_empty() { "none".to_string() } else { what.join("; ") },
+                if what.is_empty() {
+                    "none".to_string()
+                } else {
+                    what.join("; ")
+                },
                 task.display()
             );
             let body = ron::ser::to_string_pretty(&sc, ron::ser::PrettyConfig::default())
@@ -242,7 +252,11 @@ pub fn search(
             let _ = writeln!(
                 text,
                 "  simulation: `{name}` VIOLATED at {t:.3} s of scenario {k} ({}): {msg}\n    as a scenario: {} (mocaman run {} --scenario {})",
-                if what.is_empty() { "no perturbation".to_string() } else { what.join("; ") },
+                if what.is_empty() {
+                    "no perturbation".to_string()
+                } else {
+                    what.join("; ")
+                },
                 path.display(),
                 task.display(),
                 path.display()
@@ -259,7 +273,11 @@ pub fn search(
         if found.is_empty() {
             "no property violated".to_string()
         } else {
-            format!("{} propert{} violated", found.len(), if found.len() == 1 { "y" } else { "ies" })
+            format!(
+                "{} propert{} violated",
+                found.len(),
+                if found.len() == 1 { "y" } else { "ies" }
+            )
         }
     );
     Ok((text, found.len()))

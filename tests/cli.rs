@@ -784,7 +784,10 @@ fn the_simulation_search_finds_what_the_model_checker_cannot_and_its_scenario_re
     ] {
         let file = format!("tests/simulate_mutants/{task}.ron");
         let (code, text, err) = mocaman(&["verify", &file, "--out", &out.display().to_string()]);
-        assert_eq!(code, 0, "{task}: the model checker alone finds nothing\n{text}{err}");
+        assert_eq!(
+            code, 0,
+            "{task}: the model checker alone finds nothing\n{text}{err}"
+        );
         assert!(
             text.contains("approach_gently                        monitored only"),
             "{text}"
@@ -818,7 +821,10 @@ fn the_simulation_search_finds_what_the_model_checker_cannot_and_its_scenario_re
         assert_eq!(code, 2, "{task}: {text}{err}");
         let all = format!("{text}{err}");
         assert!(all.contains("  approach_gently first at"), "{task}: {all}");
-        assert!(all.contains("violated a property: approach_gently"), "{task}: {all}");
+        assert!(
+            all.contains("violated a property: approach_gently"),
+            "{task}: {all}"
+        );
     }
     let _ = std::fs::remove_dir_all(&out);
 }
