@@ -500,9 +500,11 @@ impl SupervisorState {
         }
         match self.mode {
             Mode::Conjoined(priority) => {
-                let end = if !self.switch_closed {
+                let end = if !self.switch_closed && !seeded::on(seeded::KEEP_CONJOINED_UNCLAMPED) {
                     Some(EndReason::SwitchOpened)
-                } else if let Some(r) = Self::over_limit(p, &i.wrench_sensor) {
+                } else if let Some(r) = Self::over_limit(p, &i.wrench_sensor)
+                    .filter(|_| !seeded::on(seeded::IGNORE_FORCE_OVER))
+                {
                     Some(r)
                 } else {
                     match i.request {
@@ -517,6 +519,11 @@ impl SupervisorState {
                     }
                 };
                 match end {
+                    Some(reason) if seeded::on(seeded::NO_HOLD_AFTER_CONJOINED) => {
+                        self.mode = Mode::Autonomous;
+                        verdict.event = Some(Event::ConjoinedEnded(reason));
+                        self.autonomous(p, i, &mut verdict);
+                    }
                     Some(reason) => {
                         self.mode = Mode::Hold;
                         self.hold_until_ns = now.saturating_add(p.hold_ns);
@@ -570,4 +577,43 @@ fn kind_is_staleness(k: FaultKind) -> bool {
         k,
         FaultKind::FtStale | FaultKind::JointStateStale | FaultKind::HumanPoseStale
     )
+}
+
+/// Supervisor rules switched off on request, in test builds only (feature `seeded-faults`): the
+/// seeded faults that show the properties restating the rules can fail
+/// (`verify/tests/supervisor_faults.rs`). Without the feature, [`seeded::on`] is `false` and the
+/// rules always apply.
+pub mod seeded {
+    /// No rule switched off.
+    pub const NONE: u8 = 0;
+    /// Conjoined mode does not end when the clamp's switch opens.
+    pub const KEEP_CONJOINED_UNCLAMPED: u8 = 1;
+    /// A wrench above the clamp's capacity does not end conjoined mode.
+    pub const IGNORE_FORCE_OVER: u8 = 2;
+    /// Conjoined mode ends straight into autonomous mode, without the 3 s hold.
+    pub const NO_HOLD_AFTER_CONJOINED: u8 = 3;
+
+    #[cfg(feature = "seeded-faults")]
+    static FAULT: std::sync::atomic::AtomicU8 = std::sync::atomic::AtomicU8::new(NONE);
+
+    /// Switch rule `fault` off (one at a time; [`NONE`] restores every rule). Only with the
+    /// feature; a process-wide setting (nextest runs each test in its own process).
+    #[cfg(feature = "seeded-faults")]
+    pub fn set(fault: u8) {
+        FAULT.store(fault, std::sync::atomic::Ordering::Relaxed);
+    }
+
+    /// Whether rule `fault` is switched off.
+    #[inline]
+    pub fn on(fault: u8) -> bool {
+        #[cfg(feature = "seeded-faults")]
+        {
+            FAULT.load(std::sync::atomic::Ordering::Relaxed) == fault
+        }
+        #[cfg(not(feature = "seeded-faults"))]
+        {
+            let _ = fault;
+            false
+        }
+    }
 }
