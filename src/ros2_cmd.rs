@@ -54,8 +54,29 @@ pub fn run_ros2(
     let _ = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst));
     let report = run(&opts, stop).map_err(|e| e.to_string())?;
     let t = report.text();
-    if report.status == mocaman_tree::Status::Success {
+    let violated: Vec<&str> = report
+        .summary
+        .property_violations
+        .iter()
+        .map(|v| v.name.as_str())
+        .collect();
+    if report.status == mocaman_tree::Status::Success && violated.is_empty() {
         return Ok(t);
+    }
+    if report.status == mocaman_tree::Status::Success {
+        return Err(crate::output::Failed::Error {
+            report: Some(t),
+            message: format!(
+                "task `{}` succeeded but violated {}: {}",
+                report.task,
+                if violated.len() == 1 {
+                    "a property"
+                } else {
+                    "properties"
+                },
+                violated.join(", ")
+            ),
+        });
     }
     Err(crate::output::Failed::Error {
         report: Some(t),

@@ -4,7 +4,8 @@
 The ROS 2 run's peer (sim_peer.py) runs the simulator's physics in lock-step, so the software half
 of the summary (RunTracker, engine/runtime/src/track.rs) must tell the same story: the same
 phases in order, each started by the same gesture, at the same time (within 20 ms: the drivers'
-clock offsets) and with the same outcome; the same clamp events; the same supervisor events in
+clock offsets) and with the same outcome; the same clamp events; the same properties watched and
+violated (the run-time monitor's line); the same supervisor events in
 order, each within 20 ms (a tree tick's phase against the 1 kHz cycle can move a tare by one tick),
 their figures in parentheses aside (the FT's offsets and noise move a tare's force). The
 forces measured differ by the FT's noise and clock offsets, and are not compared.
@@ -26,8 +27,9 @@ def parse(path):
     phases = [m.groups() for m in map(PHASE.match, text) if m]
     clamp = next((l for l in text if l.startswith("clamp: ")), None)
     sup = next((l for l in text if l.startswith("supervisor: ")), "")
+    props = next((l for l in text if l.startswith("properties: ")), None)
     events = [re.sub(r"\s*\([^()]*\)$", "", e.strip()) for e in sup[len("supervisor: "):].split(", ")]
-    return status.group(1) if status else None, phases, clamp, events
+    return status.group(1) if status else None, phases, clamp, events, props
 
 
 def main():
@@ -45,6 +47,9 @@ def main():
             bad.append(f"phase {s[0]}: starts at {s[1]} s in the simulator, {r[1]} s on ROS 2")
     if sim[2] != ros[2]:
         bad.append(f"clamp: simulator `{sim[2]}`, ROS 2 `{ros[2]}`")
+    # The task's properties, watched at every cycle on both backends by the same monitor.
+    if sim[4] is None or sim[4] != ros[4]:
+        bad.append(f"properties: simulator `{sim[4]}`, ROS 2 `{ros[4]}`")
     def timed(events):
         out = []
         for e in events:

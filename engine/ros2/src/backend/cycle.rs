@@ -124,6 +124,8 @@ pub(crate) struct ControlParts<'a> {
     pub(crate) tin_r: triple_buffer::Output<Option<TreeInput>>,
     pub(crate) tout_w: triple_buffer::Input<Option<Handoff>>,
     pub(crate) tout_r: triple_buffer::Output<Option<Handoff>>,
+    pub(crate) view_w: triple_buffer::Input<threads::TreeView>,
+    pub(crate) view_r: triple_buffer::Output<threads::TreeView>,
     pub(crate) ticks_w: rtrb::Producer<Tick>,
     pub(crate) ticks_r: rtrb::Consumer<Tick>,
     pub(crate) recorder: Option<Recorder>,
@@ -294,6 +296,8 @@ pub(crate) fn control<'scope>(
         tin_r,
         tout_w,
         mut tout_r,
+        view_w,
+        mut view_r,
         mut ticks_w,
         ticks_r,
         recorder,
@@ -321,8 +325,17 @@ pub(crate) fn control<'scope>(
         node: cfg.node_name.clone(),
         t0_ns: first.now_ns,
     };
-    let tree =
-        scope.spawn(move || threads::tree(sh, tree_spec, world_from_ee, k0, tin_r, tout_w, wire));
+    let tree = scope.spawn(move || {
+        threads::tree(
+            sh,
+            tree_spec,
+            world_from_ee,
+            k0,
+            tin_r,
+            (tout_w, view_w),
+            wire,
+        )
+    });
     // The recorder's thread.
     let rec_spec = spec.clone();
     let recorder_thread = scope.spawn(move || threads::recorder(sh, recorder, &rec_spec, ticks_r));
@@ -364,6 +377,9 @@ pub(crate) fn control<'scope>(
     report.scheduling = scheduling;
     let t0_ns = first.now_ns;
     let mut tracker = RunTracker::new(spec.name.clone());
+    let mut monitor = mocaman_runtime::monitor::PropertyMonitor::new(
+        mocaman_props::properties_of(&spec).map_err(mocaman_runtime::RunError::Task)?,
+    );
     let root = &spec.nodes[0].children;
     let phase_name = |i: usize| root.get(i).map(|c| spec.node(*c).name.clone());
     let mut phases = [Status::Idle; MAX_PHASES];
@@ -386,6 +402,23 @@ pub(crate) fn control<'scope>(
         };
         end_out = out;
         let sensed = control.sense(&m, &out);
+        // The task's properties over this cycle and the tree's latest tick (as in the simulator);
+        // a property marked `on_violation: hold` holds the robot from the next cycle.
+        {
+            let (state, bb) = view_r.read();
+            if monitor.observe(
+                &control.params,
+                &spec,
+                state,
+                bb,
+                &m,
+                &sensed,
+                &out,
+                out.status != Status::Running,
+            ) {
+                control.property_hold = true;
+            }
+        }
         let t_s = m.now_ns.saturating_sub(t0_ns) as f64 * 1e-9;
         tracker.sensed(t_s, &sensed);
         tracker.switch(t_s, m.switch_closed, false);
@@ -559,6 +592,13 @@ pub(crate) fn control<'scope>(
         |i| phases.get(i).copied(),
     );
     summary.clock = "robot time";
+    summary.properties = monitor
+        .set()
+        .defs()
+        .iter()
+        .map(|d| d.name.clone())
+        .collect();
+    summary.property_violations = monitor.violations();
     report.summary = summary;
     report.missed_cycles = waiter.metronome.missed;
     Ok(report)

@@ -97,6 +97,8 @@ pub fn run(opts: &BackendOptions, stop: Arc<AtomicBool>) -> Result<Report, Ros2E
     let shared = Shared::new(stop);
     let (tin_w, tin_r) = triple_buffer::triple_buffer(&None::<TreeInput>);
     let (tout_w, tout_r) = triple_buffer::triple_buffer(&None::<Handoff>);
+    let (view_w, view_r) =
+        triple_buffer::triple_buffer(&(mocaman_tree::TreeState::new(&spec), spec.blackboard()));
     let (ticks_w, ticks_r) = rtrb::RingBuffer::<Tick>::new(1024);
     let wait_error = |e: std::io::Error| Ros2Error::Wait {
         topic: cfg.topics.joint_states.name.clone(),
@@ -167,6 +169,8 @@ pub fn run(opts: &BackendOptions, stop: Arc<AtomicBool>) -> Result<Report, Ros2E
                 tin_r,
                 tout_w,
                 tout_r,
+                view_w,
+                view_r,
                 ticks_w,
                 ticks_r,
                 recorder,

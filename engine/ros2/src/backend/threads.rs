@@ -28,6 +28,11 @@ pub const MAX_PHASES: usize = 32;
 /// that the control loop's summary knows how each phase ended.
 pub(crate) type Handoff = (TreeOutput, [Status; MAX_PHASES]);
 
+/// The tree's node statuses and blackboard after its latest tick, for the property monitor of the
+/// control thread (`mocaman_runtime::monitor`): written in place into the triple buffer's back
+/// buffer (sized at the start: no allocation on either side).
+pub(crate) type TreeView = (mocaman_tree::TreeState, mocaman_tree::Blackboard);
+
 /// The statuses of the root's children (the first [`MAX_PHASES`]; `Idle` beyond them).
 fn phase_statuses(runner: &TaskRunner) -> [Status; MAX_PHASES] {
     let mut out = [Status::Idle; MAX_PHASES];
@@ -170,7 +175,10 @@ pub(crate) fn tree(
     world_from_ee: Se3,
     k0: f64,
     mut tin_r: triple_buffer::Output<Option<TreeInput>>,
-    mut tout_w: triple_buffer::Input<Option<Handoff>>,
+    (mut tout_w, mut view_w): (
+        triple_buffer::Input<Option<Handoff>>,
+        triple_buffer::Input<TreeView>,
+    ),
     wire: TreeWire<'_>,
 ) -> Result<(Status, Option<String>, [Status; MAX_PHASES]), Ros2Error> {
     let mut watch = TreeWatch::new(&spec, &wire.node, wire.t0_ns);
@@ -200,6 +208,19 @@ pub(crate) fn tree(
                 let _ = p.publish_tree(a);
             }
             let phases = phase_statuses(&runner);
+            {
+                let (state, bb) = view_w.input_buffer_mut();
+                for (d, s) in state.nodes.iter_mut().zip(&runner.state.nodes) {
+                    d.status = s.status;
+                }
+                for k in 0..runner.bb.len() {
+                    let k = mocaman_tree::KeyId(k as u16);
+                    if let Some(v) = runner.bb.get(k) {
+                        bb.set(k, v);
+                    }
+                }
+            }
+            view_w.publish();
             tout_w.write(Some((out, phases)));
             next_ns = Some((input.now_ns / TREE_PERIOD_NS + 1) * TREE_PERIOD_NS);
             if out.status != Status::Running {
