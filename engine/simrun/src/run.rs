@@ -11,12 +11,12 @@ use mocaman_robot::{Model, RobotConfig};
 use mocaman_runtime::carry::{CarrySample, carry_metrics};
 use mocaman_runtime::monitor::PropertyMonitor;
 use mocaman_runtime::software::{
-    ControlLoop, Measurements, SoftwareOptions, TaskRunner, load_task,
+    ControlLoop, Measurements, Sensed, SoftwareOptions, TaskRunner, load_task,
 };
 use mocaman_runtime::summary::RunSummary;
 use mocaman_runtime::track::RunTracker;
 use mocaman_runtime::{RunError, RunOptions, Tick, read_robot};
-use mocaman_safety::{Mode, Priority};
+use mocaman_safety::{Mode, Priority, SupervisorParams};
 use mocaman_sim::{Actuation, Scenario, SimSettings, World};
 use mocaman_tree::{Status, TreeSpec};
 use std::path::Path;
@@ -43,6 +43,9 @@ pub struct SimRun {
     carry: Vec<CarrySample>,
     /// The task's properties, watched at every step.
     pub monitor: PropertyMonitor,
+    /// What the monitor was handed at the latest step (the measurements and what `sense` made of
+    /// them), so that a test or a benchmark can step a copy of it with the run's frames.
+    observed: Option<(Measurements, Sensed)>,
 }
 
 /// The simulated world of `scenario` for the robot `model` (loaded with `cfg`): its FT sensor
@@ -97,12 +100,25 @@ impl SimRun {
             wrist_hist: [None, None],
             carry: Vec::new(),
             monitor,
+            observed: None,
         })
     }
 
     /// The task.
     pub fn spec(&self) -> &TreeSpec {
         &self.tree.spec
+    }
+
+    /// The supervisor's parameters (the monitor reads the clamp's capacity from them).
+    pub fn supervisor_params(&self) -> &SupervisorParams {
+        &self.control.params
+    }
+
+    /// What [`SimRun::monitor`] was handed at the latest step, besides the tree (`self.tree`: its
+    /// spec, state, blackboard and output) and whether it had finished (`self.status`): the
+    /// measurements and what the control loop's `sense` made of them. None before the first step.
+    pub fn observed(&self) -> Option<(&Measurements, &Sensed)> {
+        self.observed.as_ref().map(|(m, s)| (m, s))
     }
 
     /// True once the tree has completed or the scenario's duration has passed.
@@ -163,6 +179,7 @@ impl SimRun {
         ) {
             self.control.property_hold = true;
         }
+        self.observed = Some((m, sensed));
         let acted = self.control.act(&m, &sensed, &out);
         let cmd = acted.command;
         self.tracker.acted(&acted);
