@@ -55,11 +55,11 @@ fn the_monitor_allocates_nothing_over_a_whole_co_carry_run() {
     let mut run =
         SimRun::new(&co_carry_with_seeded(), scenario, &RunOptions::moca(root())).unwrap();
     let set = mocaman_props::properties_of(run.spec()).unwrap();
-    assert_eq!(
-        set.len(),
-        15 + 5,
-        "co_carry's 15 properties and the 5 seeded"
-    );
+    let own = mocaman_runtime::software::load_task(&root().join("tasks/co_carry.ron"))
+        .map(|spec| mocaman_props::properties_of(&spec).unwrap().len())
+        .unwrap();
+    assert!(own >= 15, "co_carry's properties: {own}");
+    assert_eq!(set.len(), own + 5, "co_carry's properties and the 5 seeded");
     let mut copy = PropertyMonitor::new(set);
     let (mut steps, mut allocations, mut held_at) = (0u64, 0usize, None);
     while !run.done() {
