@@ -1,8 +1,8 @@
 //! Benchmark: the run-time monitor's cost per 1 ms control step (`PropertyMonitor::observe`, the
 //! frame it builds and `PropertySet::step`), on the frames of a real simulated co_carry run
-//! (tasks/co_carry.ron on tasks/co_carry.scenario.ron): its 15 properties (the library's 6
-//! defaults and the task's 9), the same with 35 more written ones (50), and with none (the cost
-//! of building the frame alone). Run: `cargo bench --bench monitor [-- --rounds N]`. One JSON line
+//! (tasks/co_carry.ron on tasks/co_carry.scenario.ron): its properties (the library's 6 defaults
+//! and the task's own: 16 in all on 2026-12-22), the same with 35 more written ones, and with none
+//! (the cost of building the frame alone). Run: `cargo bench --bench monitor [-- --rounds N]`. One JSON line
 //! per set.
 //!
 //! The frames are recorded first (one run per set: the added properties are `report` only and do
