@@ -54,28 +54,14 @@ pub fn run_ros2(
     let _ = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst));
     let report = run(&opts, stop).map_err(|e| e.to_string())?;
     let t = report.text();
-    let violated: Vec<&str> = report
-        .summary
-        .property_violations
-        .iter()
-        .map(|v| v.name.as_str())
-        .collect();
-    if report.status == mocaman_tree::Status::Success && violated.is_empty() {
-        return Ok(t);
-    }
+    let violated = report.summary.violated();
     if report.status == mocaman_tree::Status::Success {
+        let Some(message) = violated else {
+            return Ok(t);
+        };
         return Err(crate::output::Failed::Error {
             report: Some(t),
-            message: format!(
-                "task `{}` succeeded but violated {}: {}",
-                report.task,
-                if violated.len() == 1 {
-                    "a property"
-                } else {
-                    "properties"
-                },
-                violated.join(", ")
-            ),
+            message,
         });
     }
     Err(crate::output::Failed::Error {

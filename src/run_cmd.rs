@@ -187,24 +187,8 @@ fn run_task(
             ),
             other => format!("task `{}` ended {other}", summary.task),
         })
-    } else if !summary.property_violations.is_empty() {
-        let names: Vec<&str> = summary
-            .property_violations
-            .iter()
-            .map(|v| v.name.as_str())
-            .collect();
-        Some(format!(
-            "task `{}` succeeded but violated {}: {}",
-            summary.task,
-            if names.len() == 1 {
-                "a property"
-            } else {
-                "properties"
-            },
-            names.join(", ")
-        ))
     } else {
-        None
+        summary.violated()
     };
     Ok((
         format!(

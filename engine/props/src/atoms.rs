@@ -1,9 +1,7 @@
 //! The propositions of the language and the names they resolve (nodes, keys, behaviours): the
 //! second half of [`crate::lang::Parser`].
 
-use crate::lang::{
-    Formula, HandIs, ModeIs, OPERATORS, PROPOSITIONS, Parser, Prop, RequestIs, Signal,
-};
+use crate::lang::{Formula, HandIs, ModeIs, Parser, Prop, RequestIs, Signal};
 use mocaman_human::Gesture;
 use mocaman_input::diag::did_you_mean;
 use mocaman_input::ron_reader::{Field, Pos, Spanned, Val};
@@ -301,15 +299,7 @@ impl Parser<'_> {
                     }
                 }
             }
-            other => {
-                let help = did_you_mean(other, PROPOSITIONS.iter().chain(OPERATORS).copied());
-                self.error(
-                    pos,
-                    format!("`{other}(...)` is not a proposition or an operator"),
-                    help,
-                );
-                None
-            }
+            other => self.unknown(pos, other),
         }
     }
 

@@ -277,6 +277,17 @@ impl<'a> Parser<'a> {
         self.diags.push(d);
     }
 
+    /// An unknown `Name(...)`, with the nearest names of the language.
+    pub(crate) fn unknown(&mut self, pos: Pos, name: &str) -> Option<Formula> {
+        let help = did_you_mean(name, PROPOSITIONS.iter().chain(OPERATORS).copied());
+        self.error(
+            pos,
+            format!("`{name}(...)` is not a proposition or an operator"),
+            help,
+        );
+        None
+    }
+
     /// One entry of a `properties` list: a property, or `Use("name")` (returned as `Err(name)`).
     pub(crate) fn entry(&mut self, v: &Spanned) -> Option<Result<PropertyDef, (String, Pos)>> {
         match &v.value {
@@ -561,15 +572,7 @@ impl<'a> Parser<'a> {
                     );
                     None
                 }
-                other => {
-                    let help = did_you_mean(other, PROPOSITIONS.iter().chain(OPERATORS).copied());
-                    self.error(
-                        pos,
-                        format!("`{other}(...)` is not a proposition or an operator"),
-                        help,
-                    );
-                    None
-                }
+                other => self.unknown(pos, other),
             },
             other => {
                 self.error(

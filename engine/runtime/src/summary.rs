@@ -104,6 +104,28 @@ pub struct RunSummary {
 }
 
 impl RunSummary {
+    /// Why a task that succeeded still failed its run: the properties it violated (`None` when it
+    /// violated none).
+    pub fn violated(&self) -> Option<String> {
+        let names: Vec<&str> = self
+            .property_violations
+            .iter()
+            .map(|v| v.name.as_str())
+            .collect();
+        (!names.is_empty()).then(|| {
+            format!(
+                "task `{}` succeeded but violated {}: {}",
+                self.task,
+                if names.len() == 1 {
+                    "a property"
+                } else {
+                    "properties"
+                },
+                names.join(", ")
+            )
+        })
+    }
+
     /// Human-readable text.
     pub fn text(&self) -> String {
         let mut s = String::new();
