@@ -205,6 +205,14 @@ impl WholeBodyController {
         update_frame_placement(&self.model, &mut self.data, frame)
     }
 
+    /// The linear velocity (m/s, world axes) of the origin of the model's frame `frame` at the
+    /// (q, qd) of the latest [`Self::forward_kinematics`] or step: `J qd` from the forward pass,
+    /// not a difference of successive poses (which reads every step of a pose measured at a
+    /// lower rate than the cycle's, as a base's odometry, as a burst of speed).
+    pub fn world_velocity_of_frame(&mut self, frame: usize) -> nalgebra::Vector3<f64> {
+        mocaman_robot::frame_velocity(&self.model, &mut self.data, frame).lin
+    }
+
     /// Reset the state to a still robot: base velocity zero, previous torque `prev_tau` (what the
     /// robot is commanded now), stiffness and weights at `preset` without a ramp.
     pub fn reset_with_preset(&mut self, preset: Preset, prev_tau: [f64; NA]) {

@@ -76,6 +76,20 @@ pub fn update_frame_placement(
     o
 }
 
+/// The twist of frame `frame_id` after [`forward_kinematics_second_order`]: the linear velocity
+/// of its origin (m/s) and its angular velocity (rad/s), both in world-aligned axes (Pinocchio's
+/// `getFrameVelocity(.., LOCAL_WORLD_ALIGNED)`; equal to `J qd` of [`crate::frame_jacobian`]).
+/// Also updates `data.world_from_frame[frame_id]`. Allocation-free.
+pub fn frame_velocity(model: &Model, data: &mut Data, frame_id: usize) -> Motion {
+    let f = &model.frames[frame_id];
+    let in_frame = f.joint_from_frame.act_inv_motion(&data.v[f.parent_joint]);
+    let world_from_frame = update_frame_placement(model, data, frame_id);
+    Motion {
+        lin: world_from_frame.rot * in_frame.lin,
+        ang: world_from_frame.rot * in_frame.ang,
+    }
+}
+
 /// All frame placements, after [`forward_kinematics`].
 pub fn update_frame_placements(model: &Model, data: &mut Data) {
     for i in 0..model.frames.len() {

@@ -25,7 +25,7 @@ pub use crba::crba;
 pub use data::Data;
 pub use error::{Location, ModelError, UrdfError, UrdfProblem};
 pub use forward_kinematics::{
-    forward_kinematics, forward_kinematics_second_order, update_frame_placement,
+    forward_kinematics, forward_kinematics_second_order, frame_velocity, update_frame_placement,
     update_frame_placements,
 };
 pub use frame_jacobian::frame_jacobian;

@@ -6,8 +6,8 @@
 use mocaman_robot::spatial::log3;
 use mocaman_robot::{
     Data, Model, RobotConfig, aba, crba, forward_kinematics, forward_kinematics_second_order,
-    frame_jacobian, frame_jdot_qd, generalized_gravity, integrate, load_urdf_file, rnea,
-    update_frame_placement,
+    frame_jacobian, frame_jdot_qd, frame_velocity, generalized_gravity, integrate, load_urdf_file,
+    rnea, update_frame_placement,
 };
 use nalgebra::{DMatrix, DVector, Vector3, Vector6};
 use proptest::prelude::*;
@@ -139,6 +139,8 @@ fn finite_differences(
     frame_jacobian(model, &mut data, frame);
     let twist = &data.frame_jacobian * &qdv;
     let jdot_qd = frame_jdot_qd(model, &data, frame);
+    let v = frame_velocity(model, &mut data, frame);
+    let v = Vector6::new(v.lin.x, v.lin.y, v.lin.z, v.ang.x, v.ang.y, v.ang.z);
 
     let v_fd = (xp.trans - xm.trans) / (2.0 * h);
     let w_fd = log3(&(xp.rot * xm.rot.transpose())) / (2.0 * h);
@@ -147,6 +149,10 @@ fn finite_differences(
     prop_assert!(
         (fd - tw).amax() < 1e-6 * tw.amax().max(1.0),
         "J qd {tw} vs finite difference {fd}"
+    );
+    prop_assert!(
+        (v - tw).amax() < 1e-9 * tw.amax().max(1.0),
+        "the forward pass's frame velocity {v} vs J qd {tw}"
     );
     let acc_fd = (jp - jm) / (2.0 * h);
     let acc = Vector6::from_iterator(acc_fd.iter().copied());
