@@ -42,8 +42,6 @@ pub struct PropertyMonitor {
     state: PropState,
     values: Vec<bool>,
     records: Vec<Record>,
-    /// The EE position and the time of the previous step (for its speed).
-    prev_ee: Option<(nalgebra::Vector3<f64>, u64)>,
     hold: bool,
     finished: bool,
 }
@@ -64,7 +62,6 @@ impl PropertyMonitor {
                 .collect(),
             values,
             set,
-            prev_ee: None,
             hold: false,
             finished: false,
         }
@@ -100,12 +97,6 @@ impl PropertyMonitor {
         }
         self.finished = finished;
         let now = m.now_ns;
-        let ee = s.world_from_ee.trans;
-        let ee_speed = match self.prev_ee {
-            Some((p, t)) if now > t => (ee - p).norm() / ((now - t) as f64 * 1e-9),
-            _ => 0.0,
-        };
-        self.prev_ee = Some((ee, now));
         let w = &s.wrench_sensor;
         let close = out.goal.hand == HandCommand::Close;
         let hand = if m.hand_closure >= HAND_CLOSED {
@@ -137,7 +128,7 @@ impl PropertyMonitor {
             contended: mocaman_props::commanders(spec, tree).iter().any(|n| *n > 1),
             signals: Some(Signals {
                 force_n: (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt(),
-                ee_speed_m_per_s: ee_speed,
+                ee_speed_m_per_s: s.ee_speed_m_per_s,
                 base_speed_m_per_s: (m.qd[0] * m.qd[0] + m.qd[1] * m.qd[1]).sqrt(),
             }),
             finished,

@@ -102,6 +102,9 @@ pub struct Sensed {
     pub world_from_sensor: Se3,
     /// See above.
     pub world_from_arm_base: Se3,
+    /// The EE origin's speed (m/s): the norm of `J(q) qd` from the measured joint rates and
+    /// base twist, the same in every backend whatever rate each measurement arrives at.
+    pub ee_speed_m_per_s: f64,
     /// The compensated interaction wrench in the sensor frame (NaN when the interface refused
     /// the reading) and at the EE in world axes, `[f (N); m (N m)]`.
     pub wrench_sensor: [f64; 6],
@@ -274,6 +277,7 @@ impl ControlLoop {
         let world_from_ee = self.controller.world_from_frame(self.ee);
         let world_from_sensor = self.controller.world_from_frame(self.sensor);
         let world_from_arm_base = self.controller.world_from_frame(self.arm_base);
+        let ee_speed_m_per_s = self.controller.world_velocity_of_frame(self.ee).norm();
         if out.tare_seq != self.tare_seen {
             self.tare_seen = out.tare_seq;
             self.tare_pending = true;
@@ -360,6 +364,7 @@ impl ControlLoop {
             world_from_ee,
             world_from_sensor,
             world_from_arm_base,
+            ee_speed_m_per_s,
             wrench_sensor,
             wrench_ee_world,
             tare,

@@ -6,6 +6,7 @@
 use mocaman_control::{FallbackReason, StepStatus};
 use mocaman_human::Gesture;
 use mocaman_runtime::RunOptions;
+use mocaman_runtime::monitor::PropertyMonitor;
 use mocaman_runtime::read_robot;
 use mocaman_runtime::software::{
     ControlLoop, Measurements, SoftwareOptions, TaskRunner, load_task,
@@ -271,4 +272,58 @@ fn a_backend_topic_is_recorded_in_every_file_and_listed() {
         );
     }
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// On ROS 2 the base's pose comes with the odometry, at 100 Hz, and is held between samples, while
+/// its twist is the measured one. The EE speed the properties read is `J(q) qd`: 0.3 m/s at every
+/// cycle, for a base driving at 0.3 m/s with the arm still. It was a difference of successive
+/// poses, which read each step of the held pose as a burst of 3 m/s; in CI's MuJoCo run it made
+/// co_carry's `gentle_carry` (the EE below 1 m/s) fire.
+#[test]
+fn the_ee_speed_is_the_measured_rates_whatever_rate_the_base_pose_arrives_at() {
+    let src = std::fs::read_to_string(root().join("tasks/co_carry.ron")).unwrap();
+    let at_props = src.find("properties: [").unwrap() + "properties: [".len();
+    let added = r#"
+        Property(name: "below_half", doc: "the EE below 0.5 m/s", check: Never(EeSpeed(above_m_per_s: 0.5))),
+        Property(name: "below_quarter", doc: "the EE below 0.25 m/s", check: Never(EeSpeed(above_m_per_s: 0.25))),
+"#;
+    let path = Path::new(env!("CARGO_TARGET_TMPDIR")).join("co_carry_ee_speed.ron");
+    std::fs::write(
+        &path,
+        format!("{}{added}{}", &src[..at_props], &src[at_props..]),
+    )
+    .unwrap();
+    let (mut c, _) = software();
+    let spec = load_task(&path).unwrap();
+    let ee = c.world_from_ee(&Q0);
+    let mut tree = TaskRunner::new(spec, ee, c.initial_stiffness_z_n_per_m()).unwrap();
+    let mut monitor = PropertyMonitor::new(mocaman_props::properties_of(&tree.spec).unwrap());
+    let (ms, v_m_per_s) = (1_000_000u64, 0.3);
+    for k in 0..2000u64 {
+        let mut m = at(k * ms, k * ms);
+        // The odometry's pose, sampled every 10 ms and held; its twist, every cycle.
+        m.q[0] = v_m_per_s * ((k / 10 * 10) as f64 * 1e-3);
+        m.qd[0] = v_m_per_s;
+        let s = c.sense(&m, &tree.out);
+        assert!(
+            (s.ee_speed_m_per_s - v_m_per_s).abs() < 1e-9,
+            "{k} ms: the EE's speed {} m/s",
+            s.ee_speed_m_per_s
+        );
+        if k % 10 == 0 {
+            tree.tick(&s.tree_input);
+        }
+        monitor.observe(
+            &c.params,
+            &tree.spec,
+            &tree.state,
+            &tree.bb,
+            &m,
+            &s,
+            &tree.out,
+            false,
+        );
+    }
+    let violated: Vec<String> = monitor.violations().into_iter().map(|v| v.name).collect();
+    assert_eq!(violated, vec!["below_quarter".to_string()]);
 }
