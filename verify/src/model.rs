@@ -438,14 +438,19 @@ impl<'a> Model<'a> {
         let mut st = s.clone();
         // The environment.
         let deadline = self.deadline(s).map(|(d, short)| (d - BASE_NS, short));
-        let mut advances = vec![(Advance::Next, 0, false)];
+        // At most three ways to advance the clock, on the stack (this runs for every combination
+        // of choices of every state).
+        let mut advances = [(Advance::Next, 0, false); 3];
+        let mut n_advances = 1;
         if let Some((d, short)) = deadline {
             if !short && d > 2 * self.period_ns {
-                advances.push((Advance::Before, d - self.period_ns, false));
+                advances[n_advances] = (Advance::Before, d - self.period_ns, false);
+                n_advances += 1;
             }
-            advances.push((Advance::Deadline, d, short));
+            advances[n_advances] = (Advance::Deadline, d, short);
+            n_advances += 1;
         }
-        let (advance, dt, short) = advances[ch.choose(advances.len())];
+        let (advance, dt, short) = advances[ch.choose(n_advances)];
         // A jump to a short timer's deadline does not age the long timers: tens of milliseconds
         // are nothing to a timeout or a hold, and counting them would make the long timers'
         // remaining times take a new value at every switch bounce.
@@ -577,11 +582,7 @@ impl<'a> Model<'a> {
             tree: &st.tree,
             keys: &Slots(&st.bb),
             mode: verdict.mode,
-            request: match st.goal.mode {
-                ModeRequest::Hold => RequestIs::Hold,
-                ModeRequest::Autonomous { .. } => RequestIs::Autonomous,
-                ModeRequest::Conjoined => RequestIs::Conjoined,
-            },
+            request: RequestIs::from(st.goal.mode),
             clamp_closed: st.world.switch_closed,
             hand: match st.world.hand {
                 Hand::Open => HandIs::Open,

@@ -43,6 +43,18 @@ pub enum RequestIs {
     Conjoined,
 }
 
+impl From<mocaman_behaviours::ModeRequest> for RequestIs {
+    /// The request as the properties see it (the worker's pose of `autonomous` dropped); one
+    /// mapping for the model checker and the run-time monitor.
+    fn from(r: mocaman_behaviours::ModeRequest) -> Self {
+        match r {
+            mocaman_behaviours::ModeRequest::Hold => RequestIs::Hold,
+            mocaman_behaviours::ModeRequest::Autonomous { .. } => RequestIs::Autonomous,
+            mocaman_behaviours::ModeRequest::Conjoined => RequestIs::Conjoined,
+        }
+    }
+}
+
 /// The SoftHand as the software sees it (closure thresholds of `mocaman_behaviours::HAND_CLOSED`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum HandIs {

@@ -4,8 +4,8 @@
 //! a violation keeps its first step's values in a buffer made then.
 
 use crate::software::{Measurements, Sensed, TreeOutput};
+use mocaman_behaviours::HandCommand;
 use mocaman_behaviours::goal::HAND_CLOSED;
-use mocaman_behaviours::{HandCommand, ModeRequest};
 use mocaman_props::{Frame, HandIs, OnViolation, PropState, PropertySet, RequestIs, Signals, Why};
 use mocaman_safety::{SupervisorParams, SupervisorState};
 use mocaman_tree::{Blackboard, TreeSpec, TreeState};
@@ -113,11 +113,7 @@ impl PropertyMonitor {
             tree,
             keys: bb,
             mode: s.verdict.mode,
-            request: match out.goal.mode {
-                ModeRequest::Hold => RequestIs::Hold,
-                ModeRequest::Autonomous { .. } => RequestIs::Autonomous,
-                ModeRequest::Conjoined => RequestIs::Conjoined,
-            },
+            request: RequestIs::from(out.goal.mode),
             clamp_closed: m.switch_closed,
             hand,
             hand_close_commanded: close,
