@@ -1,7 +1,7 @@
 //! `mocaman verify --simulate N`: the third check of a task's properties. N scenarios, each the
 //! task's scenario with a few seeded perturbations of the way people and sensors vary (a
-//! gesture's timing, a missed or a spurious gesture, the walking speed, a small pull at the clamp,
-//! an FT dropout, the payload's mass), run in the simulator with the run-time monitor; a scenario
+//! gesture's timing, a missed or a spurious gesture, the walking speed, noise on the wrist's path,
+//! a small pull at the clamp, an FT dropout, the payload's mass), run in the simulator with the run-time monitor; a scenario
 //! that violates a property is shrunk (perturbations removed while the same property still fires)
 //! and written as a scenario file that `mocaman run` replays. Deterministic: the perturbations
 //! come from one seeded ChaCha8 stream.
@@ -19,6 +19,9 @@ use std::path::{Path, PathBuf};
 const MAX_PERTURBATIONS: usize = 3;
 /// The largest pull (N): below the clamp's capacity (36.5 N), a worker leaning, not tearing off.
 const MAX_PULL_N: f64 = 15.0;
+/// The largest offset of a wrist waypoint, per axis (m): a hand that wanders a few centimetres
+/// from the intended path, not a different path.
+const MAX_PATH_NOISE_M: f64 = 0.02;
 
 /// One change to a scenario.
 #[derive(Clone, Debug, PartialEq)]
@@ -31,6 +34,8 @@ enum Perturbation {
     Spurious { t_s: f64, gesture: String },
     /// The worker's path `factor` times as fast (its times divided by it, after the start).
     Walk { factor: f64 },
+    /// Each waypoint of the wrist's path after the first moved by its offset (world frame, m).
+    PathNoise { offsets_m: Vec<[f64; 3]> },
     /// A pull at the clamp (world frame, N), ramped over 0.3 s.
     Pull { t_s: f64, force_n: [f64; 3] },
     /// The FT sensor goes silent.
@@ -56,6 +61,14 @@ impl Perturbation {
                 format!("a spurious `{gesture}` at {t_s:.2} s")
             }
             Perturbation::Walk { factor } => format!("walking {factor:.2} times as fast"),
+            Perturbation::PathNoise { offsets_m } => format!(
+                "the wrist's waypoints moved by up to {:.1} cm",
+                offsets_m
+                    .iter()
+                    .flat_map(|o| o.iter())
+                    .fold(0.0f64, |m, x| m.max(x.abs()))
+                    * 100.0
+            ),
             Perturbation::Pull { t_s, force_n } => format!(
                 "a pull of ({:.1}, {:.1}, {:.1}) N at {t_s:.2} s",
                 force_n[0], force_n[1], force_n[2]
@@ -70,7 +83,7 @@ fn draw(rng: &mut ChaCha8Rng, base: &Scenario) -> Perturbation {
     let span = base.duration_s.max(1.0);
     let n_g = base.gestures.len();
     loop {
-        let k = rng.random_range(0..7u32);
+        let k = rng.random_range(0..8u32);
         match k {
             0 | 1 if n_g > 0 => {
                 let i = rng.random_range(0..n_g);
@@ -113,6 +126,14 @@ fn draw(rng: &mut ChaCha8Rng, base: &Scenario) -> Perturbation {
                     factor: rng.random_range(0.8..1.2),
                 };
             }
+            7 if base.human.path.len() > 1 => {
+                let mut offset = || rng.random_range(-MAX_PATH_NOISE_M..MAX_PATH_NOISE_M);
+                return Perturbation::PathNoise {
+                    offsets_m: (1..base.human.path.len())
+                        .map(|_| [offset(), offset(), offset()])
+                        .collect(),
+                };
+            }
             _ => {}
         }
     }
@@ -140,6 +161,13 @@ fn apply(base: &Scenario, ps: &[Perturbation]) -> Scenario {
                     w.t_s = t0 + (w.t_s - t0) / factor;
                     for v in &mut w.twist {
                         *v *= factor;
+                    }
+                }
+            }
+            Perturbation::PathNoise { offsets_m } => {
+                for (w, o) in sc.human.path.iter_mut().skip(1).zip(offsets_m) {
+                    for (x, d) in w.xyz_m.iter_mut().zip(o) {
+                        *x += d;
                     }
                 }
             }
@@ -281,4 +309,53 @@ pub fn search(
         }
     );
     Ok((text, found.len()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn base() -> Scenario {
+        let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+        Scenario::load(&root.join("tasks/co_carry.scenario.ron")).unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    #[test]
+    fn the_wrist_path_noise_is_drawn_bounded_and_moves_every_waypoint_but_the_first() {
+        let base = base();
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let noise: Vec<Vec<[f64; 3]>> = (0..200)
+            .filter_map(|_| match draw(&mut rng, &base) {
+                Perturbation::PathNoise { offsets_m } => Some(offsets_m),
+                _ => None,
+            })
+            .collect();
+        // About one draw in eight.
+        assert!(noise.len() > 10, "{} of 200 draws", noise.len());
+        for o in &noise {
+            assert_eq!(o.len(), base.human.path.len() - 1);
+            assert!(o.iter().flatten().all(|x| x.abs() <= MAX_PATH_NOISE_M));
+        }
+        let sc = apply(
+            &base,
+            &[Perturbation::PathNoise {
+                offsets_m: noise[0].clone(),
+            }],
+        );
+        assert_eq!(sc.human.path[0], base.human.path[0]);
+        for (k, (a, b)) in sc
+            .human
+            .path
+            .iter()
+            .zip(&base.human.path)
+            .enumerate()
+            .skip(1)
+        {
+            let offset = noise[0][k - 1];
+            for ((x, x0), d) in a.xyz_m.iter().zip(&b.xyz_m).zip(offset) {
+                assert!((x - x0 - d).abs() < 1e-12);
+            }
+            assert_eq!((a.t_s, a.rpy_rad, a.twist), (b.t_s, b.rpy_rad, b.twist));
+        }
+    }
 }
