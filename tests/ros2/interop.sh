@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The ROS 2 backend against an independent DDS (Cyclone DDS via PyPI cyclonedds) in a private network
-# namespace: no DDS traffic leaves the machine. Three runs:
+# namespace: no DDS traffic leaves the machine. Four runs:
 #  1. the link: good and malformed messages on every input, a QoS mismatch, every output received;
 #     and ROS 2's own graph (rclpy, rmw_fastrtps) lists the node in its enclave with its topics;
 #  2. co_carry to success over DDS, the peer running the simulator's physics in lock-step
@@ -10,7 +10,10 @@
 #     changes, its latched description and /diagnostics, and checks them against the run's summary;
 #  3. the same task with the peer going silent at 20 s (the watchdog must stop the base within
 #     0.5 s, /diagnostics names the silence), then Ctrl-C (the robot left commanded to stop, its torque ramped to zero within the
-#     rate limit as the peer receives it, the recording closed).
+#     rate limit as the peer receives it, the recording closed);
+#  4. a seeded bug over DDS (tests/verify_mutants/unclamp_before_release.ron): the run-time monitor
+#     reports the properties the simulator's reports, `on_violation: hold` holds the robot (the
+#     task fails), and the bag holds each violation on /mocaman/properties (read by rosbags).
 # Usage: interop.sh TARGET_DIR PYTHON OUT_DIR  (TARGET_DIR holds mocaman and examples/)
 set -euo pipefail
 bin=$(cd "$1" && pwd); python="$2"; out="$3"; here=$(cd "$(dirname "$0")" && pwd)
@@ -67,7 +70,26 @@ run() {
   "$python" "$here/tree_peer.py" --check-silence "$out/stall_peer.json" || rc=1
   "$python" "$root/tests/recording/read_mcap.py" "$out/stall_bag" || rc=1
   [ $rc = 0 ] || { echo "FAILED: silence and Ctrl-C"; exit 1; }
-  echo "ros2 interop: the link, co_carry over DDS (the tree and /diagnostics on the wire), the watchdog and Ctrl-C: all passed"
+
+  echo "--- 4. a seeded bug over DDS: the worker asked to unclamp with the case in the hand"
+  bug=tests/verify_mutants/unclamp_before_release.ron
+  "$python" "$here/sim_peer.py" --bridge "$bin/examples/sim_bridge" \
+    --scenario tasks/co_carry.scenario.ron --codes --expect-failure & peer=$!
+  "$bin/mocaman" run "$bug" --backend ros2 --config "$here/carry.ron" --out "$out/bug_bag" \
+    > "$out/bug.txt" 2>&1 && { echo "FAILED: a run that violated a property must not exit 0"; rc=1; }
+  wait "$peer" || rc=1
+  cat "$out/bug.txt"
+  # The same properties as in the simulator (tests/properties.rs, the_monitor_catches_the_seeded_bugs_in_the_simulator).
+  for p in no_unclamp_while_holding released_before_unclamp; do
+    grep -q "^  $p first at" "$out/bug.txt" || { echo "FAILED: $p not reported"; rc=1; }
+  done
+  [ "$(grep -c ' first at ' "$out/bug.txt")" = 2 ] || { echo "FAILED: other properties reported"; rc=1; }
+  grep -q "^  released_before_unclamp first at .*; the robot was held)" "$out/bug.txt" || { echo "FAILED: no hold reported"; rc=1; }
+  grep -q '^task `co_carry`: FAILURE' "$out/bug.txt" || { echo "FAILED: the held task did not fail"; rc=1; }
+  "$python" "$root/tests/recording/read_bag.py" "$out/bug_bag" --robot \
+    --expect-property no_unclamp_while_holding --expect-property released_before_unclamp || rc=1
+  [ $rc = 0 ] || { echo "FAILED: the seeded bug over DDS"; exit 1; }
+  echo "ros2 interop: the link, co_carry over DDS (the tree and /diagnostics on the wire), the watchdog and Ctrl-C, a seeded bug's properties over DDS and in its bag: all passed"
 }
 export -f run
 export bin python here root out

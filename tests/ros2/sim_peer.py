@@ -17,7 +17,10 @@ command is zero, reached from the last command before the silence (at least 2 N 
 within the Panda's torque-rate limit: no joint's torque changes by more than 1 N m from one 1 ms
 command to the next.
 
-Usage: sim_peer.py --bridge BIN --scenario FILE [--codes] [--stall-at S [--interrupt PID]]
+With `--expect-failure` (a seeded bug run over DDS) the status topic must report `tree=FAILURE`
+instead, and an object may still be held at the end.
+
+Usage: sim_peer.py --bridge BIN --scenario FILE [--codes] [--expect-failure] [--stall-at S [--interrupt PID]]
 Exit status 1 when a check fails.
 """
 import collections
@@ -233,10 +236,14 @@ def main():
           f"held at the end: {d.get('held')}; last status `{status['last']}`")
     bridge.stdin.close()
     bridge.wait()
-    if not status["success"]:
-        bad.append(f"no tree=SUCCESS on the status topic (last `{status['last']}`, failure {status['failure']})")
-    if d.get("held"):
-        bad.append("an object is still held at the end")
+    if "--expect-failure" in sys.argv:
+        if status["success"] or not status["failure"]:
+            bad.append(f"no tree=FAILURE on the status topic (last `{status['last']}`)")
+    else:
+        if not status["success"]:
+            bad.append(f"no tree=SUCCESS on the status topic (last `{status['last']}`, failure {status['failure']})")
+        if d.get("held"):
+            bad.append("an object is still held at the end")
     if bad:
         print(f"FAILED: {bad[:5]}", file=sys.stderr)
         sys.exit(1)

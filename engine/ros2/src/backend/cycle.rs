@@ -128,6 +128,10 @@ pub(crate) struct ControlParts<'a> {
     pub(crate) view_r: triple_buffer::Output<threads::TreeView>,
     pub(crate) ticks_w: rtrb::Producer<Tick>,
     pub(crate) ticks_r: rtrb::Consumer<Tick>,
+    /// A property's first violation (the bag's time in ns since the start, its text), to the
+    /// recorder's `/mocaman/properties`.
+    pub(crate) violations_w: rtrb::Producer<(u64, String)>,
+    pub(crate) violations_r: rtrb::Consumer<(u64, String)>,
     pub(crate) recorder: Option<Recorder>,
     /// The health snapshots, one per second of the robot's clock, to the diagnostics thread.
     pub(crate) health_w: rtrb::Producer<Health>,
@@ -300,6 +304,8 @@ pub(crate) fn control<'scope>(
         mut view_r,
         mut ticks_w,
         ticks_r,
+        mut violations_w,
+        violations_r,
         recorder,
         mut health_w,
         tree_publishers,
@@ -338,7 +344,8 @@ pub(crate) fn control<'scope>(
     });
     // The recorder's thread.
     let rec_spec = spec.clone();
-    let recorder_thread = scope.spawn(move || threads::recorder(sh, recorder, &rec_spec, ticks_r));
+    let recorder_thread =
+        scope.spawn(move || threads::recorder(sh, recorder, &rec_spec, ticks_r, violations_r));
     let initial_out = TreeOutput {
         goal: mocaman_behaviours::TaskGoal::initial(world_from_ee),
         tare_seq: 0,
@@ -417,6 +424,20 @@ pub(crate) fn control<'scope>(
                 out.status != Status::Running,
             ) {
                 control.property_hold = true;
+            }
+        }
+        // A property violated for the first time in this cycle: its line to the recorder, as the
+        // simulator writes it (`mocaman run`). `first_violated_at` allocates nothing unless one
+        // was, which happens at most once per property in a run.
+        for v in monitor.first_violated_at(m.now_ns) {
+            // The run's time, as everywhere in the summary (the monitor's is the robot's clock).
+            let first_s = v.first_s - t0_ns as f64 * 1e-9;
+            let line = format!("{} at {:.3} s: {}", v.name, first_s, v.message);
+            if violations_w
+                .push((m.now_ns.saturating_sub(t0_ns), line))
+                .is_err()
+            {
+                report.recording_dropped += 1;
             }
         }
         let t_s = m.now_ns.saturating_sub(t0_ns) as f64 * 1e-9;
@@ -598,7 +619,15 @@ pub(crate) fn control<'scope>(
         .iter()
         .map(|d| d.name.clone())
         .collect();
-    summary.property_violations = monitor.violations();
+    // The first violations' times in the run's time (the monitor's are the robot's clock).
+    summary.property_violations = monitor
+        .violations()
+        .into_iter()
+        .map(|mut v| {
+            v.first_s -= t0_ns as f64 * 1e-9;
+            v
+        })
+        .collect();
     report.summary = summary;
     report.missed_cycles = waiter.metronome.missed;
     Ok(report)

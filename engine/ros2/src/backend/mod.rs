@@ -100,6 +100,9 @@ pub fn run(opts: &BackendOptions, stop: Arc<AtomicBool>) -> Result<Report, Ros2E
     let (view_w, view_r) =
         triple_buffer::triple_buffer(&(mocaman_tree::TreeState::new(&spec), spec.blackboard()));
     let (ticks_w, ticks_r) = rtrb::RingBuffer::<Tick>::new(1024);
+    // The properties' first violations (the bag's time, the summary's line), to the recorder: at
+    // most one per property in a run.
+    let (violations_w, violations_r) = rtrb::RingBuffer::<(u64, String)>::new(64);
     let wait_error = |e: std::io::Error| Ros2Error::Wait {
         topic: cfg.topics.joint_states.name.clone(),
         message: e.to_string(),
@@ -173,6 +176,8 @@ pub fn run(opts: &BackendOptions, stop: Arc<AtomicBool>) -> Result<Report, Ros2E
                 view_r,
                 ticks_w,
                 ticks_r,
+                violations_w,
+                violations_r,
                 recorder,
                 health_w,
                 tree_publishers: diag_publishers.as_ref(),

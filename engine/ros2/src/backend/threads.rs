@@ -231,27 +231,47 @@ pub(crate) fn tree(
     }
 }
 
-/// The recorder thread's body: the ticks from the ring into the bag until the run is done; the
-/// bag's folder (`None` without a recording).
+/// The recorder thread's body: the ticks and the properties' first violations from their rings
+/// into the bag, in time order, until the run is done; the bag's folder (`None` without a
+/// recording).
+///
+/// The control thread pushes a cycle's violations before that cycle's tick, so popping the ticks
+/// first and the violations after gets every violation older than the ticks popped; a violation
+/// newer than the last of them waits for the next ticks (or the end).
 pub(crate) fn recorder(
     sh: &Shared,
     recorder: Option<Recorder>,
     spec: &TreeSpec,
     mut ticks_r: rtrb::Consumer<Tick>,
+    mut violations_r: rtrb::Consumer<(u64, String)>,
 ) -> Result<Option<PathBuf>, Ros2Error> {
     let Some(mut rec) = recorder else {
         return Ok(None);
     };
-    let mut write = |t: Tick| {
-        let mode = format!("{:?}", t.verdict.mode);
-        rec.record(&t, &mode, node_name(spec, t.active_leaf))
-    };
+    let mut batch: Vec<Tick> = Vec::with_capacity(1024);
+    let mut pending: std::collections::VecDeque<(u64, String)> = Default::default();
     loop {
         let finished = sh.done.load(Ordering::Acquire);
+        batch.clear();
         while let Ok(t) = ticks_r.pop() {
-            write(t)?;
+            batch.push(t);
+        }
+        while let Ok(v) = violations_r.pop() {
+            pending.push_back(v);
+        }
+        for t in &batch {
+            while pending.front().is_some_and(|(ns, _)| *ns <= t.now_ns) {
+                if let Some((ns, line)) = pending.pop_front() {
+                    rec.property_violation(ns, &line)?;
+                }
+            }
+            let mode = format!("{:?}", t.verdict.mode);
+            rec.record(t, &mode, node_name(spec, t.active_leaf))?;
         }
         if finished {
+            while let Some((ns, line)) = pending.pop_front() {
+                rec.property_violation(ns, &line)?;
+            }
             break;
         }
         std::thread::sleep(Duration::from_millis(5));
