@@ -25,11 +25,6 @@ fn seconds_up_to(text: &str, max_s: f64) -> Result<f64, String> {
     }
 }
 
-/// A duration option (s): in (0, 3600].
-fn seconds(text: &str) -> Result<f64, String> {
-    seconds_up_to(text, 3600.0)
-}
-
 /// A run's duration option (s): in (0, 86400].
 fn run_seconds(text: &str) -> Result<f64, String> {
     seconds_up_to(text, 86_400.0)
@@ -163,10 +158,6 @@ enum Command {
         /// Stop exploring after this many states (the result is then not exhaustive).
         #[arg(long, default_value_t = 2_000_000, value_parser = count)]
         max_states: usize,
-        /// Seconds added per trace step in counterexample scenarios (the leaves take physical
-        /// time in the simulator; the model counts none between deadlines). In (0, 3600].
-        #[arg(long, default_value_t = 2.0, value_parser = seconds)]
-        cex_step_s: f64,
         /// Another folder subtrees may be included from.
         #[arg(long = "include-dir", value_name = "DIR")]
         include_dirs: Vec<PathBuf>,
@@ -213,7 +204,6 @@ fn dispatch(cli: Cli) -> Result<String, Failed> {
             paths,
             out,
             max_states,
-            cex_step_s,
             include_dirs,
             deny_warnings,
             simulate,
@@ -223,7 +213,6 @@ fn dispatch(cli: Cli) -> Result<String, Failed> {
             &paths,
             &out,
             max_states,
-            cex_step_s,
             &include_dirs,
             deny_warnings,
             &verify_cmd::Simulate {

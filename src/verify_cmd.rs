@@ -1,5 +1,6 @@
 //! `mocaman verify FILE...|DIR`: the static checks and the model checker on each task, with a
-//! trace and a simulator scenario for every violated property.
+//! trace for every violated property, replayed in the simulator (`mocaman_simrun::replay`) into
+//! a scenario that `mocaman run` reproduces.
 
 use crate::run_cmd::default_scenario;
 use crate::tree_cmds::load;
@@ -52,12 +53,79 @@ pub struct Simulate {
     pub seed: u64,
 }
 
+/// Replay the counterexample `cex` of the task `task` in the simulator, on a world made from
+/// `base`, and write the scenario that reproduces it into `out_dir`; the lines that say so.
+fn write_replay(
+    task: &Path,
+    model: &Model,
+    cex: &mocaman_verify::Counterexample,
+    base: &mocaman_sim::Scenario,
+    out_dir: &Path,
+) -> Result<String, String> {
+    let name = model.name(cex.property);
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let opts = mocaman_runtime::RunOptions::moca(&root);
+    let steps = trace::driven(model, cex);
+    let r = mocaman_simrun::replay::replay(task, base, &steps, name, &opts).map_err(|e| {
+        format!(
+            "{}: replaying the counterexample of {name}: {e}",
+            task.display()
+        )
+    })?;
+    let stem = task.file_stem().and_then(|s| s.to_str()).unwrap_or("task");
+    std::fs::create_dir_all(out_dir).map_err(|e| format!("{}: {e}", out_dir.display()))?;
+    let path = out_dir.join(format!("{stem}.{name}.scenario.ron"));
+    let reported: Vec<&str> = r.reported.iter().map(|(p, _)| p.as_str()).collect();
+    let verdict = if cex.property.is_reachability() {
+        "the run the trace leads to (no monitor decides a reachability property)".to_string()
+    } else if reported.contains(&name) {
+        format!("the monitor reports `{name}`")
+    } else if reported.is_empty() {
+        format!("the monitor reports nothing: `{name}` was not reproduced")
+    } else if let Some((h, _)) = r.reported.iter().find(|(_, held)| *held) {
+        format!(
+            "the monitor reports {}, not `{name}`: `{h}` is marked `on_violation: hold` and held the robot before the model's trace got there (the model does not hold)",
+            reported.join(", ")
+        )
+    } else {
+        format!(
+            "the monitor reports {}, not `{name}`: not reproduced",
+            reported.join(", ")
+        )
+    };
+    let unmatched = if r.unmatched.is_empty() {
+        String::new()
+    } else {
+        format!(
+            "; the simulator's tree did not reach the model's state before step(s) {}",
+            r.unmatched
+                .iter()
+                .map(|i| (i + 1).to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
+    };
+    let head = format!(
+        "// Counterexample of `{name}` for the tree `{}`: {}.\n// Replayed in the simulator by `mocaman verify` ({verdict}{unmatched}); reproduce with `mocaman run TASK --scenario THIS_FILE`.\n",
+        model.spec.name, cex.detail
+    );
+    let body = ron::ser::to_string_pretty(&r.scenario, ron::ser::PrettyConfig::default())
+        .map_err(|e| e.to_string())?;
+    std::fs::write(&path, format!("{head}{body}\n"))
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    Ok(format!(
+        "  in the simulator: {verdict}{unmatched}\n  as a scenario: {} (mocaman run {} --scenario {})",
+        path.display(),
+        task.display(),
+        path.display()
+    ))
+}
+
 /// Verify the tasks; Ok when every property of every task holds.
 pub fn verify(
     args: &[PathBuf],
     out_dir: &Path,
     max_states: usize,
-    step_s: f64,
     include_dirs: &[PathBuf],
     deny_warnings: bool,
     sim: &Simulate,
@@ -125,20 +193,7 @@ pub fn verify(
                 trace::render(&model, cex)
             );
             if let Some(base) = &scen_base {
-                let stem = f.file_stem().and_then(|s| s.to_str()).unwrap_or("task");
-                std::fs::create_dir_all(out_dir)
-                    .map_err(|e| format!("{}: {e}", out_dir.display()))?;
-                let path =
-                    out_dir.join(format!("{stem}.{}.scenario.ron", model.name(cex.property)));
-                std::fs::write(&path, trace::scenario(&model, cex, base, step_s))
-                    .map_err(|e| format!("{}: {e}", path.display()))?;
-                let _ = writeln!(
-                    text,
-                    "  as a scenario: {} (mocaman run {} --scenario {})",
-                    path.display(),
-                    f.display(),
-                    path.display()
-                );
+                let _ = writeln!(text, "{}", write_replay(&f, &model, cex, base, out_dir)?);
             }
         }
         let mut simulated_violations = 0;

@@ -651,14 +651,6 @@ fn run_exits_2_when_the_task_fails_and_says_so() {
 fn numeric_options_and_non_finite_results_are_refused() {
     for (args, want) in [
         (
-            vec!["verify", "tasks/co_drill.ron", "--cex-step-s", "NaN"],
-            "NaN s is not in (0, 3600] s",
-        ),
-        (
-            vec!["verify", "tasks/co_drill.ron", "--cex-step-s=-1"],
-            "is not in (0, 3600] s",
-        ),
-        (
             vec!["verify", "tasks/co_drill.ron", "--max-states", "0"],
             "must be at least 1",
         ),

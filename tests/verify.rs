@@ -1,8 +1,10 @@
 //! The model checker and the static checks on the shipped tasks and on seeded bugs.
 //!
 //! Each file in tests/verify_mutants/ is a shipped task with one bug; its second line says what
-//! must be found (`// expect: static CHECK; model PROPERTY; ...`), and nothing else may be: a
-//! finding or violation that is not expected fails the test too.
+//! must be found (`// expect: static CHECK; model PROPERTY; model PROPERTY at NODE; ...`), and
+//! nothing else may be: a finding or violation that is not expected fails the test too. `at NODE`
+//! names the leaf the counterexample blames: the one ticked at the step where the property breaks
+//! (the last step of the shortest counterexample).
 
 use mocaman_behaviours::Registry;
 use mocaman_safety::{SupervisorConfig, SupervisorParams};
@@ -74,10 +76,17 @@ fn every_seeded_bug_is_caught_with_a_counterexample() {
             .unwrap_or_else(|| panic!("{}: no `// expect:` line", f.display()));
         let mut want_static: Vec<&str> = Vec::new();
         let mut want_names: Vec<&str> = Vec::new();
+        let mut want_nodes: Vec<(&str, &str)> = Vec::new();
         for item in expect.split(';').map(str::trim) {
             match item.split_once(' ') {
                 Some(("static", c)) => want_static.push(c),
-                Some(("model", p)) => want_names.push(p),
+                Some(("model", p)) => match p.split_once(" at ") {
+                    Some((p, node)) => {
+                        want_names.push(p);
+                        want_nodes.push((p, node));
+                    }
+                    None => want_names.push(p),
+                },
                 _ => panic!("{}: bad expectation `{item}`", f.display()),
             }
         }
@@ -108,6 +117,37 @@ fn every_seeded_bug_is_caught_with_a_counterexample() {
         got.sort();
         want_model.sort();
         assert_eq!(got, want_model, "{}: violated properties", f.display());
+        for (p, node) in &want_nodes {
+            let prop = property(&model, p);
+            let cex = r
+                .violations
+                .iter()
+                .find(|c| c.property == prop)
+                .unwrap_or_else(|| panic!("{}: {p} not violated", f.display()));
+            let steps = trace::replay(&model, cex);
+            let ticked: Vec<&str> = steps
+                .last()
+                .map(|st| {
+                    st.events
+                        .iter()
+                        .filter_map(|e| match e {
+                            mocaman_tree::Event::Tick { node, .. }
+                                if matches!(spec.node(*node).kind, mocaman_tree::Kind::Leaf(_)) =>
+                            {
+                                Some(spec.node(*node).name.as_str())
+                            }
+                            _ => None,
+                        })
+                        .collect()
+                })
+                .unwrap_or_default();
+            assert!(
+                ticked.contains(node),
+                "{}: {p} breaks where {ticked:?} tick, not at `{node}`: {}",
+                f.display(),
+                cex.detail
+            );
+        }
         for cex in &r.violations {
             match cex.property {
                 Property::CanComplete => {
@@ -139,17 +179,10 @@ fn every_seeded_bug_is_caught_with_a_counterexample() {
                     );
                 }
             }
-            // The trace renders, and the scenario parses as a simulator scenario.
+            // The trace renders, and drives a simulated run step for step (its replay:
+            // tests/counterexamples_in_sim.rs).
             assert!(!trace::render(&model, cex).is_empty() || cex.steps.is_empty());
-            let base = mocaman_sim::Scenario::load(&root().join("tasks/co_carry.scenario.ron"))
-                .unwrap_or_else(|e| panic!("{e}"));
-            let sc = trace::scenario(&model, cex, &base, 2.0);
-            if let Err(e) = mocaman_sim::Scenario::parse("cex", &sc) {
-                panic!(
-                    "{}: the counterexample scenario does not load: {e}\n{sc}",
-                    f.display()
-                );
-            }
+            assert_eq!(trace::driven(&model, cex).len(), cex.steps.len());
         }
     }
 }

@@ -356,7 +356,14 @@ class Plant:
         # The clamp as the scenario's worker operates it.
         cl = self.s["clamp"]
         while self.clamp_next < len(cl) and cl[self.clamp_next]["t_s"] <= t_s:
-            self.clamp_closed = cl[self.clamp_next]["closed"] and self.detached_at is None
+            c = cl[self.clamp_next]
+            # `within_m`: the worker closes the clamp once the interface is that near the wrist
+            # (the later clamp actions wait with it).
+            if c["closed"] and c["within_m"] is not None:
+                wrist = wrist_at(self.s["human"]["path"], t_s)[0]
+                if np.linalg.norm(np.asarray(wrist) - d.site_xpos[self.ft_site]) > c["within_m"]:
+                    break
+            self.clamp_closed = c["closed"] and self.detached_at is None
             self.clamp_next += 1
         # libfranka: low-pass then rate limit against the last command; the robot adds gravity.
         tau = np.asarray(tau, dtype=float)

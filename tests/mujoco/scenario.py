@@ -41,7 +41,7 @@ HUMAN = {
     "rot_damping_nm_s_per_rad": (F64, 0.3),
 }
 GESTURE = {"t_s": (F64, REQUIRED), "gesture": (STR, REQUIRED), "hold_s": (F64, 0.5)}
-CLAMP = {"t_s": (F64, REQUIRED), "closed": (BOOL, REQUIRED)}
+CLAMP = {"t_s": (F64, REQUIRED), "closed": (BOOL, REQUIRED), "within_m": (opt(F64), None)}
 OBJECT = {"name": (STR, REQUIRED), "mass_kg": (F64, REQUIRED), "size_m": (arr(3), REQUIRED),
           "xyz_m": (arr(3), REQUIRED)}
 PULL = {"t_s": (F64, REQUIRED), "duration_s": (F64, REQUIRED), "force_n": (arr(3), REQUIRED)}

@@ -1,5 +1,6 @@
-//! Counterexamples: replayed step by step through the model into a readable trace, and written
-//! as a simulator scenario (the environment's events at their times) for `mocaman run --scenario`.
+//! Counterexamples: replayed step by step through the model into a readable trace, and turned
+//! into the steps that drive a simulated run (`driven`; `mocaman_simrun::replay` runs them and
+//! writes the scenario that `mocaman run --scenario` reproduces).
 
 use crate::model::{Advance, Chooser, Env, Model, State};
 use crate::search::Counterexample;
@@ -120,63 +121,41 @@ pub fn render(model: &Model, cex: &Counterexample) -> String {
     out
 }
 
-/// The counterexample as a simulator scenario: `base` (the task's own scenario, or a default)
-/// with its gestures, clamp actions, FT silence and pulls replaced by the counterexample's. Step
-/// `i` of the trace happens at its model time plus `i * step_s`: the model counts no time between
-/// deadlines, while in the simulator the leaves take physical time (an approach, a hand closing).
-/// The replay reproduces the environment's events in the counterexample's order; the leaves'
-/// outcomes are then the real behaviours'.
-pub fn scenario(
-    model: &Model,
-    cex: &Counterexample,
-    base: &mocaman_sim::Scenario,
-    step_s: f64,
-) -> String {
-    let mut sc = base.clone();
-    sc.gestures.clear();
-    sc.clamp.clear();
-    sc.pulls.clear();
-    sc.ft.silent_from_s = None;
-    let mut end = 0.0;
-    for (i, st) in replay(model, cex).into_iter().enumerate() {
-        let t_s = ((st.t_ns as f64 * 1e-9 + i as f64 * step_s) * 1e3).round() * 1e-3;
-        end = t_s;
-        if let Some(g) = st.env.gesture {
-            // Held for two of the armband's 10 Hz samples, then `rest`: a new event each time
-            // (the steps are at least `step_s` apart).
-            sc.gestures.push(mocaman_sim::scenario::GestureAt {
-                t_s,
-                gesture: g.name().to_string(),
-                hold_s: 0.2,
-            });
-        }
-        if st.env.toggle_switch {
-            sc.clamp.push(mocaman_sim::scenario::ClampAt {
-                t_s,
-                closed: st.state.world.switch_closed,
-            });
-        }
-        if st.env.toggle_ft && st.state.world.ft_silent && sc.ft.silent_from_s.is_none() {
-            sc.ft.silent_from_s = Some(t_s);
-        }
-        if st.env.force_over {
-            sc.pulls.push(mocaman_sim::scenario::PullAt {
-                t_s,
-                duration_s: 0.2,
-                force_n: [60.0, 0.0, 0.0],
-            });
-        }
+/// The counterexample as the steps that drive a simulated run (`mocaman_simrun::replay`): for
+/// each of the model's steps, the tree's running leaves before it, its advance to a deadline, and
+/// its events. The model's steps are instants and its leaves take no physical time; the replay
+/// waits for the simulator's tree to get where the model's was, so that the events come in the
+/// same states, not at the same times.
+pub fn driven(model: &Model, cex: &Counterexample) -> Vec<mocaman_sim::DrivenStep> {
+    let spec = model.spec;
+    let running = |s: &State| -> Vec<usize> {
+        spec.nodes
+            .iter()
+            .enumerate()
+            .filter(|(i, n)| {
+                matches!(n.kind, Kind::Leaf(_))
+                    && s.tree
+                        .nodes
+                        .get(*i)
+                        .is_some_and(|x| x.status == Status::Running)
+            })
+            .map(|(i, _)| i)
+            .collect()
+    };
+    let mut before = model.initial();
+    let mut out = Vec::new();
+    for st in replay(model, cex) {
+        out.push(mocaman_sim::DrivenStep {
+            running_before: running(&before),
+            advance_ns: st.env.dt_ns,
+            gesture: st.env.gesture.map(|g| g.name().to_string()),
+            clamp_closed: st.env.toggle_switch.then_some(st.state.world.switch_closed),
+            ft_silent: st.env.toggle_ft && st.state.world.ft_silent,
+            force_over: st.env.force_over,
+        });
+        before = st.state;
     }
-    sc.duration_s = ((end + 5.0).max(base.duration_s.min(end + 30.0)) * 1e3).round() * 1e-3;
-    let head = format!(
-        "// Counterexample of `{}` for the tree `{}`: {}.\n// Written by `mocaman verify`; replay with `mocaman run TASK --scenario THIS_FILE`.\n",
-        model.name(cex.property),
-        model.spec.name,
-        cex.detail
-    );
-    let body = ron::ser::to_string_pretty(&sc, ron::ser::PrettyConfig::default())
-        .unwrap_or_else(|e| format!("// could not write the scenario: {e}\n"));
-    format!("{head}{body}\n")
+    out
 }
 
 /// Whether a safety counterexample replays to its violation: its last step, re-run from the

@@ -10,5 +10,5 @@ pub mod human;
 pub mod scenario;
 pub mod world;
 
-pub use scenario::{Scenario, ScenarioError};
+pub use scenario::{DrivenStep, Scenario, ScenarioError};
 pub use world::{Actuation, Sensors, SimSettings, Truth, World};

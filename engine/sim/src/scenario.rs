@@ -124,6 +124,32 @@ pub struct ClampAt {
     pub t_s: f64,
     /// True: the worker clamps the interface to the forearm; false: opens it.
     pub closed: bool,
+    /// When closing: the worker closes it at `t_s` or later, once the interface (the FT sensor
+    /// frame's origin) is within this distance of the wrist (m); the clamp actions after it wait
+    /// with it. None (the default): at `t_s`, wherever the robot is (a clamp closed far from the
+    /// wrist is pulled off at once by the coupling). `mocaman verify` writes it into its
+    /// counterexamples, since the model lets the worker clamp at any time.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub within_m: Option<f64>,
+}
+
+/// One step of a trace that drives a simulated run (a counterexample of the model checker,
+/// `mocaman_simrun::replay`): the run goes on until its tree's running leaves are
+/// `running_before`, then for `advance_ns`, then the step's events happen.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DrivenStep {
+    /// The tree's running leaves before the step (node indices, ascending).
+    pub running_before: Vec<usize>,
+    /// The time the step waits before its events (ns): the model's advance to a deadline.
+    pub advance_ns: u64,
+    /// A gesture the worker makes.
+    pub gesture: Option<String>,
+    /// The worker closes (true) or opens (false) the clamp.
+    pub clamp_closed: Option<bool>,
+    /// The FT sensor goes silent.
+    pub ft_silent: bool,
+    /// A pull above the clamp's capacity.
+    pub force_over: bool,
 }
 
 /// An object the hand can grasp.
@@ -462,6 +488,14 @@ impl Scenario {
                 return Err(bad(
                     &format!("clamp[{i}].t_s"),
                     "must be a finite time >= 0".into(),
+                ));
+            }
+            if let Some(r) = c.within_m
+                && !(r.is_finite() && r > 0.0 && r <= 1.0)
+            {
+                return Err(bad(
+                    &format!("clamp[{i}].within_m"),
+                    format!("{r} is not in (0, 1] m"),
                 ));
             }
         }

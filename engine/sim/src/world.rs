@@ -153,6 +153,9 @@ pub struct World {
     pub objects_xyz: Vec<Vector3<f64>>,
     clamp_closed: bool,
     clamp_next: usize,
+    /// The interface's position (the FT sensor frame's origin) at the last step, world (m):
+    /// what a clamp action with `within_m` waits on. Infinite before the first step.
+    world_from_sensor_xyz_m: Vector3<f64>,
     gesture_pending: Option<Gesture>,
     coupling: Coupling,
     rng: ChaCha8Rng,
@@ -225,6 +228,7 @@ impl World {
             objects_xyz,
             clamp_closed: false,
             clamp_next: 0,
+            world_from_sensor_xyz_m: Vector3::repeat(f64::INFINITY),
             gesture_pending: None,
             coupling,
             rng,
@@ -277,6 +281,14 @@ impl World {
         // Scripted clamp actions and gestures (gestures reach the robot at 10 Hz).
         while let Some(c) = self.scenario.clamp.get(self.clamp_next) {
             if c.t_s > t_s {
+                break;
+            }
+            if c.closed
+                && let Some(r) = c.within_m
+                && (wrist_at(&self.scenario.human.path, t_s).0.trans - self.world_from_sensor_xyz_m)
+                    .norm()
+                    > r
+            {
                 break;
             }
             self.clamp_closed = c.closed;
@@ -388,6 +400,7 @@ impl World {
         forward_kinematics(model, &mut self.data, &self.q);
         let world_from_ee = update_frame_placement(model, &mut self.data, self.ee);
         let world_from_sensor = update_frame_placement(model, &mut self.data, self.sensor);
+        self.world_from_sensor_xyz_m = world_from_sensor.trans;
         frame_jacobian(model, &mut self.data, self.sensor);
         let mut v_s = [0.0; 6];
         for (r, v) in v_s.iter_mut().enumerate() {
