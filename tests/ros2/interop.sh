@@ -36,6 +36,9 @@ run() {
   # The FT stamps 0.5 ms ahead of the joint states (the cycle's time), odometry 2 ms behind, motion
   # capture 0.3 ms ahead: within the 1 ms skew every sample is fresh.
   "$python" "$here/tree_peer.py" --watch "$out/tree_peer.json" --seconds 300 & tree_peer=$!
+  # The run starts once the watcher's readers exist (it would miss the tree's first status).
+  for _ in $(seq 300); do [ -e "$out/tree_peer.json.ready" ] && break; sleep 0.1; done
+  [ -e "$out/tree_peer.json.ready" ] || { echo "FAILED: tree_peer.py did not start"; exit 1; }
   "$python" "$here/sim_peer.py" --bridge "$bin/examples/sim_bridge" \
     --scenario tasks/co_carry.scenario.ron --codes \
     --ft-offset-us 500 --odom-offset-us -2000 --pose-offset-us 300 & peer=$!

@@ -18,6 +18,9 @@ import sys
 PHASE = re.compile(r"^  (\S+)\s+(-?[0-9.]+) s\s+(-?[0-9.]+) s\s+(\S+)\s.*\[(\w+|\?)\]$")
 
 
+# Two tree periods (s), with room for the decimal times' float error.
+TOL_S = 0.02 + 1e-6
+
 def parse(path):
     text = open(path, encoding="utf-8").read().splitlines()
     first = next((l for l in text if l.startswith("task `")), None)
@@ -43,7 +46,9 @@ def main():
     for s, r in zip(sim[1], ros[1]):
         if s[3] != r[3] or s[4] != r[4]:
             bad.append(f"phase {s[0]}: started by {s[3]} [{s[4]}] in the simulator, {r[3]} [{r[4]}] on ROS 2")
-        if abs(float(s[1]) - float(r[1])) > 0.02:
+        # Two tree periods (the tree's thread runs beside the control loop on ROS 2); the
+        # printed times have 10 ms steps, so exactly 20 ms must pass (4.62 - 4.60 > 0.02 in floats).
+        if abs(float(s[1]) - float(r[1])) > TOL_S:
             bad.append(f"phase {s[0]}: starts at {s[1]} s in the simulator, {r[1]} s on ROS 2")
     if sim[2] != ros[2]:
         bad.append(f"clamp: simulator `{sim[2]}`, ROS 2 `{ros[2]}`")
@@ -62,7 +67,7 @@ def main():
         bad.append(f"supervisor: simulator {sim[3]}, ROS 2 {ros[3]}")
     else:
         for (ts, name), (tr, _) in zip(sim_ev, ros_ev):
-            if ts is None or tr is None or abs(ts - tr) > 0.02:
+            if ts is None or tr is None or abs(ts - tr) > TOL_S:
                 bad.append(f"supervisor: {name} at {ts} s in the simulator, {tr} s on ROS 2")
     for b in bad:
         print(f"FAILED: summary: {b}")

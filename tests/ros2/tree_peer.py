@@ -82,6 +82,9 @@ def watch(out, seconds, until_pid):
     latched = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.Durability.TransientLocal,
                   Policy.History.KeepLast(1))
     r_desc = None
+    # Ready: the readers exist. interop.sh starts the run only then, so that the tree's first
+    # status change (at 0 s) is not published before anyone can read it.
+    open(out + ".ready", "w", encoding="utf-8").close()
     got = {"tree": [], "diagnostics": [], "description": None, "description_after_tree": False}
     start = last = time.monotonic()
     finished = None
@@ -182,7 +185,7 @@ def check(path, report):
     if ran != [p[0] for p in phases]:
         bad.append(f"phases on the wire {ran}, in the summary {[p[0] for p in phases]}")
     for (t, c), p in zip(started, phases):
-        if abs(t - float(p[1])) > 0.02:
+        if abs(t - float(p[1])) > 0.02 + 1e-6:  # two tree periods, float error aside
             bad.append(f"phase {p[0]} RUNNING at {t} s on the wire, {p[1]} s in the summary")
         if history[c][-1][0] != p[4]:
             bad.append(f"phase {p[0]} ended {history[c][-1][0]} on the wire, [{p[4]}] in the summary")
