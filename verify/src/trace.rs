@@ -128,25 +128,11 @@ pub fn render(model: &Model, cex: &Counterexample) -> String {
 /// same states, not at the same times.
 pub fn driven(model: &Model, cex: &Counterexample) -> Vec<mocaman_sim::DrivenStep> {
     let spec = model.spec;
-    let running = |s: &State| -> Vec<usize> {
-        spec.nodes
-            .iter()
-            .enumerate()
-            .filter(|(i, n)| {
-                matches!(n.kind, Kind::Leaf(_))
-                    && s.tree
-                        .nodes
-                        .get(*i)
-                        .is_some_and(|x| x.status == Status::Running)
-            })
-            .map(|(i, _)| i)
-            .collect()
-    };
     let mut before = model.initial();
     let mut out = Vec::new();
     for st in replay(model, cex) {
         out.push(mocaman_sim::DrivenStep {
-            running_before: running(&before),
+            running_before: before.tree.running_leaves(spec),
             advance_ns: st.env.dt_ns,
             gesture: st.env.gesture.map(|g| g.name().to_string()),
             clamp_closed: st.env.toggle_switch.then_some(st.state.world.switch_closed),

@@ -44,6 +44,31 @@ pub struct PropertyMonitor {
     records: Vec<Record>,
     hold: bool,
     finished: bool,
+    /// The run's time 0 on the measurements' clock (ns): what the violations' times count from.
+    origin_ns: u64,
+}
+
+/// `why` with its times counted from `origin_ns` (the model's [`mocaman_props::NONE`] kept).
+fn from_origin(why: Why, origin_ns: u64) -> Why {
+    let shift = |t: u64| {
+        if t == mocaman_props::NONE {
+            t
+        } else {
+            t.saturating_sub(origin_ns)
+        }
+    };
+    match why {
+        Why::Late { since_ns } => Why::Late {
+            since_ns: shift(since_ns),
+        },
+        Why::TooShort { until_ns } => Why::TooShort {
+            until_ns: shift(until_ns),
+        },
+        Why::NotBeforeEnd { since_ns } => Why::NotBeforeEnd {
+            since_ns: shift(since_ns),
+        },
+        w => w,
+    }
 }
 
 impl PropertyMonitor {
@@ -64,7 +89,25 @@ impl PropertyMonitor {
             set,
             hold: false,
             finished: false,
+            origin_ns: 0,
         }
+    }
+
+    /// Count the violations' times (their first step, the times in their messages) from
+    /// `origin_ns` on the measurements' clock: the ROS 2 backend's first sample, so that they are
+    /// the run's time like the rest of its summary. Default 0 (the simulator's clock starts
+    /// with the run).
+    pub fn set_origin(&mut self, origin_ns: u64) {
+        self.origin_ns = origin_ns;
+    }
+
+    /// Whether the property `name` has been violated (nothing is allocated).
+    pub fn violated(&self, name: &str) -> bool {
+        self.set
+            .defs()
+            .iter()
+            .zip(&self.records)
+            .any(|(d, r)| d.name == name && r.first.is_some())
     }
 
     /// The properties.
@@ -179,9 +222,11 @@ impl PropertyMonitor {
                 }
                 Some(Violation {
                     name: self.set.defs().get(k)?.name.clone(),
-                    first_s: t as f64 * 1e-9,
+                    first_s: t.saturating_sub(self.origin_ns) as f64 * 1e-9,
                     count: r.count,
-                    message: self.set.message(k, why, &r.first_values),
+                    message: self
+                        .set
+                        .message(k, from_origin(why, self.origin_ns), &r.first_values),
                     held: self.set.on_violation(k) == OnViolation::Hold,
                 })
             })

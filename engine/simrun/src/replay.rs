@@ -18,7 +18,7 @@ use crate::run::SimRun;
 use mocaman_runtime::{RunError, RunOptions};
 use mocaman_sim::scenario::{ClampAt, GestureAt, PullAt};
 use mocaman_sim::{DrivenStep, Scenario};
-use mocaman_tree::{Kind, Status, TreeSpec, TreeState};
+use mocaman_tree::{Kind, TreeSpec, TreeState};
 use std::path::Path;
 
 /// The longest the simulator runs for its tree to reach the model's state before a step (s):
@@ -44,21 +44,8 @@ pub struct Replay {
     pub scenario: Scenario,
 }
 
-/// The running leaves of a tree state (node indices, ascending).
-pub fn running_leaves(spec: &TreeSpec, s: &TreeState) -> Vec<usize> {
-    spec.nodes
-        .iter()
-        .enumerate()
-        .filter(|(i, n)| {
-            matches!(n.kind, Kind::Leaf(_))
-                && s.nodes.get(*i).is_some_and(|x| x.status == Status::Running)
-        })
-        .map(|(i, _)| i)
-        .collect()
-}
-
 fn grasping(spec: &TreeSpec, s: &TreeState) -> bool {
-    running_leaves(spec, s).into_iter().any(|i| {
+    s.running_leaves(spec).into_iter().any(|i| {
         matches!(spec.nodes[i].kind, Kind::Leaf(l)
             if spec.leaves.get(l as usize).is_some_and(|x| x.manifest.name == "Grasp"))
     })
@@ -89,11 +76,11 @@ impl Driver {
     }
 
     fn violated(&self, property: &str) -> bool {
-        self.run
-            .monitor
-            .violations()
-            .iter()
-            .any(|v| v.name == property)
+        self.run.monitor.violated(property)
+    }
+
+    fn at_model_state(&self, running: &[usize]) -> bool {
+        self.run.tree.state.running_leaves(&self.run.tree.spec) == running
     }
 }
 
@@ -121,14 +108,12 @@ pub fn replay(
     let mut unmatched = Vec::new();
     for (i, st) in steps.iter().enumerate() {
         let limit = d.run.world.now_ns() + (WAIT_S * 1e9) as u64;
-        while !d.run.done()
-            && d.run.world.now_ns() < limit
-            && running_leaves(&d.run.tree.spec, &d.run.tree.state) != st.running_before
+        while !d.run.done() && d.run.world.now_ns() < limit && !d.at_model_state(&st.running_before)
         {
             let to = d.run.world.now_ns() + 1_000_000;
             d.step_until(to);
         }
-        if running_leaves(&d.run.tree.spec, &d.run.tree.state) != st.running_before {
+        if !d.at_model_state(&st.running_before) {
             unmatched.push(i);
         }
         let to = d.run.world.now_ns() + st.advance_ns;

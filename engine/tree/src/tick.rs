@@ -193,6 +193,23 @@ impl TreeState {
         self.nodes[n.0 as usize].status
     }
 
+    /// The running leaves of `spec` (node indices, ascending): where a model checker's state and
+    /// a simulated run's are compared.
+    pub fn running_leaves(&self, spec: &TreeSpec) -> Vec<usize> {
+        spec.nodes
+            .iter()
+            .enumerate()
+            .filter(|(i, n)| {
+                matches!(n.kind, Kind::Leaf(_))
+                    && self
+                        .nodes
+                        .get(*i)
+                        .is_some_and(|x| x.status == Status::Running)
+            })
+            .map(|(i, _)| i)
+            .collect()
+    }
+
     /// One tick at `now_ns`: first drive pending halts; if none remain, tick the root.
     pub fn tick<D: LeafDriver, S: Sink>(
         &mut self,

@@ -387,6 +387,8 @@ pub(crate) fn control<'scope>(
     let mut monitor = mocaman_runtime::monitor::PropertyMonitor::new(
         mocaman_props::properties_of(&spec).map_err(mocaman_runtime::RunError::Task)?,
     );
+    // The violations' times in the run's time, as everywhere in the summary.
+    monitor.set_origin(t0_ns);
     let root = &spec.nodes[0].children;
     let phase_name = |i: usize| root.get(i).map(|c| spec.node(*c).name.clone());
     let mut phases = [Status::Idle; MAX_PHASES];
@@ -430,9 +432,7 @@ pub(crate) fn control<'scope>(
         // simulator writes it (`mocaman run`). `first_violated_at` allocates nothing unless one
         // was, which happens at most once per property in a run.
         for v in monitor.first_violated_at(m.now_ns) {
-            // The run's time, as everywhere in the summary (the monitor's is the robot's clock).
-            let first_s = v.first_s - t0_ns as f64 * 1e-9;
-            let line = format!("{} at {:.3} s: {}", v.name, first_s, v.message);
+            let line = format!("{} at {:.3} s: {}", v.name, v.first_s, v.message);
             if violations_w
                 .push((m.now_ns.saturating_sub(t0_ns), line))
                 .is_err()
@@ -619,15 +619,7 @@ pub(crate) fn control<'scope>(
         .iter()
         .map(|d| d.name.clone())
         .collect();
-    // The first violations' times in the run's time (the monitor's are the robot's clock).
-    summary.property_violations = monitor
-        .violations()
-        .into_iter()
-        .map(|mut v| {
-            v.first_s -= t0_ns as f64 * 1e-9;
-            v
-        })
-        .collect();
+    summary.property_violations = monitor.violations();
     report.summary = summary;
     report.missed_cycles = waiter.metronome.missed;
     Ok(report)
