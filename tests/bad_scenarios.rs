@@ -140,6 +140,14 @@ fn implausible_values_are_refused() {
             "`start.base[2]`: 90 rad is more than two turns",
         ),
         ("    start: (base: (500.0, 0.0, 0.0)),\n", "`start.base[0]`"),
+        (
+            "    clamp: [(t_s: 1.0, closed: true, within_m: Some(0.0))],\n",
+            "`clamp[0].within_m`: 0 is not in (0, 1] m",
+        ),
+        (
+            "    clamp: [(t_s: 1.0, closed: true, within_m: Some(5.0))],\n",
+            "`clamp[0].within_m`: 5 is not in (0, 1] m",
+        ),
     ] {
         let e = err(&scen(WRIST, extra));
         assert!(e.contains(want), "{extra}: {e}");
