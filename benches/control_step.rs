@@ -82,6 +82,13 @@ struct Stats {
     limited: Vec<f64>,
     active_set: Vec<f64>,
     extended: Vec<f64>,
+    /// On the fast paths' ticks: the largest relative excess of their QP cost over the
+    /// reference's (0: never above it), and their largest infeasibility.
+    worst_cost_gap: f64,
+    /// See above.
+    worst_violation: f64,
+    /// The linear solves of each extended-path tick.
+    extended_solves: Vec<f64>,
     /// Clarabel alone (the solve, not the step) on the same data as each limited tick.
     clarabel: Vec<f64>,
     /// On the ticks the fast paths answered: the largest relative difference of x from the
@@ -114,7 +121,10 @@ impl Stats {
         }
         match cmd.status {
             StepStatus::ActiveSet { .. } => self.active_set.push(ns),
-            StepStatus::Extended { .. } => self.extended.push(ns),
+            StepStatus::Extended { solves } => {
+                self.extended.push(ns);
+                self.extended_solves.push(f64::from(solves));
+            }
             _ => {}
         }
         if !a.any() {
@@ -135,12 +145,23 @@ impl Stats {
             StepStatus::ActiveSet { .. } | StepStatus::Extended { .. }
         );
         match c.reference_solve() {
-            Some((x, active)) => {
+            Some(mocaman_control::ReferenceAnswer {
+                x,
+                active,
+                cost,
+                own_cost,
+                own_violation,
+                ..
+            }) => {
                 let d = (0..10)
                     .map(|i| (x[i] - cmd.qdd[i]).abs() / x[i].abs().max(1.0))
                     .fold(0.0, f64::max);
                 if fast {
                     self.worst_diff = self.worst_diff.max(d);
+                    self.worst_cost_gap = self
+                        .worst_cost_gap
+                        .max((own_cost - cost) / cost.abs().max(1.0));
+                    self.worst_violation = self.worst_violation.max(own_violation);
                     self.active_differ += usize::from(active != cmd.active);
                 } else {
                     self.clarabel_diff = self.clarabel_diff.max(d);
@@ -164,6 +185,7 @@ impl Stats {
         let (lm, lp, lmax) = stats(&mut self.limited);
         let (am, ap, _) = stats(&mut self.active_set);
         let (em, ep, emax) = stats(&mut self.extended);
+        let (sm, sp, smax) = stats(&mut self.extended_solves);
         let (cm, cp, cmax) = stats(&mut self.clarabel);
         let Counts {
             closed_form,
@@ -174,7 +196,7 @@ impl Stats {
         } = self.counts;
         let ratio = |a: f64, b: f64| if b > 0.0 { a / b } else { 0.0 };
         println!(
-            "{{\"sequence\": \"{name}\", \"ticks\": {}, \"median_ns\": {median:.0}, \"p99_9_ns\": {p999:.0}, \"closed_form\": {closed_form}, \"active_set\": {active_set}, \"extended\": {extended}, \"qp\": {qp}, \"fallback\": {fallback}, \"limits_torque_joint_baseacc_basespeed_ee_relaxed\": {:?}, \"limited_ticks\": {}, \"limited_median_ns\": {lm:.0}, \"limited_p99_9_ns\": {lp:.0}, \"limited_max_ns\": {lmax:.0}, \"active_set_median_ns\": {am:.0}, \"active_set_p99_9_ns\": {ap:.0}, \"extended_median_ns\": {em:.0}, \"extended_p99_9_ns\": {ep:.0}, \"extended_max_ns\": {emax:.0}, \"clarabel_same_ticks\": {}, \"clarabel_median_ns\": {cm:.0}, \"clarabel_p99_9_ns\": {cp:.0}, \"clarabel_max_ns\": {cmax:.0}, \"ratio_limited_step_over_clarabel_solve_median\": {:.3}, \"ratio_p99_9\": {:.3}, \"ratio_max\": {:.3}, \"worst_rel_diff_vs_clarabel\": {:e}, \"active_limits_differ\": {}, \"clarabel_failed\": {}, \"clarabel_ticks_rel_diff_vs_reference\": {:e}, \"extended_gave_up_by_reason\": {:?}}}",
+            "{{\"sequence\": \"{name}\", \"ticks\": {}, \"median_ns\": {median:.0}, \"p99_9_ns\": {p999:.0}, \"closed_form\": {closed_form}, \"active_set\": {active_set}, \"extended\": {extended}, \"qp\": {qp}, \"fallback\": {fallback}, \"limits_torque_joint_baseacc_basespeed_ee_relaxed\": {:?}, \"limited_ticks\": {}, \"limited_median_ns\": {lm:.0}, \"limited_p99_9_ns\": {lp:.0}, \"limited_max_ns\": {lmax:.0}, \"active_set_median_ns\": {am:.0}, \"active_set_p99_9_ns\": {ap:.0}, \"extended_median_ns\": {em:.0}, \"extended_p99_9_ns\": {ep:.0}, \"extended_max_ns\": {emax:.0}, \"extended_solves_median_p99_9_max\": [{sm}, {sp}, {smax}], \"clarabel_same_ticks\": {}, \"clarabel_median_ns\": {cm:.0}, \"clarabel_p99_9_ns\": {cp:.0}, \"clarabel_max_ns\": {cmax:.0}, \"ratio_limited_step_over_clarabel_solve_median\": {:.3}, \"ratio_p99_9\": {:.3}, \"ratio_max\": {:.3}, \"worst_rel_diff_vs_clarabel\": {:e}, \"active_limits_differ\": {}, \"worst_cost_gap_vs_reference\": {:e}, \"worst_violation\": {:e}, \"clarabel_failed\": {}, \"clarabel_ticks_rel_diff_vs_reference\": {:e}, \"extended_gave_up_by_reason\": {:?}}}",
             self.times.len(),
             self.limits,
             self.limited.len(),
@@ -184,6 +206,8 @@ impl Stats {
             ratio(lmax, cmax),
             self.worst_diff,
             self.active_differ,
+            self.worst_cost_gap,
+            self.worst_violation,
             self.clarabel_failed,
             self.clarabel_diff,
             mocaman_control::cone_set_failures()

@@ -7,7 +7,8 @@
 //!   solve every active-set tick with clarabel too and keep the largest difference;
 //! - [`WholeBodyController::qp_dense`] and [`WholeBodyController::qp_solution`]: the last QP, to
 //!   export it to another solver (`benches/control_step.rs`, `benches/pinocchio/`);
-//! - [`WholeBodyController::reference_solve`]: the last QP tick solved again by clarabel;
+//! - [`WholeBodyController::reference_solve`]: the last QP tick solved again by clarabel at
+//!   tolerances of 1e-12, with both answers' cost and infeasibility ([`ReferenceAnswer`]);
 //! - [`WholeBodyController::closed_form_torque`]: the law with every limit lifted, for one call;
 //! - [`record_inputs`] and [`take_recorded_inputs`]: every controller's inputs, tick by tick, so
 //!   that a benchmark replays the ticks of a simulated run (`benches/control_step.rs`).
@@ -16,6 +17,24 @@ use crate::command::{ActiveLimits, ControlInput, StepStatus};
 use crate::controller::WholeBodyController;
 use crate::qp::{DenseQp, Solution};
 use crate::weighted::{NA, NV};
+
+/// The reference's answer to the last QP tick, beside the step's own
+/// ([`WholeBodyController::reference_solve`]).
+#[derive(Clone, Copy, Debug)]
+pub struct ReferenceAnswer {
+    /// The reference's accelerations (10).
+    pub x: [f64; NV],
+    /// The limits active at the reference's answer.
+    pub active: ActiveLimits,
+    /// The reference's QP cost and infeasibility.
+    pub cost: f64,
+    /// See above.
+    pub violation: f64,
+    /// The step's own answer's QP cost and infeasibility.
+    pub own_cost: f64,
+    /// See above.
+    pub own_violation: f64,
+}
 
 impl WholeBodyController {
     /// Cross-check every active-set solve against clarabel (allocates); the largest difference
@@ -52,15 +71,26 @@ impl WholeBodyController {
     }
 
     /// The last QP tick's data solved again by clarabel, the reference, at tight tolerances
-    /// (1e-12; the step's own answer is left as it was): clarabel's `x` and the limits it reaches. `None` before a QP tick or
-    /// when clarabel fails. Allocates.
-    pub fn reference_solve(&mut self) -> Option<([f64; NV], ActiveLimits)> {
+    /// (1e-12; the step's own answer is left as it was): clarabel's `x`, the limits it reaches,
+    /// and both answers' costs and infeasibilities ([`DenseQp::cost_and_violation`]). `None`
+    /// before a QP tick or when clarabel fails. Allocates.
+    pub fn reference_solve(&mut self) -> Option<ReferenceAnswer> {
         let (lim, b) = self.diag.last_qp?;
         let z = self.qp.reference_solve()?;
         let sol = Solution::of(&z);
         let mut x = [0.0; NV];
         x.copy_from_slice(sol.x.as_slice());
-        Some((x, crate::controller::active_of(&sol, &lim, &b)))
+        let dense = self.qp.dense();
+        let (cost, violation) = dense.cost_and_violation(&z);
+        let (own_cost, own_violation) = dense.cost_and_violation(self.qp.solution());
+        Some(ReferenceAnswer {
+            x,
+            active: crate::controller::active_of(&sol, &lim, &b),
+            cost,
+            violation,
+            own_cost,
+            own_violation,
+        })
     }
 
     /// The last QP tick's data solved again by clarabel as the controller runs it (for timing it
@@ -121,4 +151,38 @@ pub fn cone_set_failures() -> Vec<(&'static str, u32)> {
             )
         })
         .collect()
+}
+
+impl DenseQp {
+    /// The QP's cost `1/2 z^T P z + q^T z` at `z`, and how far `z` is from feasible: the largest
+    /// of `|b - A z|` on the equality rows, `-(b - A z)` on the nonnegative rows and
+    /// `|s[1..]| - s[0]` on the cones (0 when feasible). An answer's quality independent of the
+    /// solver that produced it: of two feasible points, the optimum costs least.
+    pub fn cost_and_violation(&self, z: &[f64]) -> (f64, f64) {
+        let n = self.n_vars;
+        let mut cost = 0.0;
+        for r in 0..n {
+            let pz: f64 = (0..n).map(|c| self.p[r * n + c] * z[c]).sum();
+            cost += 0.5 * z[r] * pz + self.q[r] * z[r];
+        }
+        let s: Vec<f64> = (0..self.b.len())
+            .map(|r| self.b[r] - (0..n).map(|c| self.a[r * n + c] * z[c]).sum::<f64>())
+            .collect();
+        let mut worst: f64 = 0.0;
+        for r in self.equalities.clone() {
+            worst = worst.max(s[r].abs());
+        }
+        for r in self.nonnegative.clone() {
+            worst = worst.max(-s[r]);
+        }
+        for &(r0, rows) in &self.cones {
+            let tail = s[r0 + 1..r0 + rows]
+                .iter()
+                .map(|v| v * v)
+                .sum::<f64>()
+                .sqrt();
+            worst = worst.max(tail - s[r0]);
+        }
+        (cost, worst)
+    }
 }

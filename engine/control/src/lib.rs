@@ -36,7 +36,7 @@ pub use command::{
 pub use config::{ControllerConfig, GainRate, Presets, PriorityPreset};
 pub use controller::{WholeBodyController, inputs_finite};
 #[cfg(feature = "diagnostics")]
-pub use diagnostics::cone_set_failures;
+pub use diagnostics::{ReferenceAnswer, cone_set_failures};
 pub use error::ControlError;
 pub use gains::{Ramp, preset_for, preset_of};
 #[cfg(feature = "diagnostics")]

@@ -650,9 +650,10 @@ fn the_fast_paths_agree_with_clarabel_over_random_states() {
             ) {
                 continue;
             }
-            let Some((x, active)) = c.reference_solve() else {
+            let Some(reference) = c.reference_solve() else {
                 continue;
             };
+            let (x, active) = (reference.x, reference.active);
             compared += 1;
             extended += usize::from(matches!(cmd.status, StepStatus::Extended { .. }));
             cones +=
@@ -660,14 +661,23 @@ fn the_fast_paths_agree_with_clarabel_over_random_states() {
             let d = (0..10)
                 .map(|i| (x[i] - cmd.qdd[i]).abs() / x[i].abs().max(1.0))
                 .fold(0.0, f64::max);
-            // 1e-5 relative, clarabel's accuracy; 2e-5 where the task is relaxed (its exact penalty
-            // rho, up to 1e7, scales the objective the reference's tolerances are relative to:
-            // measured 1.03e-5 and 1.19e-5 on two such ticks).
-            let tol = if cmd.active.task_relaxed { 2e-5 } else { 1e-5 };
-            if d > tol || active != cmd.active {
+            // 1e-5 relative, clarabel's accuracy. Where the task is relaxed its exact penalty rho
+            // (up to 1e7) makes the cost 1e11-1e12 and flat along directions in which `x` moves
+            // by 2e-5 to 3.3e-5 (measured on 3 of about 1000 ticks) for a change of the cost of
+            // 2e-10: there the answer agrees when it is as optimal as the reference, its cost
+            // within 2e-9 relative of the reference's and its rows met to 1e-6.
+            let gap = (reference.own_cost - reference.cost) / reference.cost.abs().max(1.0);
+            let as_optimal = gap.abs() <= 2e-9 && reference.own_violation <= 1e-6;
+            let agrees = d <= 1e-5 || (cmd.active.task_relaxed && d <= 1e-4 && as_optimal);
+            if !agrees || active != cmd.active {
                 failures.push(format!(
-                    "case {case} tick {tick} ({:?}): relative difference {d:e}, active {:?} vs clarabel's {active:?}",
-                    cmd.status, cmd.active
+                    "case {case} tick {tick} ({:?}): relative difference {d:e}, active {:?} vs clarabel's {active:?}; cost {:e} vs the reference's {:e} (relative gap {gap:e}), infeasibility {:e} vs {:e}",
+                    cmd.status,
+                    cmd.active,
+                    reference.own_cost,
+                    reference.cost,
+                    reference.own_violation,
+                    reference.violation
                 ));
             }
         }
@@ -678,10 +688,11 @@ fn the_fast_paths_agree_with_clarabel_over_random_states() {
         failures.len()
     );
     assert!(failures.is_empty(), "{}", failures.join("\n"));
-    // Measured: 48 of the 1200 ticks answered by a fast path, all extended, all with a cone
-    // active (the rest: clarabel, the path's budget spent; docs/controller.md).
+    // Measured: 57 of the 1200 ticks answered by a fast path, all extended, all with a cone
+    // active; the rest go to clarabel, the path's budget of linear solves spent: these are cold
+    // starts from random states, with no previous tick to warm-start from (docs/controller.md).
     assert!(
-        compared >= 40 && cones >= 40,
+        compared >= 50 && cones >= 50,
         "coverage: {compared} compared, {extended} extended, {cones} with a cone"
     );
 }
