@@ -18,7 +18,7 @@ struct Bands {
     qp: RangeInclusive<usize>,
 }
 
-/// The bands, with the counts measured on 2026-12-16 (plant with the configuration's 0.1 s base
+/// The bands, with the counts measured on 2026-12-16 and 2026-12-25 (plant with the configuration's 0.1 s base
 /// lag): the bands leave room for a retuning of the controller, not for a change of regime.
 fn bands(seq: &Sequence) -> Bands {
     match seq.name {
@@ -36,13 +36,14 @@ fn bands(seq: &Sequence) -> Bands {
             extended: 0..=0,
             qp: TICKS..=TICKS,
         },
-        // Measured 3749 / 120 / 102 / 29: the limits bind during the first tenth of the ticks
-        // (131 clarabel ticks before the extended path).
+        // Measured 3749 / 120 / 131 / 0 (2026-12-25): the limits bind during the first tenth of
+        // the ticks (131 clarabel ticks before the extended path, 29 before its slack state and
+        // its counted give-ups).
         "active_limits" => Bands {
             closed_form: 3600..=3850,
             active_set: 60..=250,
-            extended: band(102),
-            qp: band(29),
+            extended: band(131),
+            qp: band(0),
         },
         other => match STRESS.iter().find(|(name, ..)| *name == other) {
             Some(&(_, cf, a, e, q)) => Bands {
@@ -57,13 +58,14 @@ fn bands(seq: &Sequence) -> Bands {
 }
 
 /// The stress sequences' measured ticks per path (closed form, active set, extended, clarabel),
-/// 2026-12-16. The goal is no clarabel tick; these pin where the extended path stands today.
+/// 2026-12-25 (on 2026-12-16, before the EE cone's slack state: 1083, 620, 241, 1 and 1468
+/// clarabel ticks). The goal is no clarabel tick; these pin where the extended path stands today.
 const STRESS: [(&str, usize, usize, usize, usize); 5] = [
-    ("stress_brisk_carry", 2163, 180, 574, 1083),
-    ("stress_ee_cap", 2480, 900, 0, 620),
-    ("stress_joint_limit", 3213, 341, 205, 241),
-    ("stress_push", 3741, 108, 150, 1),
-    ("stress_all_at_once", 1390, 970, 172, 1468),
+    ("stress_brisk_carry", 2163, 180, 1360, 297),
+    ("stress_ee_cap", 2480, 900, 620, 0),
+    ("stress_joint_limit", 3213, 341, 445, 1),
+    ("stress_push", 3741, 108, 151, 0),
+    ("stress_all_at_once", 1390, 970, 1594, 46),
 ];
 
 /// A band of +-10 % (at least +-20 ticks) around a measured count.

@@ -647,6 +647,14 @@ impl TaskQp {
             let (up, down) = (ROW_JOINT - ROW_TAU + i, ROW_JOINT - ROW_TAU + NA + i);
             z[VAR_JOINT_SLACK + i] = over(up).max(over(down)).max(0.0);
         }
+        // The EE cone's slack: how far beyond its radius the answer is (zero inside).
+        let ee = &prob.cones[2];
+        let ee_norm = (0..ee.dim)
+            .map(|k| ee.h[k] + (0..10).map(|c| ee.g[k][c] * x[c]).sum::<f64>())
+            .map(|v| v * v)
+            .sum::<f64>()
+            .sqrt();
+        z[VAR_EE_SLACK] = (ee_norm - ee.r).max(0.0);
         self.fast = Some(z);
         self.fast_iterations = answer.solves;
         Some((answer.solves, answer.cone_held))

@@ -13,22 +13,31 @@ pub(super) fn certify(
 ) -> Option<Answer> {
     let x = &sol.x;
     if !x.iter().all(|v| v.is_finite()) {
-        return fail(GiveUp::Certification);
+        return fail(GiveUp::CertificateTask);
     }
-    // Cones: held ones on the surface with a multiplier within the cap, the rest inside.
+    // Cones: held ones on the surface with a multiplier within the cap, ones on their slack
+    // beyond the surface with the multiplier at the cap, the rest inside.
     let mut cone_held = false;
     for (c, cone) in p.cones.iter().enumerate() {
         let n = cone_y(cone, x).1;
-        if ws.cone[c] {
-            if (n - cone.r).abs() > 1e-7 * cone.r.max(1e-12)
-                || ws.eta[c] < 0.0
-                || ws.eta[c] * cone.r > cone.cap
-            {
-                return fail(GiveUp::Certification);
+        let eta = ws.eta[c];
+        let met = match ws.cone[c] {
+            ConeState::Surface => {
+                cone_held |= eta > 0.0;
+                (n - cone.r).abs() <= 1e-7 * cone.r.max(1e-12)
+                    && eta >= 0.0
+                    && eta * cone.r <= cone.cap
             }
-            cone_held |= ws.eta[c] > 0.0;
-        } else if n > cone.r * (1.0 + TOL) {
-            return fail(GiveUp::Certification);
+            ConeState::Slack => {
+                cone_held = true;
+                n >= cone.r * (1.0 - 1e-7)
+                    && eta > 0.0
+                    && (eta * n - cone.cap).abs() <= 1e-7 * cone.cap
+            }
+            ConeState::Free => n <= cone.r * (1.0 + TOL),
+        };
+        if !met {
+            return fail(GiveUp::CertificateCone);
         }
     }
     // Linear rows: hard ones met, relaxed ones beyond their bound.
@@ -36,8 +45,8 @@ pub(super) fn certify(
         let v = dot(&p.g[k], x) - p.h[k];
         let tol = 1e-7 * (1.0 + p.h[k].abs());
         match ws.lin[k] {
-            Row::Relaxed(_) if v < -tol => return None,
-            Row::Free | Row::Held if v > tol => return None,
+            Row::Relaxed(_) if v < -tol => return fail(GiveUp::CertificateRow),
+            Row::Free | Row::Held if v > tol => return fail(GiveUp::CertificateRow),
             _ => {}
         }
     }
@@ -46,10 +55,10 @@ pub(super) fn certify(
         let (i, mu) = (sol.rows[k], sol.mu[k]);
         if i < N_TASK {
             if mu.abs() > p.rho * (1.0 + TOL) {
-                return fail(GiveUp::Certification);
+                return fail(GiveUp::CertificateMultiplier);
             }
         } else if mu < -TOL * (1.0 + mu.abs()) || mu > p.cap[i - N_TASK] * (1.0 + TOL) {
-            return fail(GiveUp::Certification);
+            return fail(GiveUp::CertificateMultiplier);
         }
     }
     // Relaxed task rows on their violated side.
@@ -57,7 +66,7 @@ pub(super) fn certify(
         if let Row::Relaxed(s) = ws.task[i]
             && s * (dot(&p.task[i], x) - p.b[i]) < -1e-7 * (1.0 + p.b[i].abs())
         {
-            return fail(GiveUp::Certification);
+            return fail(GiveUp::CertificateTask);
         }
     }
     Some(Answer {

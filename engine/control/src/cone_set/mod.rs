@@ -10,7 +10,9 @@
 //!
 //! Working set: each task row held (`t_i x = b_i`, multiplier `|mu_i| <= rho`) or relaxed (its
 //! multiplier fixed at `sign * rho`, a linear cost); each linear row free, held (`mu >= 0`, at most
-//! `c_k`) or relaxed (multiplier fixed at `c_k`); each cone free or held on its surface. A held
+//! `c_k`) or relaxed (multiplier fixed at `c_k`); each cone free, held on its surface, or (the EE
+//! cone, whose slack costs `10 rho`) on its slack: its multiplier fixed at that cap, the point
+//! beyond the surface (`eta |y| = cap`), the exact penalty `cap max(|y| - r, 0)` reached. A held
 //! cone with multiplier `lambda = eta r` enters the stationarity condition as
 //! `eta G^T (h + G x)` (on the surface `y / |y| = y / r`), so for fixed `eta` the working set is an
 //! equality-constrained QP with Hessian `P + sum eta_c G_c^T G_c`, solved in closed form (Cholesky
@@ -22,8 +24,9 @@
 //! Exactness: the answer is returned only when every optimality condition of the full QP holds at
 //! it (every hard row and cone met, every held cone on its surface, every multiplier within its
 //! sign and its cap, every relaxed row on its violated side): the problem is strictly convex in
-//! `x`, so that point is its unique optimum. Otherwise (the budget of [`MAX_SOLVES`] linear solves
-//! spent, dependent rows, the EE cone's slack needed) `None`, and clarabel solves.
+//! `x`, so that point is its unique optimum. Otherwise `None` (the budget of [`MAX_SOLVES`] linear
+//! solves spent, a dependent set with nothing to give way, Newton's method on the cones'
+//! multipliers failing; every site counted by its [`GiveUp`] reason), and clarabel solves.
 
 use crate::linalg::{chol_factor_n, chol_solve_n, gauss_solve};
 mod certify;
@@ -81,7 +84,7 @@ fn eq_solve(p: &Problem, ws: &WorkingSet, eta: &[f64; N_CONES]) -> Option<(EqSol
         }
     }
     for (ci, cone) in p.cones.iter().enumerate() {
-        if !ws.cone[ci] {
+        if ws.cone[ci] == ConeState::Free {
             continue;
         }
         let e = eta[ci];
@@ -156,25 +159,24 @@ fn eq_solve(p: &Problem, ws: &WorkingSet, eta: &[f64; N_CONES]) -> Option<(EqSol
     ))
 }
 
-/// The working set solved with every held cone on its surface (Newton on the cones' `eta`), or
-/// `Err(c)` when cone `c`'s multiplier would be negative (it leaves the set). `None`: a
-/// singular system or the budget spent.
+/// The working set solved with every held cone on its surface and every cone on its slack at its
+/// cap (Newton on the cones' `eta`), or `Err((c, state))` when cone `c` must change state: on its
+/// surface with a multiplier that would be negative (it leaves the set), or on its slack while
+/// the solution falls inside it (back to its surface). `None`: a singular system or the budget
+/// spent.
 fn solve_with_cones(
     p: &Problem,
     ws: &mut WorkingSet,
     solves: &mut u32,
-) -> Option<Result<(EqSolution, Factors), usize>> {
-    let held: [usize; N_CONES] = std::array::from_fn(|i| i);
-    let n_held = ws.cone.iter().filter(|h| **h).count();
+) -> Option<Result<(EqSolution, Factors), (usize, ConeState)>> {
     let mut idx = [0usize; N_CONES];
     let mut m = 0;
-    for &c in &held {
-        if ws.cone[c] {
+    for c in 0..N_CONES {
+        if ws.cone[c] != ConeState::Free {
             idx[m] = c;
             m += 1;
         }
     }
-    debug_assert_eq!(m, n_held);
     for _ in 0..MAX_NEWTON {
         if *solves >= MAX_SOLVES {
             return fail(GiveUp::Budget);
@@ -184,7 +186,8 @@ fn solve_with_cones(
         if m == 0 {
             return Some(Ok((sol, fac)));
         }
-        // psi_c = 1/r_c - 1/|y_c|, its Jacobian in eta.
+        // psi_c = 1/r_c - 1/|y_c| on the surface, eta_c/cap_c - 1/|y_c| on the slack (both
+        // nearly linear in eta), and their Jacobian in eta.
         let mut psi = [0.0; N_CONES];
         let mut ys = [([0.0; 3], 0.0); N_CONES];
         let mut done = true;
@@ -195,26 +198,43 @@ fn solve_with_cones(
             if n <= 0.0 {
                 return fail(GiveUp::ZeroCone);
             }
-            psi[a] = 1.0 / c.r - 1.0 / n;
-            if (n - c.r).abs() > TOL * c.r.max(1e-12) {
-                done = false;
+            let eta = ws.eta[idx[a]];
+            if ws.cone[idx[a]] == ConeState::Surface {
+                psi[a] = 1.0 / c.r - 1.0 / n;
+                if (n - c.r).abs() > TOL * c.r.max(1e-12) {
+                    done = false;
+                }
+                // A cone held at eta = 0 that the solution leaves inside: it is not binding.
+                if eta <= 0.0 && n < c.r {
+                    return Some(Err((idx[a], ConeState::Free)));
+                }
+            } else {
+                psi[a] = eta / c.cap - 1.0 / n;
+                if (eta * n - c.cap).abs() > TOL * c.cap {
+                    done = false;
+                }
             }
-            // A cone held at eta = 0 that the solution leaves inside: it is not binding.
-            if ws.eta[idx[a]] <= 0.0 && n < c.r {
-                return Some(Err(idx[a]));
+        }
+        if done {
+            // A cone on its slack that the solution leaves inside: its multiplier is below its
+            // cap, so it is held on its surface instead.
+            for a in 0..m {
+                let c = &p.cones[idx[a]];
+                if ws.cone[idx[a]] == ConeState::Slack && ys[a].1 < c.r * (1.0 - TOL) {
+                    return Some(Err((idx[a], ConeState::Surface)));
+                }
             }
         }
         // Done, or a held row's multiplier already beyond its bound as the cones pull (the
         // cone cannot be met with these rows held: that row gives way first, in `iterate`).
-        let beyond = (0..sol.n_rows).any(|k| {
-            let (i, mu) = (sol.rows[k], sol.mu[k]);
-            if i < N_TASK {
-                mu.abs() > p.rho
-            } else {
-                mu < -TOL * (1.0 + mu.abs()) || mu > p.cap[i - N_TASK]
-            }
+        // (The same test as `iterate`'s, so that a row stopping Newton is one it moves.)
+        let beyond = (0..sol.n_rows).any(|k| beyond_bound(p, sol.rows[k], sol.mu[k]).0 > TOL);
+        // Or a cone on its surface pulled past its cap (onto its slack, in `iterate`).
+        let past_cap = (0..m).any(|a| {
+            let c = &p.cones[idx[a]];
+            ws.cone[idx[a]] == ConeState::Surface && ws.eta[idx[a]] * c.r > c.cap * (1.0 + TOL)
         });
-        if done || beyond {
+        if done || beyond || past_cap {
             return Some(Ok((sol, fac)));
         }
         let mut jac = [[0.0; N_CONES]; N_CONES];
@@ -226,6 +246,9 @@ fn solve_with_cones(
                 let (ya, na) = (&ys[a].0, ys[a].1);
                 let dn: f64 = (0..ca.dim).map(|i| ya[i] * dot(&ca.g[i], &dx)).sum::<f64>() / na;
                 jac[a][b] = dn / (na * na);
+                if a == b && ws.cone[idx[a]] == ConeState::Slack {
+                    jac[a][b] += 1.0 / ca.cap;
+                }
             }
         }
         let mut step = [0.0; N_CONES];
@@ -240,7 +263,24 @@ fn solve_with_cones(
             *e = (*e + step[a]).max(0.0);
         }
     }
-    None
+    fail(GiveUp::NewtonNotConverged)
+}
+
+/// How far the multiplier `mu` of held row `i` is beyond its bound (relative; at most zero
+/// within it), and the state the row takes when it is: a task row's `+-rho` (relaxed), a limit's
+/// zero (free) or cap (relaxed).
+fn beyond_bound(p: &Problem, i: usize, mu: f64) -> (f64, Row) {
+    if i < N_TASK {
+        ((mu.abs() - p.rho) / p.rho, Row::Relaxed(mu.signum()))
+    } else {
+        let cap = p.cap[i - N_TASK];
+        if mu < 0.0 {
+            // The certificate's test (`certify`): below zero by more than TOL (1 + |mu|).
+            (-mu / (1.0 + mu.abs()), Row::Free)
+        } else {
+            ((mu - cap) / cap, Row::Relaxed(1.0))
+        }
+    }
 }
 
 /// Solve `p` from the working set `ws` (updated: the warm start of the next tick). `None` when
@@ -279,7 +319,7 @@ fn fingerprint(ws: &WorkingSet) -> u64 {
         .iter()
         .chain(ws.lin.iter())
         .map(code)
-        .chain(ws.cone.iter().map(|c| u64::from(*c)))
+        .chain(ws.cone.iter().map(|c| *c as u64))
     {
         h = (h ^ v).wrapping_mul(0x0000_0100_0000_01b3);
     }
@@ -300,8 +340,14 @@ fn iterate(p: &Problem, ws: &mut WorkingSet, solves: &mut u32) -> Option<Answer>
         let pick = |v: f64, w: f64| if bland { false } else { v > w };
         let (sol, fac) = match solve_with_cones(p, ws, solves)? {
             Ok(solved) => solved,
-            Err(c) => {
-                ws.cone[c] = false;
+            Err((c, ConeState::Surface)) => {
+                // Off its slack: its multiplier leaves the cap.
+                ws.cone[c] = ConeState::Surface;
+                ws.eta[c] = p.cones[c].cap / p.cones[c].r;
+                continue;
+            }
+            Err((c, state)) => {
+                ws.cone[c] = state;
                 ws.eta[c] = 0.0;
                 continue;
             }
@@ -310,29 +356,36 @@ fn iterate(p: &Problem, ws: &mut WorkingSet, solves: &mut u32) -> Option<Answer>
         // 1. Multipliers outside their sign or cap: the worst one changes state.
         let mut worst: Option<(usize, f64, Row)> = None; // (eq row, badness, new state)
         for k in 0..sol.n_rows {
-            let (i, mu) = (sol.rows[k], sol.mu[k]);
-            let (bad, new) = if i < N_TASK {
-                let ex = mu.abs() - p.rho;
-                (ex / p.rho, Row::Relaxed(mu.signum()))
-            } else {
-                let cap = p.cap[i - N_TASK];
-                if mu < 0.0 {
-                    (-mu / (1.0 + cap.min(1e12)), Row::Free)
-                } else {
-                    ((mu - cap) / cap, Row::Relaxed(1.0))
-                }
-            };
+            let i = sol.rows[k];
+            let (bad, new) = beyond_bound(p, i, sol.mu[k]);
             if bad > TOL && worst.is_none_or(|(_, w, _)| pick(bad, w)) {
                 worst = Some((i, bad, new));
             }
         }
-        if let Some((i, _, new)) = worst {
-            if i < N_TASK {
-                ws.task[i] = new;
-            } else {
-                ws.lin[i - N_TASK] = new;
+        // A cone on its surface whose multiplier passed its cap: onto its slack.
+        let mut over_cap: Option<(usize, f64)> = None;
+        for (c, cone) in p.cones.iter().enumerate() {
+            if ws.cone[c] == ConeState::Surface {
+                let bad = (ws.eta[c] * cone.r - cone.cap) / cone.cap;
+                if bad > TOL && over_cap.is_none_or(|(_, w)| pick(bad, w)) {
+                    over_cap = Some((c, bad));
+                }
             }
-            continue;
+        }
+        match (worst, over_cap) {
+            (Some((i, bad, new)), over) if over.is_none_or(|(_, w)| !pick(w, bad)) => {
+                if i < N_TASK {
+                    ws.task[i] = new;
+                } else {
+                    ws.lin[i - N_TASK] = new;
+                }
+                continue;
+            }
+            (_, Some((c, _))) => {
+                ws.cone[c] = ConeState::Slack;
+                continue;
+            }
+            _ => {}
         }
         // 2. The relaxed row most on its wrong side goes back to held (making room for it).
         let mut wrong: Option<(usize, f64)> = None; // eq row index
@@ -387,7 +440,7 @@ fn iterate(p: &Problem, ws: &mut WorkingSet, solves: &mut u32) -> Option<Answer>
             }
         }
         for (c, cone) in p.cones.iter().enumerate() {
-            if ws.cone[c] {
+            if ws.cone[c] != ConeState::Free {
                 continue;
             }
             let v = (cone_y(cone, &x).1 - cone.r) / cone.r.max(1e-12);
@@ -405,23 +458,27 @@ fn iterate(p: &Problem, ws: &mut WorkingSet, solves: &mut u32) -> Option<Answer>
                     };
             }
             Some((k, _)) => {
-                // The cone linearised at x: its row is G^T y / |y|; its slack (the EE cone's)
-                // is not taken here.
-                let cone = &p.cones[k - N_LIN];
+                // The cone linearised at x: its row is G^T y / |y|. When its own multiplier
+                // reaches its cap first (the EE cone's slack), it enters on its slack.
+                let c = k - N_LIN;
+                let cone = &p.cones[c];
                 let (y, n) = cone_y(cone, &x);
                 let row = cone_gty(cone, &y) / n;
                 match make_room(p, ws, &sol, &fac, &row, 1.0, cone.cap, Row::Relaxed(1.0))? {
                     Entry::Hold => {
-                        ws.cone[k - N_LIN] = true;
-                        ws.eta[k - N_LIN] = 0.0;
+                        ws.cone[c] = ConeState::Surface;
+                        ws.eta[c] = 0.0;
                     }
-                    Entry::Own(_) => return None,
+                    Entry::Own(_) => {
+                        ws.cone[c] = ConeState::Slack;
+                        ws.eta[c] = cone.cap / n;
+                    }
                 }
             }
             None => return certify(p, ws, &sol, *solves),
         }
     }
-    None
+    fail(GiveUp::Budget)
 }
 
 /// How a row joins the working set ([`make_room`]).
@@ -465,7 +522,8 @@ fn make_room(
         n += 1;
     }
     for (c, cone) in p.cones.iter().enumerate() {
-        if ws.cone[c] {
+        // A cone on its slack keeps its multiplier at its cap (as a relaxed row): not a row here.
+        if ws.cone[c] == ConeState::Surface {
             let (y, norm) = cone_y(cone, &sol.x);
             rows[n] = cone_gty(cone, &y) / norm.max(1e-300);
             mus[n] = ws.eta[c] * cone.r;
@@ -539,12 +597,12 @@ fn make_room(
             } else if i < N_TASK + N_LIN {
                 ws.lin[i - N_TASK] = new;
             } else {
-                ws.cone[i - N_TASK - N_LIN] = false;
+                ws.cone[i - N_TASK - N_LIN] = ConeState::Free;
                 ws.eta[i - N_TASK - N_LIN] = 0.0;
             }
             Some(Entry::Hold)
         }
         None if range.is_finite() => Some(Entry::Own(own)),
-        None => None,
+        None => fail(GiveUp::NothingGivesWay),
     }
 }

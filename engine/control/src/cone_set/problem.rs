@@ -38,24 +38,39 @@ pub(crate) enum GiveUp {
     ZeroCone,
     /// Newton's system on the cones' multipliers is singular.
     NewtonSingular,
-    /// A condition of the certificate of optimality failed.
-    Certification,
+    /// The certificate of optimality: a cone off its state (inside, on its surface, beyond it).
+    CertificateCone,
+    /// The certificate: a linear row on the wrong side for its state.
+    CertificateRow,
+    /// The certificate: a held row's multiplier outside its sign or cap.
+    CertificateMultiplier,
+    /// The certificate: a relaxed task row on its met side, or a non-finite answer.
+    CertificateTask,
     /// No room for an entering row (a dependent set, `make_room`).
     NoRoom,
+    /// Nothing can give way for an entering hard row (dependent hard limits, `make_room`).
+    NothingGivesWay,
+    /// Newton's method on the cones' multipliers did not converge in [`MAX_NEWTON`] steps.
+    NewtonNotConverged,
 }
 
 #[cfg(feature = "diagnostics")]
 impl GiveUp {
     /// Every reason, in the order of the counters.
-    pub(crate) const ALL: [GiveUp; 8] = [
+    pub(crate) const ALL: [GiveUp; 13] = [
         GiveUp::NotPositiveDefinite,
         GiveUp::TooManyHeld,
         GiveUp::DependentHeld,
         GiveUp::Budget,
         GiveUp::ZeroCone,
         GiveUp::NewtonSingular,
-        GiveUp::Certification,
+        GiveUp::CertificateCone,
+        GiveUp::CertificateRow,
+        GiveUp::CertificateMultiplier,
+        GiveUp::CertificateTask,
         GiveUp::NoRoom,
+        GiveUp::NothingGivesWay,
+        GiveUp::NewtonNotConverged,
     ];
     /// The reason's name, as the benchmark prints it.
     pub(crate) fn name(self) -> &'static str {
@@ -66,8 +81,13 @@ impl GiveUp {
             GiveUp::Budget => "budget of linear solves spent",
             GiveUp::ZeroCone => "cone vector of zero length",
             GiveUp::NewtonSingular => "Newton's system singular",
-            GiveUp::Certification => "certificate failed",
+            GiveUp::CertificateCone => "certificate: a cone",
+            GiveUp::CertificateRow => "certificate: a linear row",
+            GiveUp::CertificateMultiplier => "certificate: a multiplier",
+            GiveUp::CertificateTask => "certificate: a task row",
             GiveUp::NoRoom => "no room for an entering row",
+            GiveUp::NothingGivesWay => "nothing gives way for a hard row",
+            GiveUp::NewtonNotConverged => "Newton on the cones did not converge",
         }
     }
 }
@@ -75,8 +95,8 @@ impl GiveUp {
 /// The count of each [`GiveUp`] since the last read (diagnostics only; relaxed atomics, no
 /// allocation).
 #[cfg(feature = "diagnostics")]
-pub(crate) static FAILURES: [std::sync::atomic::AtomicU32; 8] =
-    [const { std::sync::atomic::AtomicU32::new(0) }; 8];
+pub(crate) static FAILURES: [std::sync::atomic::AtomicU32; GiveUp::ALL.len()] =
+    [const { std::sync::atomic::AtomicU32::new(0) }; GiveUp::ALL.len()];
 
 /// The path gives up for `why` (counted with the diagnostics feature; the robot's build keeps no
 /// global counter).
@@ -137,12 +157,24 @@ pub(super) enum Row {
     Relaxed(f64),
 }
 
+/// A cone's state in the working set.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum ConeState {
+    /// Not in the working set (strictly inside, or not yet seen violated).
+    Free,
+    /// Held on its surface, `|y| = r`, its multiplier `eta r` in `[0, cap]`.
+    Surface,
+    /// Beyond its surface with its slack in use, `|y| >= r`: its multiplier is fixed at its cap
+    /// (the exact penalty `cap (|y| - r)`, the EE cone's), `eta |y| = cap`.
+    Slack,
+}
+
 /// The working set (kept from tick to tick: the warm start).
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct WorkingSet {
     pub(super) task: [Row; N_TASK],
     pub(super) lin: [Row; N_LIN],
-    pub(super) cone: [bool; N_CONES],
+    pub(super) cone: [ConeState; N_CONES],
     pub(super) eta: [f64; N_CONES],
 }
 
@@ -151,7 +183,7 @@ impl Default for WorkingSet {
         Self {
             task: [Row::Held; N_TASK],
             lin: [Row::Free; N_LIN],
-            cone: [false; N_CONES],
+            cone: [ConeState::Free; N_CONES],
             eta: [0.0; N_CONES],
         }
     }
@@ -164,7 +196,7 @@ pub(crate) struct Answer {
     pub x: V10,
     /// Linear solves.
     pub solves: u32,
-    /// A cone on its surface at the optimum.
+    /// A cone on its surface, or beyond it on its slack, at the optimum.
     pub cone_held: bool,
 }
 
