@@ -95,6 +95,18 @@ struct Stats {
     /// reference (clarabel at 1e-12), and the ticks whose active limits differ from its.
     worst_diff: f64,
     active_differ: usize,
+    /// Of those ticks: how many differ from the reference by more than clarabel's accuracy
+    /// (1e-5 relative), how many of these the fast answer dominates (its cost and its
+    /// infeasibility no larger: the reference is the less accurate one there), and the largest
+    /// difference on the ticks it does not dominate.
+    differ_1e5: usize,
+    /// See above.
+    differ_1e5_ours_better: usize,
+    /// See above.
+    worst_diff_not_dominated: f64,
+    /// The largest relative cost excess over the reference on the ticks differing by more than
+    /// 1e-5 (how flat the QP is where the answers differ).
+    worst_cost_gap_over_1e5: f64,
     /// Ticks clarabel (as the controller runs it) did not solve.
     clarabel_failed: usize,
     /// On the ticks clarabel answered: the largest relative difference from the reference.
@@ -151,6 +163,7 @@ impl Stats {
                 cost,
                 own_cost,
                 own_violation,
+                violation,
                 ..
             }) => {
                 let d = (0..10)
@@ -158,9 +171,17 @@ impl Stats {
                     .fold(0.0, f64::max);
                 if fast {
                     self.worst_diff = self.worst_diff.max(d);
-                    self.worst_cost_gap = self
-                        .worst_cost_gap
-                        .max((own_cost - cost) / cost.abs().max(1.0));
+                    let dominates = own_cost <= cost && own_violation <= violation.max(1e-9);
+                    let gap = (own_cost - cost) / cost.abs().max(1.0);
+                    if d > 1e-5 {
+                        self.worst_cost_gap_over_1e5 = self.worst_cost_gap_over_1e5.max(gap);
+                        self.differ_1e5 += 1;
+                        self.differ_1e5_ours_better += usize::from(dominates);
+                    }
+                    if !dominates {
+                        self.worst_diff_not_dominated = self.worst_diff_not_dominated.max(d);
+                    }
+                    self.worst_cost_gap = self.worst_cost_gap.max(gap);
                     self.worst_violation = self.worst_violation.max(own_violation);
                     self.active_differ += usize::from(active != cmd.active);
                 } else {
@@ -196,7 +217,7 @@ impl Stats {
         } = self.counts;
         let ratio = |a: f64, b: f64| if b > 0.0 { a / b } else { 0.0 };
         println!(
-            "{{\"sequence\": \"{name}\", \"ticks\": {}, \"median_ns\": {median:.0}, \"p99_9_ns\": {p999:.0}, \"closed_form\": {closed_form}, \"active_set\": {active_set}, \"extended\": {extended}, \"qp\": {qp}, \"fallback\": {fallback}, \"limits_torque_joint_baseacc_basespeed_ee_relaxed\": {:?}, \"limited_ticks\": {}, \"limited_median_ns\": {lm:.0}, \"limited_p99_9_ns\": {lp:.0}, \"limited_max_ns\": {lmax:.0}, \"active_set_median_ns\": {am:.0}, \"active_set_p99_9_ns\": {ap:.0}, \"extended_median_ns\": {em:.0}, \"extended_p99_9_ns\": {ep:.0}, \"extended_max_ns\": {emax:.0}, \"extended_solves_median_p99_9_max\": [{sm}, {sp}, {smax}], \"clarabel_same_ticks\": {}, \"clarabel_median_ns\": {cm:.0}, \"clarabel_p99_9_ns\": {cp:.0}, \"clarabel_max_ns\": {cmax:.0}, \"ratio_limited_step_over_clarabel_solve_median\": {:.3}, \"ratio_p99_9\": {:.3}, \"ratio_max\": {:.3}, \"worst_rel_diff_vs_clarabel\": {:e}, \"active_limits_differ\": {}, \"worst_cost_gap_vs_reference\": {:e}, \"worst_violation\": {:e}, \"clarabel_failed\": {}, \"clarabel_ticks_rel_diff_vs_reference\": {:e}, \"extended_gave_up_by_reason\": {:?}}}",
+            "{{\"sequence\": \"{name}\", \"ticks\": {}, \"median_ns\": {median:.0}, \"p99_9_ns\": {p999:.0}, \"closed_form\": {closed_form}, \"active_set\": {active_set}, \"extended\": {extended}, \"qp\": {qp}, \"fallback\": {fallback}, \"limits_torque_joint_baseacc_basespeed_ee_relaxed\": {:?}, \"limited_ticks\": {}, \"limited_median_ns\": {lm:.0}, \"limited_p99_9_ns\": {lp:.0}, \"limited_max_ns\": {lmax:.0}, \"active_set_median_ns\": {am:.0}, \"active_set_p99_9_ns\": {ap:.0}, \"extended_median_ns\": {em:.0}, \"extended_p99_9_ns\": {ep:.0}, \"extended_max_ns\": {emax:.0}, \"extended_solves_median_p99_9_max\": [{sm}, {sp}, {smax}], \"clarabel_same_ticks\": {}, \"clarabel_median_ns\": {cm:.0}, \"clarabel_p99_9_ns\": {cp:.0}, \"clarabel_max_ns\": {cmax:.0}, \"ratio_limited_step_over_clarabel_solve_median\": {:.3}, \"ratio_p99_9\": {:.3}, \"ratio_max\": {:.3}, \"worst_rel_diff_vs_clarabel\": {:e}, \"active_limits_differ\": {}, \"ticks_over_1e-5_and_of_them_ours_dominates\": [{}, {}], \"worst_rel_diff_not_dominated\": {:e}, \"worst_cost_gap_where_over_1e-5\": {:e}, \"worst_cost_gap_vs_reference\": {:e}, \"worst_violation\": {:e}, \"clarabel_failed\": {}, \"clarabel_ticks_rel_diff_vs_reference\": {:e}, \"extended_gave_up_by_reason\": {:?}}}",
             self.times.len(),
             self.limits,
             self.limited.len(),
@@ -206,6 +227,10 @@ impl Stats {
             ratio(lmax, cmax),
             self.worst_diff,
             self.active_differ,
+            self.differ_1e5,
+            self.differ_1e5_ours_better,
+            self.worst_diff_not_dominated,
+            self.worst_cost_gap_over_1e5,
             self.worst_cost_gap,
             self.worst_violation,
             self.clarabel_failed,
