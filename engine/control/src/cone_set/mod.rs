@@ -18,8 +18,10 @@
 //! equality-constrained QP with Hessian `P + sum eta_c G_c^T G_c`, solved in closed form (Cholesky
 //! of `H` and of `E H^-1 E^T`, on the stack); the `eta` that puts every held cone on its surface
 //! is found by Newton's method on `1/r_c - 1/|y_c(eta)|` (the secular equation of trust-region
-//! methods, nearly linear in `eta`). Rows and cones enter and leave as in a primal-dual active-set
-//! method, warm-started from the previous tick's working set.
+//! methods, nearly linear in `eta`); when the base's two cones are held together and their
+//! multipliers do not yet put both on their surface, the corner is taken in closed form instead
+//! (`corner.rs`: Newton from where they stand diverges there). Rows and cones enter and leave as
+//! in a primal-dual active-set method, warm-started from the previous tick's working set.
 //!
 //! Exactness: the answer is returned only when every optimality condition of the full QP holds at
 //! it (every hard row and cone met, every held cone on its surface, every multiplier within its
@@ -30,134 +32,16 @@
 
 use crate::linalg::{chol_factor_n, chol_solve_n, gauss_solve};
 mod certify;
+mod corner;
+mod eq;
 mod problem;
 use certify::certify;
+use corner::{Corner, pin_corner};
+use eq::{Factors, eq_solve};
 use problem::*;
 pub(crate) use problem::{Answer, Cone, MAX_SOLVES, N_LIN, Problem, WorkingSet};
 #[cfg(feature = "diagnostics")]
 pub(crate) use problem::{FAILURES, GiveUp};
-
-/// The factors of one working set at fixed `eta`, for the solve and for Newton's derivatives.
-struct Factors {
-    chol: nalgebra::Cholesky<f64, nalgebra::Const<10>>,
-    /// `H^-1 e_i` by equality row.
-    y: [V10; MAX_EQ],
-    /// The Cholesky factor of `E H^-1 E^T` (lower).
-    l: [[f64; MAX_EQ]; MAX_EQ],
-    rows: [usize; MAX_EQ],
-    n_rows: usize,
-}
-
-impl Factors {
-    /// `Z w = H^-1 w - H^-1 E^T (E H^-1 E^T)^-1 E H^-1 w`.
-    fn z(&self, p: &Problem, w: &V10) -> V10 {
-        let hw = self.chol.solve(w);
-        let mut r = [0.0; MAX_EQ];
-        for (k, &i) in self.rows[..self.n_rows].iter().enumerate() {
-            r[k] = dot(eq_row(p, i).0, &hw);
-        }
-        chol_solve_n::<MAX_EQ>(&self.l, &mut r, self.n_rows);
-        let mut out = hw;
-        for k in 0..self.n_rows {
-            out -= self.y[k] * r[k];
-        }
-        out
-    }
-}
-
-/// Solve the working set at `eta`.
-fn eq_solve(p: &Problem, ws: &WorkingSet, eta: &[f64; N_CONES]) -> Option<(EqSolution, Factors)> {
-    let mut h = p.p;
-    let mut f = p.q;
-    for (i, row) in ws.task.iter().enumerate() {
-        if let Row::Relaxed(s) = row {
-            for c in 0..10 {
-                f[c] += s * p.rho * p.task[i][c];
-            }
-        }
-    }
-    for (k, row) in ws.lin.iter().enumerate() {
-        if let Row::Relaxed(s) = row {
-            for c in 0..10 {
-                f[c] += s * p.cap[k] * p.g[k][c];
-            }
-        }
-    }
-    for (ci, cone) in p.cones.iter().enumerate() {
-        if ws.cone[ci] == ConeState::Free {
-            continue;
-        }
-        let e = eta[ci];
-        for i in 0..cone.dim {
-            let gi = &cone.g[i];
-            for r in 0..10 {
-                f[r] += e * gi[r] * cone.h[i];
-                for c in 0..10 {
-                    h[(r, c)] += e * gi[r] * gi[c];
-                }
-            }
-        }
-    }
-    let Some(chol) = h.cholesky() else {
-        return fail(GiveUp::NotPositiveDefinite);
-    };
-    let x_u = -chol.solve(&f);
-    let mut rows = [0usize; MAX_EQ];
-    let mut n_rows = 0;
-    for (i, row) in ws.task.iter().enumerate() {
-        if *row == Row::Held {
-            rows[n_rows] = i;
-            n_rows += 1;
-        }
-    }
-    for (k, row) in ws.lin.iter().enumerate() {
-        if *row == Row::Held {
-            if n_rows == MAX_EQ {
-                return fail(GiveUp::TooManyHeld);
-            }
-            rows[n_rows] = N_TASK + k;
-            n_rows += 1;
-        }
-    }
-    let mut y = [V10::zeros(); MAX_EQ];
-    let mut rhs = [0.0; MAX_EQ];
-    for k in 0..n_rows {
-        let (e, ei) = eq_row(p, rows[k]);
-        y[k] = chol.solve(&V10::from_column_slice(e));
-        rhs[k] = dot(e, &x_u) - ei;
-    }
-    let mut l = [[0.0; MAX_EQ]; MAX_EQ];
-    for a in 0..n_rows {
-        let ea = eq_row(p, rows[a]).0;
-        for b in 0..=a {
-            l[a][b] = dot(ea, &y[b]);
-        }
-    }
-    if !chol_factor_n::<MAX_EQ>(&mut l, n_rows) {
-        return fail(GiveUp::DependentHeld);
-    }
-    chol_solve_n::<MAX_EQ>(&l, &mut rhs, n_rows);
-    let mut x = x_u;
-    for k in 0..n_rows {
-        x -= y[k] * rhs[k];
-    }
-    let sol = EqSolution {
-        x,
-        mu: rhs,
-        rows,
-        n_rows,
-    };
-    Some((
-        sol,
-        Factors {
-            chol,
-            y,
-            l,
-            rows,
-            n_rows,
-        },
-    ))
-}
 
 /// The working set solved with every held cone on its surface and every cone on its slack at its
 /// cap (Newton on the cones' `eta`), or `Err((c, state))` when cone `c` must change state: on its
@@ -177,12 +61,14 @@ fn solve_with_cones(
             m += 1;
         }
     }
+    // Two held cones meeting at a corner get their multipliers there once (`corner.rs`).
+    let mut corner_tried = false;
     for _ in 0..MAX_NEWTON {
         if *solves >= MAX_SOLVES {
             return fail(GiveUp::Budget);
         }
         *solves += 1;
-        let (sol, fac) = eq_solve(p, ws, &ws.eta)?;
+        let (sol, fac) = eq_solve(p, ws, &ws.eta, &[])?;
         if m == 0 {
             return Some(Ok((sol, fac)));
         }
@@ -237,10 +123,18 @@ fn solve_with_cones(
         if done || beyond || past_cap {
             return Some(Ok((sol, fac)));
         }
+        if !corner_tried {
+            corner_tried = true;
+            match pin_corner(p, ws, &sol.x, solves) {
+                Corner::Pinned => continue,
+                Corner::Leave(c) => return Some(Err((c, ConeState::Free))),
+                Corner::None => {}
+            }
+        }
         let mut jac = [[0.0; N_CONES]; N_CONES];
         for b in 0..m {
             let cb = &p.cones[idx[b]];
-            let dx = -fac.z(p, &cone_gty(cb, &ys[b].0));
+            let dx = -fac.z(&cone_gty(cb, &ys[b].0));
             for a in 0..m {
                 let ca = &p.cones[idx[a]];
                 let (ya, na) = (&ys[a].0, ys[a].1);
@@ -516,7 +410,7 @@ fn make_room(
     let mut ids = [0usize; M]; // eq row index, or N_TASK + N_LIN + cone
     let mut n = 0;
     for k in 0..fac.n_rows {
-        rows[n] = V10::from_column_slice(eq_row(p, fac.rows[k]).0);
+        rows[n] = fac.e[k];
         mus[n] = sol.mu[k];
         ids[n] = sol.rows[k];
         n += 1;
