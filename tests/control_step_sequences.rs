@@ -59,13 +59,15 @@ fn bands(seq: &Sequence) -> Bands {
 
 /// The stress sequences' measured ticks per path (closed form, active set, extended, clarabel),
 /// 2026-12-25 (on 2026-12-16, before the EE cone's slack state: 1083, 620, 241, 1 and 1468
-/// clarabel ticks). The goal is no clarabel tick; these pin where the extended path stands today.
+/// clarabel ticks; before the base cones' corner, `cone_set/corner.rs`: 297 and 46 on the brisk
+/// carry and all at once; before the warm start from clarabel's answer: 12 and 17). The goal is no
+/// clarabel tick; these pin where the extended path stands today.
 const STRESS: [(&str, usize, usize, usize, usize); 5] = [
-    ("stress_brisk_carry", 2163, 180, 1360, 297),
+    ("stress_brisk_carry", 2163, 180, 1648, 9),
     ("stress_ee_cap", 2480, 900, 620, 0),
     ("stress_joint_limit", 3213, 341, 445, 1),
     ("stress_push", 3741, 108, 151, 0),
-    ("stress_all_at_once", 1390, 970, 1594, 46),
+    ("stress_all_at_once", 1390, 970, 1636, 4),
 ];
 
 /// A band of +-10 % (at least +-20 ticks) around a measured count.
@@ -77,6 +79,7 @@ fn band(measured: usize) -> RangeInclusive<usize> {
 #[test]
 fn each_benchmark_sequence_exercises_the_solver_paths_it_names() {
     let mut wrong = Vec::new();
+    let mut stress_qp = 0;
     for seq in &SEQUENCES {
         let counts = sequences::run(seq, None, |c, input| c.step(input), |_, _, _, _| {})
             .unwrap_or_else(|e| panic!("sequence {}: {e}", seq.name));
@@ -92,6 +95,9 @@ fn each_benchmark_sequence_exercises_the_solver_paths_it_names() {
             "{}: {closed_form} closed form, {active_set} active set, {extended} extended, {qp} clarabel",
             seq.name
         );
+        if seq.name.starts_with("stress_") {
+            stress_qp += qp;
+        }
         if !(b.closed_form.contains(&closed_form)
             && b.active_set.contains(&active_set)
             && b.extended.contains(&extended)
@@ -106,8 +112,18 @@ fn each_benchmark_sequence_exercises_the_solver_paths_it_names() {
             ));
         }
     }
+    // The stress sequences' clarabel ticks together, tighter than the bands of each (measured
+    // 14; 30 without the warm start from clarabel's answer, 344 without the base cones' corner).
+    if stress_qp > STRESS_QP_MAX {
+        wrong.push(format!(
+            "the stress sequences reach clarabel on {stress_qp} ticks (at most {STRESS_QP_MAX})"
+        ));
+    }
     assert!(wrong.is_empty(), "{}", wrong.join("\n"));
 }
+
+/// The most clarabel ticks over all the stress sequences (the goal is none).
+const STRESS_QP_MAX: usize = 20;
 
 /// The shipped tasks' simulated runs (co_carry, co_drill), replayed through a fresh controller:
 /// the replay commands what the run commanded on every tick, and no tick reaches clarabel or the

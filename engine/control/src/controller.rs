@@ -600,7 +600,13 @@ impl WholeBodyController {
         }
         let outcome = match fast {
             Some(_) => QpOutcome::Solved,
-            None => self.qp.solve(),
+            None => {
+                let outcome = self.qp.solve();
+                if outcome == QpOutcome::Solved && !self.force_qp() {
+                    self.qp.warm_start_from_solver(rho);
+                }
+                outcome
+            }
         };
         match outcome {
             QpOutcome::Solved => {

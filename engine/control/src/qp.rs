@@ -660,6 +660,22 @@ impl TaskQp {
         Some((answer.solves, answer.cone_held))
     }
 
+    /// After clarabel answered a tick the extended path gave up on: the extended path's working
+    /// set taken from clarabel's answer (its active rows and cones, the cones' multipliers), so
+    /// that the next tick starts near its optimum instead of from nothing. Allocates nothing.
+    pub fn warm_start_from_solver(&mut self, rho: f64) {
+        let Some(solver) = self.solver.as_ref() else {
+            return;
+        };
+        let (x, z) = (&solver.solution.x, &solver.solution.z);
+        if x.len() < 10 || z.len() < N_ROWS {
+            return;
+        }
+        let x = nalgebra::SVector::<f64, 10>::from_fn(|i, _| x[i]);
+        let lambda = SOCS.map(|(r0, _)| z[r0]);
+        self.working_set = WorkingSet::at(&self.reduced(rho), &x, &lambda);
+    }
+
     /// The problem data as dense row-major matrices, for exporting it to another solver
     /// (allocates): `A z + s = b` with `s` in the cones of the module doc.
     #[cfg(feature = "diagnostics")]

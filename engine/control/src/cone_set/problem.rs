@@ -189,6 +189,47 @@ impl Default for WorkingSet {
     }
 }
 
+impl WorkingSet {
+    /// The working set at a point `x` another solver found optimal (clarabel, when the path gave
+    /// up), the warm start of the next tick: the rows and cones on their bound (within `1e-7`
+    /// relative) held, those beyond it relaxed (a task row, a joint row, the EE cone on its
+    /// slack), the rest free; a held cone's `eta` from its multiplier `lambda` (clarabel's dual
+    /// `z0` of the cone), `eta = lambda / r`. Only a start: the iteration and the certificate
+    /// decide.
+    pub(crate) fn at(p: &Problem, x: &V10, lambda: &[f64; N_CONES]) -> Self {
+        const NEAR: f64 = 1e-7;
+        let mut ws = Self::default();
+        for i in 0..N_TASK {
+            let r = dot(&p.task[i], x) - p.b[i];
+            if r.abs() > NEAR * (1.0 + p.b[i].abs()) {
+                ws.task[i] = Row::Relaxed(r.signum());
+            }
+        }
+        for k in 0..N_LIN {
+            let v = dot(&p.g[k], x) - p.h[k];
+            let tol = NEAR * (1.0 + p.h[k].abs());
+            ws.lin[k] = if v > tol && p.cap[k].is_finite() {
+                Row::Relaxed(1.0)
+            } else if v >= -tol {
+                Row::Held
+            } else {
+                Row::Free
+            };
+        }
+        for (c, cone) in p.cones.iter().enumerate() {
+            let n = cone_y(cone, x).1;
+            if cone.cap.is_finite() && n > cone.r * (1.0 + NEAR) {
+                ws.cone[c] = ConeState::Slack;
+                ws.eta[c] = cone.cap / n;
+            } else if n >= cone.r * (1.0 - NEAR) && cone.r > 0.0 {
+                ws.cone[c] = ConeState::Surface;
+                ws.eta[c] = (lambda[c] / cone.r).max(0.0);
+            }
+        }
+        ws
+    }
+}
+
 /// The answer: `x`, the linear solves it took, whether a cone is held.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Answer {
