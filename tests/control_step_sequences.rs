@@ -60,10 +60,11 @@ fn bands(seq: &Sequence) -> Bands {
 /// The stress sequences' measured ticks per path (closed form, active set, extended, clarabel),
 /// 2026-12-25 (on 2026-12-16, before the EE cone's slack state: 1083, 620, 241, 1 and 1468
 /// clarabel ticks; before the base cones' corner, `cone_set/corner.rs`: 297 and 46 on the brisk
-/// carry and all at once; before the warm start from clarabel's answer: 12 and 17). The goal is no
-/// clarabel tick; these pin where the extended path stands today.
+/// carry and all at once; before the warm start from clarabel's answer: 12 and 17; before the
+/// row-relative independence test of `make_room`: 9 on the brisk carry). The goal is no clarabel
+/// tick; these pin where the extended path stands today.
 const STRESS: [(&str, usize, usize, usize, usize); 5] = [
-    ("stress_brisk_carry", 2163, 180, 1648, 9),
+    ("stress_brisk_carry", 2163, 180, 1657, 0),
     ("stress_ee_cap", 2480, 900, 620, 0),
     ("stress_joint_limit", 3213, 341, 445, 1),
     ("stress_push", 3741, 108, 151, 0),
@@ -113,7 +114,8 @@ fn each_benchmark_sequence_exercises_the_solver_paths_it_names() {
         }
     }
     // The stress sequences' clarabel ticks together, tighter than the bands of each (measured
-    // 14; 30 without the warm start from clarabel's answer, 344 without the base cones' corner).
+    // 5; 14 without the row-relative independence test of `make_room`, 30 without the warm start
+    // from clarabel's answer, 344 without the base cones' corner).
     if stress_qp > STRESS_QP_MAX {
         wrong.push(format!(
             "the stress sequences reach clarabel on {stress_qp} ticks (at most {STRESS_QP_MAX})"
@@ -123,7 +125,7 @@ fn each_benchmark_sequence_exercises_the_solver_paths_it_names() {
 }
 
 /// The most clarabel ticks over all the stress sequences (the goal is none).
-const STRESS_QP_MAX: usize = 20;
+const STRESS_QP_MAX: usize = 10;
 
 /// The shipped tasks' simulated runs (co_carry, co_drill), replayed through a fresh controller:
 /// the replay commands what the run commanded on every tick, and no tick reaches clarabel or the

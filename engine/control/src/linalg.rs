@@ -53,16 +53,33 @@ impl Pattern {
 /// Cholesky factor in place of the lower triangle of the leading `m x m` block of an `N x N`
 /// array; false when not positive definite (dependent rows).
 pub(crate) fn chol_factor_n<const N: usize>(k: &mut [[f64; N]; N], m: usize) -> bool {
+    chol_factor_n_by::<N>(k, m, false)
+}
+
+/// [`chol_factor_n`] with the pivot test relative to each row's own diagonal (`row_relative`):
+/// a row is dependent when less than 1e-12 of its own norm lies outside the span of the rows
+/// before it, whatever the scale of the others (rows of very different scales: the base speed
+/// cone's row is `dt` times the acceleration cone's).
+pub(crate) fn chol_factor_n_by<const N: usize>(
+    k: &mut [[f64; N]; N],
+    m: usize,
+    row_relative: bool,
+) -> bool {
     let scale = (0..m)
         .map(|i| k[i][i].abs())
         .fold(0.0, f64::max)
         .max(1e-300);
     for j in 0..m {
         let mut d = k[j][j];
+        let own = if row_relative {
+            k[j][j].abs().max(1e-300)
+        } else {
+            scale
+        };
         for q in 0..j {
             d -= k[j][q] * k[j][q];
         }
-        if d.is_nan() || d <= 1e-12 * scale {
+        if d.is_nan() || d <= 1e-12 * own {
             return false;
         }
         let d = d.sqrt();
@@ -141,4 +158,22 @@ pub(crate) fn cholesky_solve<const N: usize>(
     }
     chol_solve_n(k, rhs, m);
     true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::chol_factor_n_by;
+
+    /// Two independent rows of scales 1 and 1e-7 (a Gram matrix diag(1, 1e-14)): dependent by the
+    /// test relative to the largest diagonal, independent by the row-relative one; a truly
+    /// dependent pair is dependent by both.
+    #[test]
+    fn the_row_relative_test_sees_small_independent_rows() {
+        let small = [[1.0, 0.0], [0.0, 1e-14]];
+        assert!(!chol_factor_n_by::<2>(&mut small.clone(), 2, false));
+        assert!(chol_factor_n_by::<2>(&mut small.clone(), 2, true));
+        let dependent = [[1.0, 1e-7], [1e-7, 1e-14]];
+        assert!(!chol_factor_n_by::<2>(&mut dependent.clone(), 2, true));
+        assert!(!chol_factor_n_by::<2>(&mut dependent.clone(), 2, false));
+    }
 }

@@ -30,7 +30,7 @@
 //! solves spent, a dependent set with nothing to give way, Newton's method on the cones'
 //! multipliers failing; every site counted by its [`GiveUp`] reason), and clarabel solves.
 
-use crate::linalg::{chol_factor_n, chol_solve_n, gauss_solve};
+use crate::linalg::{chol_factor_n_by, chol_solve_n, gauss_solve};
 mod certify;
 mod corner;
 mod eq;
@@ -442,7 +442,7 @@ fn make_room(
         ew[k] = rows[k].dot(&w);
     }
     let mut r = ew;
-    let independent_set = chol_factor_n::<M>(&mut kk, n);
+    let independent_set = chol_factor_n_by::<M>(&mut kk, n, true);
     let schur = if independent_set {
         chol_solve_n::<M>(&kk, &mut r, n);
         aw - (0..n).map(|k| ew[k] * r[k]).sum::<f64>()
