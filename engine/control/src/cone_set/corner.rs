@@ -6,13 +6,14 @@
 //! magnitude; BENCHMARKS.md, issue 18). The corner itself is known in closed form: the circles'
 //! intersection. Held there (two equality rows), the working set's solve gives the pins'
 //! multipliers, and these decompose along the cones' normals into the two cones' multipliers:
-//! the exact `eta` of both, from which Newton's first step already meets both surfaces.
+//! the exact `eta` of both, at which the next solve meets both surfaces.
 
 use super::eq::eq_solve;
 use super::problem::*;
 
 /// A cone of two components on two variables `j` whose block `B` is a multiple of an orthogonal
-/// matrix (`B^T B = s^2 I`): the circle `|z - c| = rho` in those variables `z = (x_j0, x_j1)`.
+/// matrix (`B^T B = s^2 I`): the circle `|z - center| = radius` in those variables
+/// `z = (x_j0, x_j1)`.
 struct Circle {
     j: [usize; 2],
     /// `B` by row.
@@ -93,14 +94,15 @@ pub(super) enum Corner {
     None,
     /// Both multipliers at the corner are non-negative: written into the working set's `eta`.
     Pinned,
-    /// At the corner, this cone's multiplier is negative: the optimum is not at the corner, and
-    /// this cone leaves the working set (as a held row whose multiplier turns negative).
+    /// At neither corner are both multipliers non-negative: the optimum is not at a corner, and
+    /// this cone (the most negative at the nearest corner) leaves the working set, as a held row
+    /// whose multiplier turns negative.
     Leave(usize),
 }
 
-/// When two cones held on their surface are circles on the same two variables: their
-/// multipliers at the corner nearest `x` (the working set's solution at the current `eta`). One
-/// linear solve of the budget.
+/// When two cones held on their surface are circles on the same two variables and one of them is
+/// off its surface at `x` (the working set's solution at the current `eta`): their multipliers at
+/// the corner nearest `x`, or else at the other. One linear solve of the budget per corner tried.
 pub(super) fn pin_corner(p: &Problem, ws: &mut WorkingSet, x: &V10, solves: &mut u32) -> Corner {
     for a in 0..N_CONES {
         for b in a + 1..N_CONES {
@@ -124,18 +126,55 @@ fn pin_pair(
     idx: [usize; 2],
     circles: [&Circle; 2],
 ) -> Corner {
-    let Some(points) = intersections(circles[0], circles[1]) else {
+    // Both already on their surface (another cone is what Newton has left to do): nothing here.
+    let on_surface = |c: usize| {
+        let cone = &p.cones[c];
+        (cone_y(cone, x).1 - cone.r).abs() <= TOL * cone.r.max(1e-12)
+    };
+    if on_surface(idx[0]) && on_surface(idx[1]) {
+        return Corner::None;
+    }
+    let Some(mut points) = intersections(circles[0], circles[1]) else {
         return Corner::None;
     };
     let j = circles[0].j;
     let dist2 = |z: &[f64; 2]| (z[0] - x[j[0]]).powi(2) + (z[1] - x[j[1]]).powi(2);
-    let z = if dist2(&points[0]) <= dist2(&points[1]) {
-        points[0]
-    } else {
-        points[1]
-    };
+    if dist2(&points[1]) < dist2(&points[0]) {
+        points.swap(0, 1);
+    }
+    // The nearest corner first, then the other: the reduced problem is strictly convex, so at
+    // most one corner has both multipliers non-negative (then it is the optimum over the lens).
+    let mut leave = None;
+    for z in points {
+        match split_at(p, ws, solves, idx, circles, z) {
+            Some((eta_pair, pull)) if pull[0] >= 0.0 && pull[1] >= 0.0 => {
+                ws.eta[idx[0]] = eta_pair[0];
+                ws.eta[idx[1]] = eta_pair[1];
+                return Corner::Pinned;
+            }
+            // The most negative leaves (the nearest corner's verdict).
+            Some((_, pull)) => {
+                leave = leave.or(Some(if pull[0] <= pull[1] { idx[0] } else { idx[1] }));
+            }
+            None => return Corner::None,
+        }
+    }
+    leave.map_or(Corner::None, Corner::Leave)
+}
+
+/// The two cones' `eta` at the corner `z`, and each multiplier as the force it puts on the pair
+/// (`lambda |B^T y| / |y| = eta |u|`). One linear solve; `None` when the budget is spent, the
+/// pinned set is singular, or the circles touch (parallel normals: the split is not unique).
+fn split_at(
+    p: &Problem,
+    ws: &WorkingSet,
+    solves: &mut u32,
+    idx: [usize; 2],
+    circles: [&Circle; 2],
+    z: [f64; 2],
+) -> Option<([f64; 2], [f64; 2])> {
     if *solves >= MAX_SOLVES {
-        return Corner::None;
+        return None;
     }
     *solves += 1;
     // The working set without the two cones, the pair held at the corner.
@@ -145,12 +184,11 @@ fn pin_pair(
         free.cone[c] = ConeState::Free;
         eta[c] = 0.0;
     }
+    let j = circles[0].j;
     let mut pins = [([0.0; 10], z[0]), ([0.0; 10], z[1])];
     pins[0].0[j[0]] = 1.0;
     pins[1].0[j[1]] = 1.0;
-    let Some((sol, _)) = eq_solve(p, &free, &eta, &pins) else {
-        return Corner::None;
-    };
+    let (sol, _) = eq_solve(p, &free, &eta, &pins)?;
     // The pins' multipliers mu (stationarity H x + f + E^T mu = 0) are the cones' pull,
     // sum_c eta_c B_c^T y_c: a 2 x 2 system in the two eta.
     let mu = [sol.mu[sol.n_rows - 2], sol.mu[sol.n_rows - 1]];
@@ -168,28 +206,20 @@ fn pin_pair(
     let det = u[0][0] * u[1][1] - u[1][0] * u[0][1];
     let scale = u[0][0].hypot(u[0][1]) * u[1][0].hypot(u[1][1]);
     if det.is_nan() || det.abs() <= 1e-9 * scale {
-        // The circles touch: their normals are parallel, the split is not unique.
-        return Corner::None;
+        return None;
     }
     let eta_pair = [
         (mu[0] * u[1][1] - u[1][0] * mu[1]) / det,
         (u[0][0] * mu[1] - mu[0] * u[0][1]) / det,
     ];
     if !eta_pair.iter().all(|e| e.is_finite()) {
-        return Corner::None;
+        return None;
     }
-    // Each multiplier as the force it puts on the pair, lambda |B^T y| / |y| = eta |u|: the
-    // most negative one leaves.
     let pull = [
         eta_pair[0] * u[0][0].hypot(u[0][1]),
         eta_pair[1] * u[1][0].hypot(u[1][1]),
     ];
-    if pull[0] < 0.0 || pull[1] < 0.0 {
-        return Corner::Leave(if pull[0] <= pull[1] { idx[0] } else { idx[1] });
-    }
-    ws.eta[idx[0]] = eta_pair[0];
-    ws.eta[idx[1]] = eta_pair[1];
-    Corner::Pinned
+    Some((eta_pair, pull))
 }
 
 #[cfg(test)]

@@ -78,7 +78,7 @@ pub(super) fn eq_solve(
         }
     }
     let Some(chol) = h.cholesky() else {
-        return fail(GiveUp::NotPositiveDefinite);
+        return give_up(pins, GiveUp::NotPositiveDefinite);
     };
     let x_u = -chol.solve(&f);
     let mut rows = [0usize; MAX_EQ];
@@ -92,14 +92,14 @@ pub(super) fn eq_solve(
     for (k, row) in ws.lin.iter().enumerate() {
         if *row == Row::Held {
             if n_rows == MAX_EQ {
-                return fail(GiveUp::TooManyHeld);
+                return give_up(pins, GiveUp::TooManyHeld);
             }
             rows[n_rows] = N_TASK + k;
             n_rows += 1;
         }
     }
     if n_rows + pins.len() > MAX_EQ {
-        return fail(GiveUp::TooManyHeld);
+        return give_up(pins, GiveUp::TooManyHeld);
     }
     for j in 0..pins.len() {
         rows[n_rows] = PIN + j;
@@ -123,8 +123,10 @@ pub(super) fn eq_solve(
             l[a][b] = e[a].dot(&y[b]);
         }
     }
+    // (Independence relative to the largest row, unlike `make_room`'s row-relative test: the
+    // row-relative one here changes no count of the stress sequences.)
     if !chol_factor_n::<MAX_EQ>(&mut l, n_rows) {
-        return fail(GiveUp::DependentHeld);
+        return give_up(pins, GiveUp::DependentHeld);
     }
     chol_solve_n::<MAX_EQ>(&l, &mut rhs, n_rows);
     let mut x = x_u;
@@ -147,4 +149,10 @@ pub(super) fn eq_solve(
             n_rows,
         },
     ))
+}
+
+/// A solve that cannot be done: counted as the path giving up, except for a pinned solve (the
+/// corner's, `corner.rs`), after which the path goes on.
+fn give_up<T>(pins: &[([f64; 10], f64)], why: GiveUp) -> Option<T> {
+    if pins.is_empty() { fail(why) } else { None }
 }
