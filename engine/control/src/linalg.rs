@@ -58,8 +58,8 @@ pub(crate) fn chol_factor_n<const N: usize>(k: &mut [[f64; N]; N], m: usize) -> 
 
 /// [`chol_factor_n`] with the pivot test relative to each row's own diagonal (`row_relative`):
 /// a row is dependent when less than 1e-12 of its own squared norm (in the matrix's metric) lies
-/// outside the span of the rows before it, whatever the scale of the others (rows of very different scales: the base speed
-/// cone's row is `dt` times the acceleration cone's).
+/// outside the span of the rows before it, whatever the scale of the others (rows of very
+/// different scales: the base speed cone's row is `dt` times the acceleration cone's).
 pub(crate) fn chol_factor_n_by<const N: usize>(
     k: &mut [[f64; N]; N],
     m: usize,

@@ -16,9 +16,6 @@ use super::problem::*;
 /// `z = (x_j0, x_j1)`.
 struct Circle {
     j: [usize; 2],
-    /// `B` by row.
-    b: [[f64; 2]; 2],
-    h: [f64; 2],
     center: [f64; 2],
     radius: f64,
 }
@@ -59,8 +56,6 @@ fn circle(cone: &Cone) -> Option<Circle> {
     ];
     Some(Circle {
         j,
-        b,
-        h,
         center,
         radius: cone.r / b00.sqrt(),
     })
@@ -146,7 +141,7 @@ fn pin_pair(
     // most one corner has both multipliers non-negative (then it is the optimum over the lens).
     let mut leave = None;
     for z in points {
-        match split_at(p, ws, solves, idx, circles, z) {
+        match split_at(p, ws, solves, idx, j, z) {
             Some((eta_pair, pull)) if pull[0] >= 0.0 && pull[1] >= 0.0 => {
                 ws.eta[idx[0]] = eta_pair[0];
                 ws.eta[idx[1]] = eta_pair[1];
@@ -162,7 +157,7 @@ fn pin_pair(
     leave.map_or(Corner::None, Corner::Leave)
 }
 
-/// The two cones' `eta` at the corner `z`, and each multiplier as the force it puts on the pair
+/// The two cones' `eta` at the corner `z` (of the variables `j`), and each multiplier as the force it puts on the pair
 /// (`lambda |B^T y| / |y| = eta |u|`). One linear solve; `None` when the budget is spent, the
 /// pinned set is singular, or the circles touch (parallel normals: the split is not unique).
 fn split_at(
@@ -170,7 +165,7 @@ fn split_at(
     ws: &WorkingSet,
     solves: &mut u32,
     idx: [usize; 2],
-    circles: [&Circle; 2],
+    j: [usize; 2],
     z: [f64; 2],
 ) -> Option<([f64; 2], [f64; 2])> {
     if *solves >= MAX_SOLVES {
@@ -184,7 +179,6 @@ fn split_at(
         free.cone[c] = ConeState::Free;
         eta[c] = 0.0;
     }
-    let j = circles[0].j;
     let mut pins = [([0.0; 10], z[0]), ([0.0; 10], z[1])];
     pins[0].0[j[0]] = 1.0;
     pins[1].0[j[1]] = 1.0;
@@ -192,17 +186,13 @@ fn split_at(
     // The pins' multipliers mu (stationarity H x + f + E^T mu = 0) are the cones' pull,
     // sum_c eta_c B_c^T y_c: a 2 x 2 system in the two eta.
     let mu = [sol.mu[sol.n_rows - 2], sol.mu[sol.n_rows - 1]];
-    let mut u = [[0.0; 2]; 2]; // u[c] = B_c^T y_c
-    for (c, circle) in circles.iter().enumerate() {
-        let y = [
-            circle.h[0] + circle.b[0][0] * z[0] + circle.b[0][1] * z[1],
-            circle.h[1] + circle.b[1][0] * z[0] + circle.b[1][1] * z[1],
-        ];
-        u[c] = [
-            circle.b[0][0] * y[0] + circle.b[1][0] * y[1],
-            circle.b[0][1] * y[0] + circle.b[1][1] * y[1],
-        ];
-    }
+    // u[c] = B_c^T y_c at the corner (the pinned solution holds the pair there): the pair's
+    // entries of G_c^T y_c, G_c being zero elsewhere.
+    let u = idx.map(|c| {
+        let cone = &p.cones[c];
+        let gty = cone_gty(cone, &cone_y(cone, &sol.x).0);
+        [gty[j[0]], gty[j[1]]]
+    });
     let det = u[0][0] * u[1][1] - u[1][0] * u[0][1];
     let scale = u[0][0].hypot(u[0][1]) * u[1][0].hypot(u[1][1]);
     if det.is_nan() || det.abs() <= 1e-9 * scale {
